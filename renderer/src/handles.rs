@@ -52,7 +52,11 @@ impl<K> Handle<K> {
 
     /// Rebuilds a handle from its parts (for scene files and tests); it may well be stale.
     pub const fn from_raw(slot: u32, generation: u32) -> Self {
-        Self { slot, generation, _kind: PhantomData }
+        Self {
+            slot,
+            generation,
+            _kind: PhantomData,
+        }
     }
 }
 
@@ -93,11 +97,11 @@ macro_rules! handle_kind {
     };
 }
 
-handle_kind!(MeshKind, MeshId, Mesh);
-handle_kind!(MaterialKind, MaterialId, Material);
-handle_kind!(TextureKind, TextureId, Texture);
-handle_kind!(ObjectKind, ObjectId, Object);
-handle_kind!(LightKind, LightId, Light);
+handle_kind!(MeshMarker, MeshId, Mesh);
+handle_kind!(MaterialMarker, MaterialId, Material);
+handle_kind!(TextureMarker, TextureId, Texture);
+handle_kind!(ObjectMarker, ObjectId, Object);
+handle_kind!(LightMarker, LightId, Light);
 
 /// A stale or foreign handle was used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -123,7 +127,12 @@ pub struct SlotMap<K, T> {
 
 impl<K: HandleKind, T> Default for SlotMap<K, T> {
     fn default() -> Self {
-        Self { slots: Vec::new(), free: Vec::new(), len: 0, _kind: PhantomData }
+        Self {
+            slots: Vec::new(),
+            free: Vec::new(),
+            len: 0,
+            _kind: PhantomData,
+        }
     }
 }
 
@@ -136,12 +145,19 @@ impl<K: HandleKind, T> SlotMap<K, T> {
             return Handle::from_raw(slot, entry.generation);
         }
         let slot = u32::try_from(self.slots.len()).expect("more than 4G handles");
-        self.slots.push(Slot { generation: 0, value: Some(value) });
+        self.slots.push(Slot {
+            generation: 0,
+            value: Some(value),
+        });
         Handle::from_raw(slot, 0)
     }
 
     fn stale(handle: Handle<K>) -> StaleHandle {
-        StaleHandle { kind: K::KIND, slot: handle.slot, generation: handle.generation }
+        StaleHandle {
+            kind: K::KIND,
+            slot: handle.slot,
+            generation: handle.generation,
+        }
     }
 
     pub fn get(&self, handle: Handle<K>) -> Result<&T, StaleHandle> {
@@ -188,7 +204,9 @@ impl<K: HandleKind, T> SlotMap<K, T> {
 
     pub fn iter(&self) -> impl Iterator<Item = (Handle<K>, &T)> {
         self.slots.iter().enumerate().filter_map(|(i, s)| {
-            s.value.as_ref().map(|v| (Handle::from_raw(i as u32, s.generation), v))
+            s.value
+                .as_ref()
+                .map(|v| (Handle::from_raw(i as u32, s.generation), v))
         })
     }
 }
@@ -199,7 +217,7 @@ mod tests {
 
     #[test]
     fn stale_after_remove_and_generation_reuse() {
-        let mut map: SlotMap<ObjectKind, &str> = SlotMap::default();
+        let mut map: SlotMap<ObjectMarker, &str> = SlotMap::default();
         let a = map.insert("a");
         assert_eq!(map.get(a), Ok(&"a"));
         assert_eq!(map.remove(a), Ok("a"));
@@ -216,7 +234,7 @@ mod tests {
 
     #[test]
     fn removing_twice_is_an_error() {
-        let mut map: SlotMap<MeshKind, u32> = SlotMap::default();
+        let mut map: SlotMap<MeshMarker, u32> = SlotMap::default();
         let a = map.insert(7);
         assert!(map.remove(a).is_ok());
         assert!(map.remove(a).is_err());

@@ -1,6 +1,43 @@
-//! GPU-driven deferred renderer (work in progress skeleton).
+//! A GPU-driven deferred renderer on wgpu.
+//!
+//! **The scene lives on the GPU.** Callers insert meshes, textures, materials, objects and
+//! lights through [`Scene::insert_actor`] and get typed generational handles back
+//! ([`MeshId`], [`ObjectId`], ...). Edits through those handles write a CPU mirror and mark
+//! slots dirty; nothing is uploaded until [`Renderer::render`] flushes the dirty runs, so a
+//! frame in which nothing changed uploads zero bytes ([`FrameStats::bytes_uploaded`]).
+//!
+//! **One frame** ([`Renderer::render`]): flush the scene; write the frame uniform if the view
+//! changed; run the [`graph::RenderGraph`]: `cull` (compute: every instance's bounding sphere
+//! against the frustum and the hidden groups, compacted into `DrawIndexedIndirect` commands,
+//! one per mesh section and sidedness), `depth_prepass` (reverse-Z), `gbuffer`, `lighting`
+//! (Cook-Torrance with physical light units) and `tonemap` (ACES, exposure from EV100) into
+//! an sRGB output texture. Geometry passes draw with `multi_draw_indexed_indirect_count` in
+//! the full tier and `multi_draw_indexed_indirect` with zero instance counts in the portable
+//! tier, so the CPU records the same handful of commands whether there are ten objects or a
+//! million. Each pass is timed on the CPU and, where supported, with GPU timestamps.
+//!
+//! **Tiers** ([`device::Tier`]): *full* has bindless textures, indirect-count draws and
+//! timestamps; *portable* has none and samples textures from 2D arrays grouped by size.
+//! `RENDERER_TIER=portable` forces the portable tier.
+
 pub mod assets;
+pub mod camera;
+pub mod demo;
+pub mod device;
+pub mod frame;
+pub mod gpu_types;
+pub mod graph;
 pub mod handles;
+pub mod headless;
+pub mod passes;
+pub mod primitives;
+mod renderer;
+pub mod scene;
+pub mod shader;
 
 pub use assets::*;
-pub use handles::*;
+pub use camera::Camera;
+pub use device::{AdapterPreference, Capabilities, GpuContext, Tier};
+pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId};
+pub use renderer::{DebugView, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
+pub use scene::{Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError};

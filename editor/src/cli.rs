@@ -1,0 +1,94 @@
+//! Command-line interface: `editor [PROJECT_DIR]` and its subcommands.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "editor",
+    version,
+    about = "A real-time 3D scene editor with a GPU-driven renderer"
+)]
+pub struct Cli {
+    /// Project folder to open in the GUI (default: projects/demo).
+    pub project: Option<PathBuf>,
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a frame headlessly to a PNG (without a project: the built-in demo scene).
+    Render(crate::render_cmd::RenderArgs),
+}
+
+/// A `WIDTHxHEIGHT` pixel size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Size {
+    pub width: u32,
+    pub height: u32,
+}
+
+impl std::str::FromStr for Size {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || format!("'{s}' is not a size like 1280x720");
+        let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+        let width: u32 = w.trim().parse().map_err(|_| bad())?;
+        let height: u32 = h.trim().parse().map_err(|_| bad())?;
+        if width == 0 || height == 0 || width > 16384 || height > 16384 {
+            return Err(format!(
+                "size {width}x{height} is out of range (1..=16384 per side)"
+            ));
+        }
+        Ok(Self { width, height })
+    }
+}
+
+fn init_logging() {
+    env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("warn,renderer=info,editor=info"),
+    )
+    .format_timestamp(None)
+    .init();
+}
+
+/// Runs the command line; every error is printed once as `error: ...`.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_logging();
+    let result = match cli.command {
+        Some(Command::Render(args)) => crate::render_cmd::run(&args),
+        None => Err(anyhow::anyhow!(
+            "the GUI is not built yet; try `editor render --out frame.png` (see `editor --help`)"
+        )),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Size;
+
+    #[test]
+    fn sizes_parse_or_explain() {
+        assert_eq!(
+            "256x128".parse::<Size>(),
+            Ok(Size {
+                width: 256,
+                height: 128
+            })
+        );
+        assert!("0x5".parse::<Size>().unwrap_err().contains("out of range"));
+        assert!("big".parse::<Size>().unwrap_err().contains("not a size"));
+    }
+}

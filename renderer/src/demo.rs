@@ -1,0 +1,156 @@
+//! The built-in demo scene: a grid of spheres sweeping roughness (left to right) and metallic
+//! (front to back), a checkered ground plane, a few cubes, one directional, two point lights
+//! and one spot light. Used by `editor render` without a project and by the golden tests.
+
+use glam::{Mat4, Quat, Vec3, Vec4};
+
+use crate::assets::{ColorSpace, LightDesc, MaterialDesc, SamplerDesc, TextureData, TextureRef};
+use crate::camera::Camera;
+use crate::primitives;
+use crate::scene::{Movability, ObjectDesc, Scene, SceneError};
+
+/// Sphere grid size: `SWEEP x SWEEP`.
+pub const SWEEP: usize = 5;
+
+/// A checkerboard texture, `cells` squares on a side.
+pub fn checker_texture(size: u32, cells: u32, a: [u8; 4], b: [u8; 4]) -> TextureData {
+    let cell = (size / cells.max(1)).max(1);
+    let mut rgba8 = Vec::with_capacity((size * size * 4) as usize);
+    for y in 0..size {
+        for x in 0..size {
+            let on = ((x / cell) + (y / cell)) % 2 == 0;
+            rgba8.extend_from_slice(if on { &a } else { &b });
+        }
+    }
+    TextureData {
+        label: "checker".into(),
+        width: size,
+        height: size,
+        rgba8,
+        color_space: ColorSpace::Srgb,
+        sampler: SamplerDesc::default(),
+    }
+}
+
+/// The camera the demo scene is framed for.
+pub fn demo_camera() -> Camera {
+    Camera::look_at(Vec3::new(0.0, 3.4, 7.6), Vec3::new(0.0, 0.4, 0.0))
+}
+
+/// Fills `scene` with the demo content and returns its camera.
+pub fn build_demo_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
+    let sphere = scene.insert_mesh(&primitives::sphere(0.42, 48, 24))?;
+    let cube = scene.insert_mesh(&primitives::cube(1.0))?;
+    let plane = scene.insert_mesh(&primitives::plane(20.0, 10.0))?;
+
+    let checker = scene.insert_texture(&checker_texture(
+        256,
+        8,
+        [200, 200, 200, 255],
+        [90, 90, 95, 255],
+    ))?;
+    let ground = scene.insert_material(MaterialDesc {
+        label: "ground".into(),
+        base_color_texture: Some(TextureRef::new(checker)),
+        roughness: 0.8,
+        ..MaterialDesc::default()
+    })?;
+    scene.insert_object(ObjectDesc {
+        mesh: plane,
+        materials: vec![ground],
+        world_from_local: Mat4::IDENTITY,
+        movability: Movability::Static,
+        groups: 1,
+    })?;
+
+    let spacing = 1.05;
+    for row in 0..SWEEP {
+        for col in 0..SWEEP {
+            let roughness = 0.05 + 0.95 * col as f32 / (SWEEP - 1) as f32;
+            let metallic = row as f32 / (SWEEP - 1) as f32;
+            let material = scene.insert_material(MaterialDesc {
+                label: format!("sweep r{roughness:.2} m{metallic:.2}"),
+                base_color: Vec4::new(0.9, 0.25, 0.12, 1.0)
+                    .lerp(Vec4::new(0.95, 0.8, 0.4, 1.0), metallic),
+                roughness,
+                metallic,
+                ..MaterialDesc::default()
+            })?;
+            let x = (col as f32 - (SWEEP - 1) as f32 * 0.5) * spacing;
+            let z = (row as f32 - (SWEEP - 1) as f32 * 0.5) * spacing - 0.5;
+            scene.insert_object(ObjectDesc {
+                mesh: sphere,
+                materials: vec![material],
+                world_from_local: Mat4::from_translation(Vec3::new(x, 0.42, z)),
+                movability: Movability::Movable,
+                groups: 1,
+            })?;
+        }
+    }
+
+    let cube_colors = [
+        Vec4::new(0.2, 0.5, 0.9, 1.0),
+        Vec4::new(0.3, 0.8, 0.35, 1.0),
+        Vec4::new(0.85, 0.85, 0.8, 1.0),
+    ];
+    let cube_places = [
+        (Vec3::new(-4.0, 0.5, 0.5), 0.4),
+        (Vec3::new(4.0, 0.6, 0.0), -0.3),
+        (Vec3::new(3.2, 0.35, 2.5), 0.9),
+    ];
+    for (i, ((pos, yaw), color)) in cube_places.into_iter().zip(cube_colors).enumerate() {
+        let material = scene.insert_material(MaterialDesc {
+            label: format!("cube {i}"),
+            base_color: color,
+            roughness: 0.45,
+            ..MaterialDesc::default()
+        })?;
+        let scale = Vec3::splat(pos.y * 2.0);
+        scene.insert_object(ObjectDesc {
+            mesh: cube,
+            materials: vec![material],
+            world_from_local: Mat4::from_scale_rotation_translation(
+                scale,
+                Quat::from_rotation_y(yaw),
+                pos,
+            ),
+            movability: Movability::Movable,
+            groups: 2,
+        })?;
+    }
+
+    scene.insert_light(
+        LightDesc::directional(Vec3::new(-0.4, -1.0, -0.5), Vec3::new(1.0, 0.96, 0.9), 5.0),
+        Movability::Stationary,
+    );
+    scene.insert_light(
+        LightDesc::point(
+            Vec3::new(-2.6, 1.4, 1.6),
+            Vec3::new(1.0, 0.35, 0.1),
+            25.0,
+            8.0,
+        ),
+        Movability::Movable,
+    );
+    scene.insert_light(
+        LightDesc::point(
+            Vec3::new(2.6, 1.2, 1.8),
+            Vec3::new(0.15, 0.4, 1.0),
+            25.0,
+            8.0,
+        ),
+        Movability::Movable,
+    );
+    scene.insert_light(
+        LightDesc::spot(
+            Vec3::new(0.0, 4.0, 3.5),
+            Vec3::new(0.0, -1.0, -0.6),
+            Vec3::new(0.35, 1.0, 0.3),
+            250.0,
+            12.0,
+            (12f32.to_radians(), 22f32.to_radians()),
+        ),
+        Movability::Movable,
+    );
+    Ok(demo_camera())
+}

@@ -1,0 +1,223 @@
+//! `#[repr(C)]` structs shared with WGSL (see `shaders/common/scene.inc.wgsl`); layouts
+//! are asserted by size tests so the two sides cannot drift apart silently.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3, Vec4};
+
+/// Marks an unused instance slot (`GpuInstance::bucket`).
+pub const INACTIVE_SECTION: u32 = u32::MAX;
+/// Marks "no texture" in a material's texture table.
+pub const NO_TEXTURE: u32 = u32::MAX;
+
+/// One drawable (object section) in world space: exactly 128 bytes so 1M fit in 128 MiB.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuInstance {
+    /// Rows of the 3x4 affine `world_from_local`.
+    pub world_from_local_rows: [[f32; 4]; 3],
+    /// Rows of the inverse-transpose 3x3 (w unused).
+    pub normal_rows: [[f32; 4]; 3],
+    /// World-space bounding sphere: centre xyz, radius w.
+    pub bounding_sphere: [f32; 4],
+    /// Draw bucket: `section * 2 + double_sided`, or [`INACTIVE_SECTION`].
+    pub bucket: u32,
+    pub material: u32,
+    pub groups_lo: u32,
+    pub groups_hi: u32,
+}
+
+impl GpuInstance {
+    pub fn inactive() -> Self {
+        Self {
+            bucket: INACTIVE_SECTION,
+            ..Zeroable::zeroed()
+        }
+    }
+
+    pub fn new(
+        world_from_local: Mat4,
+        local_sphere: (Vec3, f32),
+        bucket: u32,
+        material: u32,
+        groups: u64,
+    ) -> Self {
+        let rows = world_from_local.transpose();
+        let normal = Mat4::from_mat3(
+            glam::Mat3::from_mat4(world_from_local)
+                .inverse()
+                .transpose(),
+        )
+        .transpose();
+        let centre = world_from_local.transform_point3(local_sphere.0);
+        let (scale, _, _) = world_from_local.to_scale_rotation_translation();
+        let radius = local_sphere.1 * scale.abs().max_element();
+        Self {
+            world_from_local_rows: [rows.x_axis.into(), rows.y_axis.into(), rows.z_axis.into()],
+            normal_rows: [
+                normal.x_axis.into(),
+                normal.y_axis.into(),
+                normal.z_axis.into(),
+            ],
+            bounding_sphere: [centre.x, centre.y, centre.z, radius],
+            bucket,
+            material,
+            groups_lo: groups as u32,
+            groups_hi: (groups >> 32) as u32,
+        }
+    }
+}
+
+/// One mesh section: its index range and where its visible instances are listed.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuSection {
+    pub index_count: u32,
+    pub first_index: u32,
+    pub base_vertex: i32,
+    /// Start of this section's run in the visible-instance list.
+    pub instance_offset: u32,
+}
+
+/// Packed vertex in the shared pool: 32 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct PackedVertex {
+    pub position: [f32; 3],
+    /// snorm8x4 xyz normal.
+    pub normal: [i8; 4],
+    /// snorm8x4 xyz tangent, w handedness.
+    pub tangent: [i8; 4],
+    pub uv: [f32; 2],
+    /// unorm8x4 linear colour.
+    pub color: [u8; 4],
+}
+
+fn snorm8(v: f32) -> i8 {
+    (v.clamp(-1.0, 1.0) * 127.0).round() as i8
+}
+
+impl PackedVertex {
+    pub fn pack(position: Vec3, normal: Vec3, tangent: Vec4, uv: glam::Vec2, color: Vec4) -> Self {
+        let n = normal.normalize_or(Vec3::Y);
+        let t = tangent.truncate().normalize_or(Vec3::X);
+        let c = (color.clamp(Vec4::ZERO, Vec4::ONE) * 255.0).round();
+        Self {
+            position: position.into(),
+            normal: [snorm8(n.x), snorm8(n.y), snorm8(n.z), 0],
+            tangent: [
+                snorm8(t.x),
+                snorm8(t.y),
+                snorm8(t.z),
+                if tangent.w < 0.0 { -127 } else { 127 },
+            ],
+            uv: uv.into(),
+            color: [c.x as u8, c.y as u8, c.z as u8, c.w as u8],
+        }
+    }
+
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Snorm8x4, 2 => Snorm8x4, 3 => Float32x2, 4 => Unorm8x4
+    ];
+
+    pub fn layout() -> wgpu::VertexBufferLayout<'static> {
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Self>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &Self::ATTRIBUTES,
+        }
+    }
+}
+
+/// Texture slot of a material: texture reference plus its uv transform as a 2x3 matrix.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuTextureSlot {
+    /// Row 0 of the uv transform (a, b, tx), w = texture reference (bits as u32).
+    pub row0: [f32; 4],
+    /// Row 1 (c, d, ty), w = wrap flags (bits as u32).
+    pub row1: [f32; 4],
+}
+
+/// Material parameters: 224 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuMaterial {
+    pub base_color: [f32; 4],
+    /// Linear emissive times strength; w unused.
+    pub emissive: [f32; 4],
+    /// metallic, roughness, normal scale, occlusion strength.
+    pub params: [f32; 4],
+    /// alpha cutoff (0 = opaque), double sided (1/0), unused, unused.
+    pub alpha: [f32; 4],
+    /// base colour, metallic-roughness, normal, occlusion, emissive.
+    pub textures: [GpuTextureSlot; 5],
+    pub _pad: [f32; 8],
+}
+
+/// Light record: 64 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuLight {
+    /// xyz position, w range in metres.
+    pub position_range: [f32; 4],
+    /// xyz direction the light travels, w kind (0 dir, 1 point, 2 spot).
+    pub direction_kind: [f32; 4],
+    /// Linear colour times intensity (lux or candela).
+    pub color_intensity: [f32; 4],
+    /// cos(outer), 1 / (cos(inner) - cos(outer)), groups lo/hi as bits.
+    pub cone_groups: [f32; 4],
+}
+
+/// Per-view uniforms shared by every pass.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuFrame {
+    pub clip_from_world: [[f32; 4]; 4],
+    pub world_from_clip: [[f32; 4]; 4],
+    /// xyz camera position, w exposure multiplier.
+    pub camera_position: [f32; 4],
+    pub frustum_planes: [[f32; 4]; 6],
+    /// width, height, 1/width, 1/height in pixels.
+    pub viewport: [f32; 4],
+    /// Hidden group mask lo/hi, instance slot count, light count.
+    pub counts: [u32; 4],
+    pub ambient_sky: [f32; 4],
+    pub ambient_ground: [f32; 4],
+    /// Debug view index, tier (1 full), unused, unused.
+    pub debug: [u32; 4],
+}
+
+/// Culling statistics written by the GPU.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuCullStats {
+    /// Non-empty single-sided draw commands.
+    pub single_sided_draws: u32,
+    /// Non-empty double-sided draw commands.
+    pub double_sided_draws: u32,
+    pub visible_instances: u32,
+    pub _pad: u32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layouts_match_wgsl() {
+        assert_eq!(std::mem::size_of::<GpuInstance>(), 128);
+        assert_eq!(std::mem::size_of::<PackedVertex>(), 32);
+        assert_eq!(std::mem::size_of::<GpuMaterial>(), 256);
+        assert_eq!(std::mem::size_of::<GpuLight>(), 64);
+        assert_eq!(std::mem::size_of::<GpuSection>(), 16);
+        assert_eq!(std::mem::size_of::<GpuFrame>() % 16, 0);
+    }
+
+    #[test]
+    fn instance_sphere_follows_scale() {
+        let m =
+            Mat4::from_scale_rotation_translation(Vec3::splat(2.0), glam::Quat::IDENTITY, Vec3::X);
+        let inst = GpuInstance::new(m, (Vec3::ZERO, 1.0), 0, 0, 1);
+        assert_eq!(inst.bounding_sphere, [1.0, 0.0, 0.0, 2.0]);
+    }
+}

@@ -1,0 +1,158 @@
+//! GPU culling pass: clears the per-bucket counters, runs `cull` over every instance slot and
+//! `compact` over every draw bucket (see `shaders/cull.wgsl`). The CPU records three
+//! dispatches whatever the scene size.
+
+use super::{buffer_binding, shader_module, storage_entry, uniform_entry};
+use crate::graph::{PassContext, PrepareContext, RenderPass};
+
+const WORKGROUP: u32 = 64;
+
+struct Pipelines {
+    layout: wgpu::BindGroupLayout,
+    cull: wgpu::ComputePipeline,
+    compact: wgpu::ComputePipeline,
+}
+
+#[derive(Default)]
+pub struct CullPass {
+    pipelines: Option<Pipelines>,
+    bind_group: Option<(wgpu::BindGroup, (u64, u64, u64, u64))>,
+}
+
+impl CullPass {
+    fn create_pipelines(ctx: &PrepareContext<'_>) -> Option<Pipelines> {
+        let module = shader_module(ctx, "cull.wgsl")?;
+        let c = wgpu::ShaderStages::COMPUTE;
+        let layout = ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("cull"),
+                entries: &[
+                    uniform_entry(0, c),
+                    storage_entry(1, c, true),
+                    storage_entry(2, c, true),
+                    storage_entry(3, c, false),
+                    storage_entry(4, c, true),
+                    storage_entry(5, c, false),
+                    storage_entry(6, c, false),
+                    storage_entry(7, c, false),
+                ],
+            });
+        let pipeline_layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("cull"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+        let make = |entry: &str| {
+            ctx.device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+        };
+        Some(Pipelines {
+            cull: make("cull"),
+            compact: make("compact"),
+            layout,
+        })
+    }
+}
+
+/// Splits a 1D dispatch over x and y so it stays within the per-dimension limit.
+pub fn dispatch_size(items: u32, workgroup: u32, max_per_dimension: u32) -> (u32, u32) {
+    let groups = items.div_ceil(workgroup).max(1);
+    if groups <= max_per_dimension {
+        (groups, 1)
+    } else {
+        (max_per_dimension, groups.div_ceil(max_per_dimension))
+    }
+}
+
+impl RenderPass for CullPass {
+    fn name(&self) -> &'static str {
+        "cull"
+    }
+
+    fn reads(&self) -> &'static [&'static str] {
+        &["scene", "frame"]
+    }
+
+    fn writes(&self) -> &'static [&'static str] {
+        &["draws"]
+    }
+
+    fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
+        if self.pipelines.is_none() {
+            self.pipelines = Self::create_pipelines(ctx);
+        }
+        let Some(pipelines) = &self.pipelines else {
+            return;
+        };
+        let scene = ctx.scene;
+        let key = (
+            ctx.frame.generation,
+            scene.instances.generation(),
+            scene.sections.generation(),
+            scene.bucket_offsets.generation(),
+        );
+        if self.bind_group.as_ref().is_some_and(|(_, k)| *k == key) {
+            return;
+        }
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("cull"),
+            layout: &pipelines.layout,
+            entries: &[
+                buffer_binding(0, &ctx.frame.frame_uniform),
+                buffer_binding(1, scene.instances.buffer()),
+                buffer_binding(2, scene.sections.buffer()),
+                buffer_binding(3, &ctx.frame.bucket_counts),
+                buffer_binding(4, scene.bucket_offsets.buffer()),
+                buffer_binding(5, &ctx.frame.visible_instances),
+                buffer_binding(6, &ctx.frame.draw_commands),
+                buffer_binding(7, &ctx.frame.draw_counts),
+            ],
+        });
+        self.bind_group = Some((group, key));
+    }
+
+    fn execute(&mut self, ctx: &mut PassContext<'_>) {
+        let (Some(pipelines), Some((group, _))) = (&self.pipelines, &self.bind_group) else {
+            return;
+        };
+        let frame = ctx.frame;
+        ctx.encoder.clear_buffer(&frame.bucket_counts, 0, None);
+        ctx.encoder.clear_buffer(&frame.draw_counts, 0, None);
+        if !ctx.caps.indirect_count {
+            // Buckets without a compacted command keep zero instance counts.
+            ctx.encoder.clear_buffer(&frame.draw_commands, 0, None);
+        }
+        let slots = ctx.scene.instance_slots();
+        let buckets = ctx.scene.section_capacity() * 2;
+        let max_dim = 65_535;
+        let mut pass = ctx.begin_compute_pass("cull");
+        pass.set_bind_group(0, group, &[]);
+        pass.set_pipeline(&pipelines.cull);
+        let (x, y) = dispatch_size(slots, WORKGROUP, max_dim);
+        pass.dispatch_workgroups(x, y, 1);
+        pass.set_pipeline(&pipelines.compact);
+        pass.dispatch_workgroups(buckets.div_ceil(WORKGROUP).max(1), 1, 1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dispatch_size;
+
+    #[test]
+    fn large_dispatches_split_into_two_dimensions() {
+        assert_eq!(dispatch_size(100, 64, 65_535), (2, 1));
+        let (x, y) = dispatch_size(10_000_000, 64, 65_535);
+        assert!(x <= 65_535 && u64::from(x) * u64::from(y) * 64 >= 10_000_000);
+    }
+}

@@ -1,0 +1,141 @@
+//! Deferred lighting: one fullscreen triangle reads depth and the G-buffer and writes linear
+//! HDR radiance (see `shaders/lighting.wgsl`), or a debug view of one channel.
+
+use super::{
+    GBUFFER_FORMATS, HDR_FORMAT, buffer_binding, fullscreen_pipeline, gbuffer::GBUFFER_TARGETS,
+    shader_module, storage_entry, texture_entry, uniform_entry,
+};
+use crate::graph::{PassContext, PrepareContext, RenderPass};
+
+struct Pipeline {
+    layouts: [wgpu::BindGroupLayout; 2],
+    pipeline: wgpu::RenderPipeline,
+}
+
+#[derive(Default)]
+pub struct LightingPass {
+    pipeline: Option<Pipeline>,
+    groups: Option<([wgpu::BindGroup; 2], (u64, u64, u64))>,
+}
+
+impl LightingPass {
+    fn create(ctx: &PrepareContext<'_>) -> Option<Pipeline> {
+        let module = shader_module(ctx, "lighting.wgsl")?;
+        let f = wgpu::ShaderStages::FRAGMENT;
+        let scene_layout = ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("lighting scene"),
+                entries: &[uniform_entry(0, f), storage_entry(1, f, true)],
+            });
+        let unfilterable = wgpu::TextureSampleType::Float { filterable: false };
+        let d2 = wgpu::TextureViewDimension::D2;
+        let mut entries = vec![texture_entry(0, unfilterable, d2)];
+        for i in 0..GBUFFER_FORMATS.len() as u32 {
+            entries.push(texture_entry(1 + i, unfilterable, d2));
+        }
+        let gbuffer_layout =
+            ctx.device
+                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("gbuffer"),
+                    entries: &entries,
+                });
+        let pipeline = fullscreen_pipeline(
+            ctx.device,
+            "lighting",
+            &module,
+            &[&scene_layout, &gbuffer_layout],
+            HDR_FORMAT,
+        );
+        Some(Pipeline {
+            layouts: [scene_layout, gbuffer_layout],
+            pipeline,
+        })
+    }
+}
+
+impl RenderPass for LightingPass {
+    fn name(&self) -> &'static str {
+        "lighting"
+    }
+
+    fn reads(&self) -> &'static [&'static str] {
+        &[
+            "frame",
+            "scene",
+            "depth",
+            "gbuffer_albedo",
+            "gbuffer_normal",
+            "gbuffer_orm",
+            "gbuffer_emissive",
+        ]
+    }
+
+    fn writes(&self) -> &'static [&'static str] {
+        &["hdr"]
+    }
+
+    fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
+        if self.pipeline.is_none() {
+            self.pipeline = Self::create(ctx);
+        }
+        let Some(p) = &self.pipeline else { return };
+        let key = (
+            ctx.frame.generation,
+            ctx.scene.lights_table.generation(),
+            ctx.targets.generation,
+        );
+        if self.groups.as_ref().is_some_and(|(_, k)| *k == key) {
+            return;
+        }
+        let scene_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lighting scene"),
+            layout: &p.layouts[0],
+            entries: &[
+                buffer_binding(0, &ctx.frame.frame_uniform),
+                buffer_binding(1, ctx.scene.lights_table.buffer()),
+            ],
+        });
+        let mut entries = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::TextureView(ctx.targets.view("depth")),
+        }];
+        for (i, name) in GBUFFER_TARGETS.iter().enumerate() {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 1 + i as u32,
+                resource: wgpu::BindingResource::TextureView(ctx.targets.view(name)),
+            });
+        }
+        let gbuffer_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("gbuffer"),
+            layout: &p.layouts[1],
+            entries: &entries,
+        });
+        self.groups = Some(([scene_group, gbuffer_group], key));
+    }
+
+    fn execute(&mut self, ctx: &mut PassContext<'_>) {
+        let (Some(p), Some((groups, _))) = (&self.pipeline, &self.groups) else {
+            return;
+        };
+        let hdr = ctx.targets.view("hdr").clone();
+        let attachments = [Some(wgpu::RenderPassColorAttachment {
+            view: &hdr,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                store: wgpu::StoreOp::Store,
+            },
+        })];
+        let mut pass = ctx.begin_render_pass(wgpu::RenderPassDescriptor {
+            label: Some("lighting"),
+            color_attachments: &attachments,
+            ..Default::default()
+        });
+        pass.set_pipeline(&p.pipeline);
+        pass.set_bind_group(0, &groups[0], &[]);
+        pass.set_bind_group(1, &groups[1], &[]);
+        pass.draw(0..3, 0..1);
+    }
+}

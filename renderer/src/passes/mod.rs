@@ -1,0 +1,346 @@
+//! The default passes and the helpers they share: bind group layout entries, shader module
+//! loading, and the geometry bindings (instances, visible list, materials, textures) that the
+//! depth prepass and the G-buffer both draw with.
+
+pub mod cull;
+pub mod depth_prepass;
+pub mod gbuffer;
+pub mod lighting;
+pub mod tonemap;
+
+use std::num::NonZeroU32;
+
+use crate::device::MAX_BINDLESS_TEXTURES;
+use crate::graph::PrepareContext;
+use crate::scene::PORTABLE_ARRAYS;
+
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The viewport image: sRGB-encoded, with a linear view for egui.
+pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub const GBUFFER_FORMATS: [wgpu::TextureFormat; 4] = [
+    wgpu::TextureFormat::Rgba8UnormSrgb,
+    wgpu::TextureFormat::Rgba16Float,
+    wgpu::TextureFormat::Rgba8Unorm,
+    wgpu::TextureFormat::Rgba16Float,
+];
+
+pub fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+pub fn storage_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    read_only: bool,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+pub fn texture_entry(
+    binding: u32,
+    sample_type: wgpu::TextureSampleType,
+    dimension: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension: dimension,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+pub fn buffer_binding(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+/// Loads a validated shader for the active tier. A failure here is a bug in a shipped shader
+/// (they are validated by tests); it is logged with its location and the pass is skipped.
+pub fn shader_module(ctx: &PrepareContext<'_>, name: &str) -> Option<wgpu::ShaderModule> {
+    match ctx.shaders.load_validated(name, ctx.defines()) {
+        Ok(text) => Some(
+            ctx.device
+                .create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(name),
+                    source: wgpu::ShaderSource::Wgsl(text.into()),
+                }),
+        ),
+        Err(e) => {
+            log::error!("shader {name}: {e}");
+            None
+        }
+    }
+}
+
+/// Bind groups 0 (frame, instances, visible list) and 1 (materials, sampler, textures) of
+/// the geometry passes, rebuilt only when a buffer behind them is replaced.
+pub struct GeometryBindings {
+    pub layouts: [wgpu::BindGroupLayout; 2],
+    sampler: wgpu::Sampler,
+    groups: Option<([wgpu::BindGroup; 2], (u64, u64, u64, u64))>,
+}
+
+impl GeometryBindings {
+    pub fn new(device: &wgpu::Device, bindless: bool) -> Self {
+        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let group0 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("geometry scene"),
+            entries: &[
+                uniform_entry(0, vf),
+                storage_entry(1, wgpu::ShaderStages::VERTEX, true),
+                storage_entry(2, wgpu::ShaderStages::VERTEX, true),
+            ],
+        });
+        let float = wgpu::TextureSampleType::Float { filterable: true };
+        let mut entries = vec![
+            storage_entry(0, wgpu::ShaderStages::FRAGMENT, true),
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ];
+        if bindless {
+            entries.push(wgpu::BindGroupLayoutEntry {
+                count: NonZeroU32::new(MAX_BINDLESS_TEXTURES),
+                ..texture_entry(2, float, wgpu::TextureViewDimension::D2)
+            });
+        } else {
+            for i in 0..PORTABLE_ARRAYS as u32 {
+                entries.push(texture_entry(
+                    2 + i,
+                    float,
+                    wgpu::TextureViewDimension::D2Array,
+                ));
+            }
+        }
+        let group1 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("materials"),
+            entries: &entries,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("material sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            anisotropy_clamp: 8,
+            ..Default::default()
+        });
+        Self {
+            layouts: [group0, group1],
+            sampler,
+            groups: None,
+        }
+    }
+
+    pub fn prepare(&mut self, ctx: &PrepareContext<'_>) {
+        let scene = ctx.scene;
+        let key = (
+            ctx.frame.generation,
+            scene.instances.generation(),
+            scene.materials_table.generation(),
+            scene.textures.generation,
+        );
+        if self.groups.as_ref().is_some_and(|(_, k)| *k == key) {
+            return;
+        }
+        let group0 = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("geometry scene"),
+            layout: &self.layouts[0],
+            entries: &[
+                buffer_binding(0, &ctx.frame.frame_uniform),
+                buffer_binding(1, scene.instances.buffer()),
+                buffer_binding(2, &ctx.frame.visible_instances),
+            ],
+        });
+        let views = scene.textures.views();
+        let mut entries = vec![
+            buffer_binding(0, scene.materials_table.buffer()),
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&self.sampler),
+            },
+        ];
+        if scene.textures.is_bindless() {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::TextureViewArray(&views),
+            });
+        } else {
+            for (i, view) in views.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 2 + i as u32,
+                    resource: wgpu::BindingResource::TextureView(view),
+                });
+            }
+        }
+        let group1 = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("materials"),
+            layout: &self.layouts[1],
+            entries: &entries,
+        });
+        self.groups = Some(([group0, group1], key));
+    }
+
+    pub fn pipeline_layout(&self, device: &wgpu::Device) -> wgpu::PipelineLayout {
+        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("geometry"),
+            bind_group_layouts: &[Some(&self.layouts[0]), Some(&self.layouts[1])],
+            immediate_size: 0,
+        })
+    }
+
+    /// Binds the pools and groups, then draws every culled command with `pipelines`
+    /// (single-sided first, then double-sided).
+    pub fn draw(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        ctx_scene: &crate::scene::Scene,
+        frame: &crate::frame::FrameResources,
+        caps: &crate::device::Capabilities,
+        pipelines: [&wgpu::RenderPipeline; 2],
+    ) {
+        let Some((groups, _)) = &self.groups else {
+            return;
+        };
+        pass.set_bind_group(0, &groups[0], &[]);
+        pass.set_bind_group(1, &groups[1], &[]);
+        pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
+        pass.set_index_buffer(
+            ctx_scene.index_pool.buffer.slice(..),
+            wgpu::IndexFormat::Uint32,
+        );
+        let sections = ctx_scene.section_capacity();
+        for (double_sided, pipeline) in pipelines.into_iter().enumerate() {
+            pass.set_pipeline(pipeline);
+            let offset = double_sided as u64
+                * u64::from(frame.section_capacity)
+                * crate::frame::DRAW_COMMAND_BYTES;
+            if caps.indirect_count {
+                pass.multi_draw_indexed_indirect_count(
+                    &frame.draw_commands,
+                    offset,
+                    &frame.draw_counts,
+                    double_sided as u64 * 4,
+                    sections,
+                );
+            } else {
+                pass.multi_draw_indexed_indirect(&frame.draw_commands, offset, sections);
+            }
+        }
+    }
+}
+
+/// A fullscreen-triangle render pipeline for post passes.
+pub fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    layouts: &[&wgpu::BindGroupLayout],
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().copied().map(Some).collect();
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &layouts,
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The two geometry pipelines of a pass: back-face culled, and double-sided.
+pub fn geometry_pipelines(
+    device: &wgpu::Device,
+    bindings: &GeometryBindings,
+    module: &wgpu::ShaderModule,
+    targets: &[Option<wgpu::ColorTargetState>],
+    depth_compare: wgpu::CompareFunction,
+) -> [wgpu::RenderPipeline; 2] {
+    let layout = bindings.pipeline_layout(device);
+    let make = |cull_mode: Option<wgpu::Face>| {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(if cull_mode.is_some() {
+                "geometry single-sided"
+            } else {
+                "geometry double-sided"
+            }),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(crate::gpu_types::PackedVertex::layout())],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets,
+            }),
+            primitive: wgpu::PrimitiveState {
+                cull_mode,
+                front_face: wgpu::FrontFace::Ccw,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(depth_compare),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        })
+    };
+    [make(Some(wgpu::Face::Back)), make(None)]
+}

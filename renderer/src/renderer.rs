@@ -1,0 +1,397 @@
+//! The renderer: owns the device context, the scene, the render graph and the profiler, and
+//! turns one `render` call into flush, prepare, record, submit and statistics.
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use crate::camera::{Camera, frustum_planes};
+use crate::device::{Capabilities, GpuContext, Tier};
+use crate::frame::FrameResources;
+use crate::gpu_types::GpuFrame;
+use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
+use crate::passes::{
+    self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass,
+    depth_prepass::DepthPrepass, gbuffer::GBufferPass, lighting::LightingPass,
+    tonemap::TonemapPass,
+};
+use crate::scene::Scene;
+use crate::shader::ShaderSource;
+
+/// How many frames of pass timings are kept.
+pub const TIMING_HISTORY: usize = 300;
+
+/// What the viewport shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DebugView {
+    #[default]
+    Lit,
+    Albedo,
+    Normals,
+    Roughness,
+    Metallic,
+    Occlusion,
+    /// Each drawn instance in its own colour: what survived culling.
+    Culling,
+    Emissive,
+    Depth,
+}
+
+impl DebugView {
+    pub const ALL: [Self; 9] = [
+        Self::Lit,
+        Self::Albedo,
+        Self::Normals,
+        Self::Roughness,
+        Self::Metallic,
+        Self::Occlusion,
+        Self::Culling,
+        Self::Emissive,
+        Self::Depth,
+    ];
+
+    fn shader_index(self) -> u32 {
+        match self {
+            Self::Lit => 0,
+            Self::Albedo => 1,
+            Self::Normals => 2,
+            Self::Roughness => 3,
+            Self::Metallic => 4,
+            Self::Occlusion => 5,
+            Self::Culling => 7,
+            Self::Emissive => 8,
+            Self::Depth => 9,
+        }
+    }
+}
+
+/// Environment of the frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Linear radiance of the sky hemisphere (and the background).
+    pub ambient_sky: glam::Vec3,
+    pub ambient_ground: glam::Vec3,
+    pub debug_view: DebugView,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            ambient_sky: glam::Vec3::new(0.32, 0.45, 0.7) * 0.4,
+            ambient_ground: glam::Vec3::new(0.2, 0.17, 0.14) * 0.3,
+            debug_view: DebugView::Lit,
+        }
+    }
+}
+
+/// Statistics of the latest frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    pub frame: u64,
+    /// Bytes written to GPU buffers and textures for this frame (scene flush and inserts).
+    pub bytes_uploaded: u64,
+    /// Number of `write_buffer` calls of the flush.
+    pub upload_writes: u32,
+    /// Active instances (object sections) in the scene.
+    pub instances: u32,
+    /// Visible instances after GPU culling (from the newest readback; may lag a few frames).
+    pub visible_instances: u32,
+    /// Non-empty draw commands after culling (from the same readback).
+    pub draw_commands: u32,
+    /// Indirect draw calls the CPU recorded (2 per geometry pass, whatever the scene).
+    pub draw_calls: u32,
+    pub cpu_frame_ms_x1000: u64,
+}
+
+impl FrameStats {
+    pub fn cpu_frame_ms(&self) -> f64 {
+        self.cpu_frame_ms_x1000 as f64 / 1000.0
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Graph(#[from] GraphError),
+    #[error("invalid viewport size {0}x{1}")]
+    Size(u32, u32),
+    #[error("reading back the frame failed: {0}")]
+    Readback(String),
+}
+
+pub struct Renderer {
+    pub gpu: GpuContext,
+    pub scene: Scene,
+    pub settings: RenderSettings,
+    graph: RenderGraph,
+    frame: FrameResources,
+    profiler: wgpu_profiler::GpuProfiler,
+    shaders: ShaderSource,
+    stats: FrameStats,
+    timings: VecDeque<Vec<PassTiming>>,
+    pending_gpu: VecDeque<(u64, Vec<PassTiming>)>,
+    frame_index: u64,
+    last_uniform: Option<GpuFrame>,
+}
+
+fn default_graph() -> Result<RenderGraph, GraphError> {
+    let sampled = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+    let mut targets = vec![
+        TargetDesc {
+            name: "depth",
+            format: DEPTH_FORMAT,
+            usage: sampled,
+            view_format: None,
+        },
+        TargetDesc {
+            name: "hdr",
+            format: HDR_FORMAT,
+            usage: sampled,
+            view_format: None,
+        },
+        TargetDesc {
+            name: "output",
+            format: OUTPUT_FORMAT,
+            usage: sampled | wgpu::TextureUsages::COPY_SRC,
+            view_format: Some(wgpu::TextureFormat::Rgba8Unorm),
+        },
+        // Culling outputs live in FrameResources; the name orders the passes.
+        TargetDesc {
+            name: "draws",
+            format: wgpu::TextureFormat::R8Unorm,
+            usage: sampled,
+            view_format: None,
+        },
+    ];
+    for (name, format) in passes::gbuffer::GBUFFER_TARGETS.iter().zip(GBUFFER_FORMATS) {
+        targets.push(TargetDesc {
+            name,
+            format,
+            usage: sampled,
+            view_format: None,
+        });
+    }
+    let passes: Vec<Box<dyn RenderPass>> = vec![
+        Box::new(CullPass::default()),
+        Box::new(DepthPrepass::default()),
+        Box::new(GBufferPass::default()),
+        Box::new(LightingPass::default()),
+        Box::new(TonemapPass::default()),
+    ];
+    RenderGraph::new(passes, targets)
+}
+
+impl Renderer {
+    pub fn new(gpu: GpuContext) -> Result<Self, RenderError> {
+        let scene = Scene::new(&gpu.device, &gpu.queue, gpu.caps.bindless_textures);
+        let frame = FrameResources::new(&gpu.device);
+        let profiler = wgpu_profiler::GpuProfiler::new(
+            &gpu.device,
+            wgpu_profiler::GpuProfilerSettings::default(),
+        )
+        .map_err(|e| RenderError::Readback(format!("profiler: {e}")))?;
+        Ok(Self {
+            scene,
+            settings: RenderSettings::default(),
+            graph: default_graph()?,
+            frame,
+            profiler,
+            shaders: ShaderSource::from_source_tree_or_embedded(),
+            stats: FrameStats::default(),
+            timings: VecDeque::new(),
+            pending_gpu: VecDeque::new(),
+            frame_index: 0,
+            last_uniform: None,
+            gpu,
+        })
+    }
+
+    pub fn caps(&self) -> &Capabilities {
+        &self.gpu.caps
+    }
+
+    pub fn tier(&self) -> Tier {
+        self.gpu.caps.tier
+    }
+
+    /// Passes in order: (name, enabled, may be disabled).
+    pub fn passes(&self) -> Vec<(&'static str, bool, bool)> {
+        self.graph.passes()
+    }
+
+    pub fn set_pass_enabled(&mut self, name: &str, enabled: bool) -> Result<(), GraphError> {
+        self.graph.set_enabled(name, enabled)
+    }
+
+    pub fn stats(&self) -> FrameStats {
+        self.stats
+    }
+
+    /// Per-pass timings of the last frames, oldest first. GPU times fill in a few frames late.
+    pub fn pass_timings(&self) -> &VecDeque<Vec<PassTiming>> {
+        &self.timings
+    }
+
+    /// The sRGB output texture of the last frame (create a `Rgba8Unorm` view of it for egui).
+    pub fn output_texture(&self) -> Option<&wgpu::Texture> {
+        (self.graph.targets.size != (0, 0)).then(|| &self.graph.targets.get("output").texture)
+    }
+
+    fn frame_uniform(&self, camera: &Camera, size: (u32, u32)) -> GpuFrame {
+        let aspect = size.0 as f32 / size.1 as f32;
+        let clip_from_world = camera.clip_from_world(aspect);
+        let planes = frustum_planes(clip_from_world);
+        let hidden = self.scene.hidden_groups();
+        let s = &self.settings;
+        GpuFrame {
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
+            camera_position: camera.position.extend(camera.exposure()).into(),
+            frustum_planes: planes.map(Into::into),
+            viewport: [
+                size.0 as f32,
+                size.1 as f32,
+                1.0 / size.0 as f32,
+                1.0 / size.1 as f32,
+            ],
+            counts: [
+                hidden as u32,
+                (hidden >> 32) as u32,
+                self.scene.instance_slots(),
+                self.scene.light_count(),
+            ],
+            ambient_sky: s.ambient_sky.extend(1.0).into(),
+            ambient_ground: s.ambient_ground.extend(1.0).into(),
+            debug: [
+                s.debug_view.shader_index(),
+                u32::from(self.gpu.caps.bindless_textures),
+                self.scene.section_capacity(),
+                0,
+            ],
+        }
+    }
+
+    /// Renders one frame into the output target at `size`.
+    pub fn render(&mut self, camera: &Camera, size: (u32, u32)) -> Result<FrameStats, RenderError> {
+        let max = self.gpu.device.limits().max_texture_dimension_2d;
+        if size.0 == 0 || size.1 == 0 || size.0 > max || size.1 > max {
+            return Err(RenderError::Size(size.0, size.1));
+        }
+        let start = Instant::now();
+        self.frame_index += 1;
+        let device = self.gpu.device.clone();
+        let queue = self.gpu.queue.clone();
+        let upload = self.scene.flush();
+        self.frame.ensure_capacity(
+            &device,
+            self.scene.instance_slots(),
+            self.scene.section_capacity(),
+        );
+        self.graph.resize(&device, size);
+        let uniform = self.frame_uniform(camera, size);
+        let mut uniform_bytes = 0;
+        if self
+            .last_uniform
+            .is_none_or(|last| bytemuck::bytes_of(&last) != bytemuck::bytes_of(&uniform))
+        {
+            // Written only when the view, settings or hidden groups change.
+            queue.write_buffer(&self.frame.frame_uniform, 0, bytemuck::bytes_of(&uniform));
+            self.last_uniform = Some(uniform);
+            uniform_bytes = std::mem::size_of::<GpuFrame>() as u64;
+        }
+
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("frame"),
+        });
+        let timings = self.graph.run(
+            &device,
+            &queue,
+            &self.gpu.caps,
+            &self.scene,
+            &self.frame,
+            &self.shaders,
+            &mut encoder,
+            &self.profiler,
+        );
+        let readback = self.frame.record_stats_copy(&mut encoder);
+        self.profiler.resolve_queries(&mut encoder);
+        queue.submit([encoder.finish()]);
+        self.frame.after_submit(readback);
+        if let Err(e) = self.profiler.end_frame() {
+            log::debug!("profiler: {e}");
+        }
+        let _ = device.poll(wgpu::PollType::Poll);
+        self.collect_results(Some(timings));
+
+        self.stats.frame = self.frame_index;
+        self.stats.bytes_uploaded = upload.bytes + uniform_bytes;
+        self.stats.upload_writes = upload.writes + u32::from(uniform_bytes > 0);
+        self.stats.instances = self.scene.instance_count();
+        self.stats.draw_calls = 4;
+        self.stats.cpu_frame_ms_x1000 = (start.elapsed().as_secs_f64() * 1e6) as u64;
+        Ok(self.stats)
+    }
+
+    /// Takes in whatever results have arrived: culling stats and GPU pass times.
+    fn collect_results(&mut self, timings: Option<Vec<PassTiming>>) {
+        if let Some(stats) = self.frame.poll_stats() {
+            self.stats.visible_instances = stats.visible_instances;
+            self.stats.draw_commands = stats.single_sided_draws + stats.double_sided_draws;
+        }
+        if let Some(timings) = timings {
+            self.pending_gpu.push_back((self.frame_index, timings));
+        }
+        let period = self.gpu.queue.get_timestamp_period();
+        while let Some(results) = self.profiler.process_finished_frame(period) {
+            let Some((_, mut frame)) = self.pending_gpu.pop_front() else {
+                break;
+            };
+            for timing in &mut frame {
+                timing.gpu_ms = results
+                    .iter()
+                    .find(|r| r.label == timing.name)
+                    .and_then(|r| r.time.as_ref())
+                    .map(|t| (t.end - t.start) * 1e3);
+            }
+            self.push_timings(frame);
+        }
+        // Without timestamps nothing comes back from the profiler: keep CPU times flowing.
+        let max_pending = if self.gpu.caps.timestamps { 8 } else { 0 };
+        while self.pending_gpu.len() > max_pending {
+            if let Some((_, frame)) = self.pending_gpu.pop_front() {
+                self.push_timings(frame);
+            }
+        }
+    }
+
+    fn push_timings(&mut self, frame: Vec<PassTiming>) {
+        self.timings.push_back(frame);
+        while self.timings.len() > TIMING_HISTORY {
+            self.timings.pop_front();
+        }
+    }
+
+    /// Blocks until the GPU is idle and every pending result (stats, timings) has arrived.
+    pub fn wait_idle(&mut self) {
+        let _ = self.gpu.device.poll(wgpu::PollType::wait_indefinitely());
+        self.collect_results(None);
+    }
+
+    /// Copies the last frame's output into an image (blocking).
+    pub fn read_output(&mut self) -> Result<image::RgbaImage, RenderError> {
+        let target = self.graph.targets.get("output");
+        crate::headless::read_texture(&self.gpu.device, &self.gpu.queue, &target.texture)
+            .map_err(RenderError::Readback)
+    }
+
+    /// Renders one frame and reads it back.
+    pub fn render_to_image(
+        &mut self,
+        camera: &Camera,
+        size: (u32, u32),
+    ) -> Result<image::RgbaImage, RenderError> {
+        self.render(camera, size)?;
+        let image = self.read_output()?;
+        self.wait_idle();
+        Ok(image)
+    }
+}

@@ -1,0 +1,872 @@
+//! The handle-based scene API and the GPU scene behind it.
+//!
+//! Everything goes in through [`Scene::insert_actor`] and comes back as a typed, generational
+//! handle. Edits write a CPU mirror and mark slots dirty; [`Scene::flush`] uploads only dirty
+//! runs, so a frame with no edits uploads zero bytes. Each object becomes one GPU instance per
+//! mesh section; instances are grouped into draw buckets (section x double-sidedness) whose
+//! visible lists the culling pass fills.
+
+mod geometry;
+mod table;
+mod textures;
+
+use glam::{Mat4, Vec3};
+
+use crate::assets::{
+    AlphaMode, LightDesc, LightKind, MaterialDesc, MeshData, TextureData, TextureRef, WrapMode,
+};
+use crate::gpu_types::{
+    GpuInstance, GpuLight, GpuMaterial, GpuSection, GpuTextureSlot, INACTIVE_SECTION, NO_TEXTURE,
+    PackedVertex,
+};
+use crate::handles::{
+    LightId, LightMarker, MaterialId, MaterialMarker, MeshId, MeshMarker, ObjectId, ObjectMarker,
+    SlotMap, StaleHandle, TextureId, TextureMarker,
+};
+pub use table::FlushReport;
+use table::GpuTable;
+pub use textures::PORTABLE_ARRAYS;
+use textures::TextureStore;
+
+/// How an object or light may change after creation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Movability {
+    /// Never moves or changes; transform updates are warned no-ops.
+    Static,
+    /// Does not move, but may change other properties (a light's colour and intensity).
+    Stationary,
+    #[default]
+    Movable,
+}
+
+/// Something the scene can hold.
+#[derive(Clone, Debug)]
+pub enum SceneActor {
+    Mesh(MeshData),
+    Material(MaterialDesc),
+    Texture(TextureData),
+    Object(ObjectDesc),
+    Light(LightDesc, Movability),
+}
+
+/// The handle of an inserted actor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SceneActorId {
+    Mesh(MeshId),
+    Material(MaterialId),
+    Texture(TextureId),
+    Object(ObjectId),
+    Light(LightId),
+}
+
+/// A mesh placed in the world with one material per section.
+#[derive(Clone, Debug)]
+pub struct ObjectDesc {
+    pub mesh: MeshId,
+    /// One per mesh section; missing entries use the last given (or the default material).
+    pub materials: Vec<MaterialId>,
+    pub world_from_local: Mat4,
+    pub movability: Movability,
+    /// Visibility group mask; hidden when it intersects the scene's hidden mask.
+    pub groups: u64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error(transparent)]
+    Stale(#[from] StaleHandle),
+    #[error("invalid {what}: {reason}")]
+    Invalid { what: &'static str, reason: String },
+    #[error("{what} is still used by {users} object(s)")]
+    InUse { what: String, users: u32 },
+    #[error("section {section} out of range for a mesh with {sections} section(s)")]
+    NoSuchSection { section: usize, sections: usize },
+}
+
+struct MeshRecord {
+    label: String,
+    sections: Vec<u32>,
+    vertices: std::ops::Range<u32>,
+    indices: std::ops::Range<u32>,
+    local_sphere: (Vec3, f32),
+    users: u32,
+}
+
+struct MaterialRecord {
+    desc: MaterialDesc,
+    slot: u32,
+    users: u32,
+}
+
+struct TextureRecord {
+    reference: u32,
+    wrap_flags: u32,
+    users: u32,
+}
+
+struct ObjectRecord {
+    mesh: MeshId,
+    materials: Vec<MaterialId>,
+    world_from_local: Mat4,
+    movability: Movability,
+    groups: u64,
+    instances: Vec<u32>,
+    warned_static: bool,
+}
+
+struct LightRecord {
+    desc: LightDesc,
+    movability: Movability,
+    warned: bool,
+}
+
+/// CPU state and GPU buffers of everything drawn.
+pub struct Scene {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    meshes: SlotMap<MeshMarker, MeshRecord>,
+    materials: SlotMap<MaterialMarker, MaterialRecord>,
+    textures_by_id: SlotMap<TextureMarker, TextureRecord>,
+    objects: SlotMap<ObjectMarker, ObjectRecord>,
+    lights: SlotMap<LightMarker, LightRecord>,
+    pub(crate) instances: GpuTable<GpuInstance>,
+    free_instances: Vec<u32>,
+    pub(crate) sections: GpuTable<GpuSection>,
+    free_sections: Vec<u32>,
+    /// Instances per draw bucket (`section * 2 + double_sided`), maintained on add/remove.
+    bucket_instances: Vec<u32>,
+    pub(crate) bucket_offsets: GpuTable<u32>,
+    buckets_dirty: bool,
+    pub(crate) materials_table: GpuTable<GpuMaterial>,
+    free_material_slots: Vec<u32>,
+    pub(crate) lights_table: GpuTable<GpuLight>,
+    lights_dirty: bool,
+    pub(crate) vertex_pool: geometry::Pool,
+    pub(crate) index_pool: geometry::Pool,
+    pub(crate) textures: TextureStore,
+    default_material: u32,
+    hidden_groups: u64,
+    pending_upload_bytes: u64,
+    active_instances: u32,
+}
+
+fn instance_usage() -> wgpu::BufferUsages {
+    wgpu::BufferUsages::STORAGE
+}
+
+fn wrap_bits(mode: WrapMode) -> u32 {
+    match mode {
+        WrapMode::Repeat => 0,
+        WrapMode::MirroredRepeat => 1,
+        WrapMode::ClampToEdge => 2,
+    }
+}
+
+impl Scene {
+    pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue, bindless: bool) -> Self {
+        let mut materials_table =
+            GpuTable::new(device, "materials", wgpu::BufferUsages::STORAGE, 64);
+        let textures = TextureStore::new(device, queue, bindless);
+        let default_material =
+            materials_table.push(Self::pack_material_static(&MaterialDesc::default(), &[]));
+        let mut lights_table = GpuTable::new(device, "lights", wgpu::BufferUsages::STORAGE, 16);
+        lights_table.push(bytemuck::Zeroable::zeroed());
+        let mut bucket_offsets =
+            GpuTable::new(device, "bucket offsets", wgpu::BufferUsages::STORAGE, 64);
+        bucket_offsets.push(0);
+        let mut sections = GpuTable::new(device, "sections", wgpu::BufferUsages::STORAGE, 32);
+        sections.push(GpuSection::default());
+        let mut instances = GpuTable::new(device, "instances", instance_usage(), 1024);
+        instances.push(GpuInstance::inactive());
+        Self {
+            device: device.clone(),
+            queue: queue.clone(),
+            meshes: SlotMap::default(),
+            materials: SlotMap::default(),
+            textures_by_id: SlotMap::default(),
+            objects: SlotMap::default(),
+            lights: SlotMap::default(),
+            instances,
+            free_instances: vec![0],
+            sections,
+            free_sections: vec![0],
+            bucket_instances: vec![0, 0],
+            bucket_offsets,
+            buckets_dirty: true,
+            materials_table,
+            free_material_slots: Vec::new(),
+            lights_table,
+            lights_dirty: true,
+            vertex_pool: geometry::Pool::new(
+                device,
+                "vertex pool",
+                wgpu::BufferUsages::VERTEX,
+                32,
+                1 << 16,
+            ),
+            index_pool: geometry::Pool::new(
+                device,
+                "index pool",
+                wgpu::BufferUsages::INDEX,
+                4,
+                1 << 18,
+            ),
+            textures,
+            default_material,
+            hidden_groups: 0,
+            pending_upload_bytes: 0,
+            active_instances: 0,
+        }
+    }
+
+    /// Inserts any actor; see the typed `insert_*` helpers.
+    pub fn insert_actor(&mut self, actor: SceneActor) -> Result<SceneActorId, SceneError> {
+        Ok(match actor {
+            SceneActor::Mesh(m) => SceneActorId::Mesh(self.insert_mesh(&m)?),
+            SceneActor::Material(m) => SceneActorId::Material(self.insert_material(m)?),
+            SceneActor::Texture(t) => SceneActorId::Texture(self.insert_texture(&t)?),
+            SceneActor::Object(o) => SceneActorId::Object(self.insert_object(o)?),
+            SceneActor::Light(l, m) => SceneActorId::Light(self.insert_light(l, m)),
+        })
+    }
+
+    /// Removes any actor; meshes, materials and textures still in use are refused.
+    pub fn remove_actor(&mut self, id: SceneActorId) -> Result<(), SceneError> {
+        match id {
+            SceneActorId::Mesh(m) => self.remove_mesh(m),
+            SceneActorId::Material(m) => self.remove_material(m),
+            SceneActorId::Texture(t) => self.remove_texture(t),
+            SceneActorId::Object(o) => self.remove_object(o),
+            SceneActorId::Light(l) => self.remove_light(l),
+        }
+    }
+
+    pub fn insert_mesh(&mut self, mesh: &MeshData) -> Result<MeshId, SceneError> {
+        mesh.validate().map_err(|reason| SceneError::Invalid {
+            what: "mesh",
+            reason,
+        })?;
+        let white = glam::Vec4::ONE;
+        let vertices: Vec<PackedVertex> = (0..mesh.positions.len())
+            .map(|i| {
+                PackedVertex::pack(
+                    mesh.positions[i],
+                    mesh.normals[i],
+                    mesh.tangents[i],
+                    mesh.uv0[i],
+                    mesh.colors.get(i).copied().unwrap_or(white),
+                )
+            })
+            .collect();
+        let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertices);
+        let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
+        let vertex_range = self
+            .vertex_pool
+            .insert(&self.device, &self.queue, vertex_bytes);
+        let index_range = self
+            .index_pool
+            .insert(&self.device, &self.queue, index_bytes);
+        self.pending_upload_bytes += (vertex_bytes.len() + index_bytes.len()) as u64;
+        let sections = mesh
+            .sections
+            .iter()
+            .map(|s| {
+                let record = GpuSection {
+                    index_count: s.index_count,
+                    first_index: index_range.start + s.first_index,
+                    base_vertex: vertex_range.start as i32,
+                    instance_offset: 0,
+                };
+                self.alloc_section(record)
+            })
+            .collect();
+        Ok(self.meshes.insert(MeshRecord {
+            label: mesh.label.clone(),
+            sections,
+            vertices: vertex_range,
+            indices: index_range,
+            local_sphere: mesh.bounding_sphere(),
+            users: 0,
+        }))
+    }
+
+    fn alloc_section(&mut self, record: GpuSection) -> u32 {
+        if let Some(slot) = self.free_sections.pop() {
+            self.sections.set(slot, record);
+            return slot;
+        }
+        let slot = self.sections.push(record);
+        self.bucket_instances
+            .resize(self.sections.len() as usize * 2, 0);
+        self.buckets_dirty = true;
+        slot
+    }
+
+    pub fn remove_mesh(&mut self, id: MeshId) -> Result<(), SceneError> {
+        let record = self.meshes.get(id)?;
+        if record.users > 0 {
+            return Err(SceneError::InUse {
+                what: format!("mesh '{}'", record.label),
+                users: record.users,
+            });
+        }
+        let record = self.meshes.remove(id)?;
+        self.vertex_pool.release(record.vertices);
+        self.index_pool.release(record.indices);
+        for s in record.sections {
+            self.sections.set(s, GpuSection::default());
+            self.free_sections.push(s);
+        }
+        Ok(())
+    }
+
+    pub fn insert_texture(&mut self, texture: &TextureData) -> Result<TextureId, SceneError> {
+        texture.validate().map_err(|reason| SceneError::Invalid {
+            what: "texture",
+            reason,
+        })?;
+        let before = self.textures.bytes;
+        let reference = self.textures.insert(&self.device, &self.queue, texture);
+        self.pending_upload_bytes += self.textures.bytes - before;
+        let wrap_flags =
+            wrap_bits(texture.sampler.wrap_u) | (wrap_bits(texture.sampler.wrap_v) << 2);
+        Ok(self.textures_by_id.insert(TextureRecord {
+            reference,
+            wrap_flags,
+            users: 0,
+        }))
+    }
+
+    pub fn remove_texture(&mut self, id: TextureId) -> Result<(), SceneError> {
+        let record = self.textures_by_id.get(id)?;
+        if record.users > 0 {
+            return Err(SceneError::InUse {
+                what: format!("{id:?}"),
+                users: record.users,
+            });
+        }
+        let record = self.textures_by_id.remove(id)?;
+        self.textures.remove(record.reference);
+        Ok(())
+    }
+
+    fn pack_material_static(
+        desc: &MaterialDesc,
+        refs: &[Option<(u32, u32, TextureRef)>],
+    ) -> GpuMaterial {
+        let mut textures = [GpuTextureSlot {
+            row0: [1.0, 0.0, 0.0, f32::from_bits(NO_TEXTURE)],
+            row1: [0.0, 1.0, 0.0, 0.0],
+        }; 5];
+        for (slot, entry) in refs.iter().enumerate().take(5) {
+            if let Some((reference, wrap, tex)) = entry {
+                let t = tex.transform;
+                let (s, c) = t.rotation_rad.sin_cos();
+                // KHR_texture_transform: T * R * S with R = [c s; -s c].
+                textures[slot] = GpuTextureSlot {
+                    row0: [
+                        c * t.scale.x,
+                        s * t.scale.y,
+                        t.offset.x,
+                        f32::from_bits(*reference),
+                    ],
+                    row1: [
+                        -s * t.scale.x,
+                        c * t.scale.y,
+                        t.offset.y,
+                        f32::from_bits(*wrap),
+                    ],
+                };
+            }
+        }
+        let cutoff = match desc.alpha_mode {
+            AlphaMode::Opaque => 0.0,
+            AlphaMode::Mask { cutoff } => cutoff.max(1e-4),
+            AlphaMode::Blend => 0.5,
+        };
+        GpuMaterial {
+            base_color: desc.base_color.into(),
+            emissive: (desc.emissive * desc.emissive_strength).extend(0.0).into(),
+            params: [
+                desc.metallic,
+                desc.roughness,
+                desc.normal_scale,
+                desc.occlusion_strength,
+            ],
+            alpha: [cutoff, if desc.double_sided { 1.0 } else { 0.0 }, 0.0, 0.0],
+            textures,
+            _pad: [0.0; 8],
+        }
+    }
+
+    fn pack_material(&self, desc: &MaterialDesc) -> Result<GpuMaterial, SceneError> {
+        let slots = [
+            desc.base_color_texture,
+            desc.metallic_roughness_texture,
+            desc.normal_texture,
+            desc.occlusion_texture,
+            desc.emissive_texture,
+        ];
+        let mut refs = [None; 5];
+        for (i, slot) in slots.iter().enumerate() {
+            if let Some(tex) = slot {
+                let record = self.textures_by_id.get(tex.texture)?;
+                refs[i] = Some((record.reference, record.wrap_flags, *tex));
+            }
+        }
+        Ok(Self::pack_material_static(desc, &refs))
+    }
+
+    fn retain_textures(&mut self, desc: &MaterialDesc, delta: i32) {
+        for t in desc.textures() {
+            if let Ok(r) = self.textures_by_id.get_mut(t) {
+                r.users = r.users.saturating_add_signed(delta);
+            }
+        }
+    }
+
+    pub fn insert_material(&mut self, desc: MaterialDesc) -> Result<MaterialId, SceneError> {
+        let packed = self.pack_material(&desc)?;
+        let slot = match self.free_material_slots.pop() {
+            Some(slot) => {
+                self.materials_table.set(slot, packed);
+                slot
+            }
+            None => self.materials_table.push(packed),
+        };
+        self.retain_textures(&desc, 1);
+        Ok(self.materials.insert(MaterialRecord {
+            desc,
+            slot,
+            users: 0,
+        }))
+    }
+
+    /// Replaces a material's parameters; objects using it see the change next frame.
+    pub fn set_material(&mut self, id: MaterialId, desc: MaterialDesc) -> Result<(), SceneError> {
+        let packed = self.pack_material(&desc)?;
+        let record = self.materials.get(id)?;
+        let (slot, old) = (record.slot, record.desc.clone());
+        let sidedness_changed = old.double_sided != desc.double_sided;
+        self.retain_textures(&desc, 1);
+        self.retain_textures(&old, -1);
+        self.materials_table.set(slot, packed);
+        self.materials.get_mut(id)?.desc = desc;
+        if sidedness_changed {
+            // Instances move between single- and double-sided draw buckets.
+            let users: Vec<ObjectId> = self
+                .objects
+                .iter()
+                .filter(|(_, o)| o.materials.contains(&id))
+                .map(|(h, _)| h)
+                .collect();
+            for object in users {
+                self.rebuild_instances(object)?;
+            }
+        }
+        Ok(())
+    }
+
+    pub fn material(&self, id: MaterialId) -> Result<&MaterialDesc, SceneError> {
+        Ok(&self.materials.get(id)?.desc)
+    }
+
+    pub fn remove_material(&mut self, id: MaterialId) -> Result<(), SceneError> {
+        let record = self.materials.get(id)?;
+        if record.users > 0 {
+            return Err(SceneError::InUse {
+                what: format!("material '{}'", record.desc.label),
+                users: record.users,
+            });
+        }
+        let record = self.materials.remove(id)?;
+        self.retain_textures(&record.desc, -1);
+        self.free_material_slots.push(record.slot);
+        Ok(())
+    }
+
+    fn material_slot_and_sidedness(
+        &self,
+        id: Option<MaterialId>,
+    ) -> Result<(u32, bool), SceneError> {
+        match id {
+            Some(id) => {
+                let r = self.materials.get(id)?;
+                Ok((r.slot, r.desc.double_sided))
+            }
+            None => Ok((self.default_material, false)),
+        }
+    }
+
+    fn instance_records(
+        &self,
+        object: &ObjectRecord,
+    ) -> Result<Vec<(u32, GpuInstance)>, SceneError> {
+        let mesh = self.meshes.get(object.mesh)?;
+        mesh.sections
+            .iter()
+            .enumerate()
+            .map(|(i, &section)| {
+                let material = object.materials.get(i).or(object.materials.last()).copied();
+                let (slot, double_sided) = self.material_slot_and_sidedness(material)?;
+                let bucket = section * 2 + u32::from(double_sided);
+                Ok((
+                    bucket,
+                    GpuInstance::new(
+                        object.world_from_local,
+                        mesh.local_sphere,
+                        bucket,
+                        slot,
+                        object.groups,
+                    ),
+                ))
+            })
+            .collect()
+    }
+
+    pub fn insert_object(&mut self, desc: ObjectDesc) -> Result<ObjectId, SceneError> {
+        if !desc.world_from_local.is_finite() {
+            return Err(SceneError::Invalid {
+                what: "object",
+                reason: "non-finite transform".into(),
+            });
+        }
+        for m in &desc.materials {
+            self.materials.get(*m)?;
+        }
+        let mut record = ObjectRecord {
+            mesh: desc.mesh,
+            materials: desc.materials,
+            world_from_local: desc.world_from_local,
+            movability: desc.movability,
+            groups: desc.groups,
+            instances: Vec::new(),
+            warned_static: false,
+        };
+        let packed = self.instance_records(&record)?;
+        record.instances = self.place_instances(&packed);
+        self.meshes.get_mut(record.mesh)?.users += 1;
+        for m in &record.materials {
+            self.materials.get_mut(*m)?.users += 1;
+        }
+        Ok(self.objects.insert(record))
+    }
+
+    fn place_instances(&mut self, packed: &[(u32, GpuInstance)]) -> Vec<u32> {
+        packed
+            .iter()
+            .map(|(bucket, inst)| {
+                self.bucket_instances[*bucket as usize] += 1;
+                self.buckets_dirty = true;
+                self.active_instances += 1;
+                match self.free_instances.pop() {
+                    Some(slot) => {
+                        self.instances.set(slot, *inst);
+                        slot
+                    }
+                    None => self.instances.push(*inst),
+                }
+            })
+            .collect()
+    }
+
+    fn release_instances(&mut self, slots: &[u32]) {
+        for &slot in slots {
+            if let Some(inst) = self.instances.get(slot) {
+                if inst.bucket != INACTIVE_SECTION {
+                    self.bucket_instances[inst.bucket as usize] -= 1;
+                    self.active_instances -= 1;
+                }
+            }
+            self.instances.set(slot, GpuInstance::inactive());
+            self.free_instances.push(slot);
+            self.buckets_dirty = true;
+        }
+    }
+
+    fn rebuild_instances(&mut self, id: ObjectId) -> Result<(), SceneError> {
+        let object = self.objects.get(id)?;
+        let packed = self.instance_records(object)?;
+        let old = object.instances.clone();
+        self.release_instances(&old);
+        let slots = self.place_instances(&packed);
+        self.objects.get_mut(id)?.instances = slots;
+        Ok(())
+    }
+
+    pub fn remove_object(&mut self, id: ObjectId) -> Result<(), SceneError> {
+        let record = self.objects.remove(id)?;
+        self.release_instances(&record.instances);
+        if let Ok(mesh) = self.meshes.get_mut(record.mesh) {
+            mesh.users -= 1;
+        }
+        for m in &record.materials {
+            if let Ok(mat) = self.materials.get_mut(*m) {
+                mat.users -= 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Moves a Movable object. For Static and Stationary objects this is a no-op with one
+    /// logged warning per object.
+    pub fn update_object_transform(
+        &mut self,
+        id: ObjectId,
+        world_from_local: Mat4,
+    ) -> Result<(), SceneError> {
+        if !world_from_local.is_finite() {
+            return Err(SceneError::Invalid {
+                what: "transform",
+                reason: "non-finite matrix".into(),
+            });
+        }
+        let object = self.objects.get_mut(id)?;
+        if object.movability != Movability::Movable {
+            if !object.warned_static {
+                object.warned_static = true;
+                log::warn!(
+                    "{id:?} is {:?}; its transform update is ignored",
+                    object.movability
+                );
+            }
+            return Ok(());
+        }
+        object.world_from_local = world_from_local;
+        let sphere = self.meshes.get(object.mesh)?.local_sphere;
+        for &slot in &object.instances {
+            if let Some(inst) = self.instances.get_mut(slot) {
+                *inst = GpuInstance::new(
+                    world_from_local,
+                    sphere,
+                    inst.bucket,
+                    inst.material,
+                    object.groups,
+                );
+            }
+        }
+        Ok(())
+    }
+
+    pub fn set_object_movability(
+        &mut self,
+        id: ObjectId,
+        movability: Movability,
+    ) -> Result<(), SceneError> {
+        let object = self.objects.get_mut(id)?;
+        object.movability = movability;
+        object.warned_static = false;
+        Ok(())
+    }
+
+    /// Sets the material of one section of an object.
+    pub fn set_object_material(
+        &mut self,
+        id: ObjectId,
+        section: usize,
+        material: MaterialId,
+    ) -> Result<(), SceneError> {
+        self.materials.get(material)?;
+        let object = self.objects.get(id)?;
+        let sections = self.meshes.get(object.mesh)?.sections.len();
+        if section >= sections {
+            return Err(SceneError::NoSuchSection { section, sections });
+        }
+        let mut materials = object.materials.clone();
+        let fill = materials.last().copied().unwrap_or(material);
+        materials.resize(sections.max(materials.len()), fill);
+        let old = std::mem::replace(&mut materials[section], material);
+        self.materials.get_mut(material)?.users += 1;
+        if let Ok(m) = self.materials.get_mut(old) {
+            m.users = m.users.saturating_sub(1);
+        }
+        if object.materials.len() < sections {
+            // Newly filled entries reference `fill` too.
+            for _ in object.materials.len()..sections {
+                self.materials.get_mut(fill)?.users += 1;
+            }
+        }
+        self.objects.get_mut(id)?.materials = materials;
+        self.rebuild_instances(id)
+    }
+
+    pub fn set_object_groups(&mut self, id: ObjectId, groups: u64) -> Result<(), SceneError> {
+        let object = self.objects.get_mut(id)?;
+        object.groups = groups;
+        for &slot in &object.instances.clone() {
+            if let Some(inst) = self.instances.get_mut(slot) {
+                inst.groups_lo = groups as u32;
+                inst.groups_hi = (groups >> 32) as u32;
+            }
+        }
+        Ok(())
+    }
+
+    pub fn object_transform(&self, id: ObjectId) -> Result<Mat4, SceneError> {
+        Ok(self.objects.get(id)?.world_from_local)
+    }
+
+    pub fn insert_light(&mut self, desc: LightDesc, movability: Movability) -> LightId {
+        self.lights_dirty = true;
+        self.lights.insert(LightRecord {
+            desc,
+            movability,
+            warned: false,
+        })
+    }
+
+    /// Updates a light. Static lights ignore every change and Stationary lights ignore a new
+    /// position or direction (one warning each); Movable lights take everything.
+    pub fn set_light(&mut self, id: LightId, desc: LightDesc) -> Result<(), SceneError> {
+        let record = self.lights.get_mut(id)?;
+        let moved =
+            record.desc.position != desc.position || record.desc.direction != desc.direction;
+        let refuse = match record.movability {
+            Movability::Static => true,
+            Movability::Stationary => moved,
+            Movability::Movable => false,
+        };
+        if refuse {
+            if !record.warned {
+                record.warned = true;
+                log::warn!("{id:?} is {:?}; the update is ignored", record.movability);
+            }
+            return Ok(());
+        }
+        record.desc = desc;
+        self.lights_dirty = true;
+        Ok(())
+    }
+
+    pub fn remove_light(&mut self, id: LightId) -> Result<(), SceneError> {
+        self.lights.remove(id)?;
+        self.lights_dirty = true;
+        Ok(())
+    }
+
+    /// Sets the hidden group mask: one uniform write, no per-object work.
+    pub fn set_hidden_groups(&mut self, mask: u64) {
+        self.hidden_groups = mask;
+    }
+
+    pub fn hide_groups(&mut self, mask: u64) {
+        self.hidden_groups |= mask;
+    }
+
+    pub fn show_groups(&mut self, mask: u64) {
+        self.hidden_groups &= !mask;
+    }
+
+    pub fn hidden_groups(&self) -> u64 {
+        self.hidden_groups
+    }
+
+    pub fn object_count(&self) -> usize {
+        self.objects.len()
+    }
+
+    pub fn light_count(&self) -> u32 {
+        self.lights.len() as u32
+    }
+
+    /// Active GPU instances (object sections).
+    pub fn instance_count(&self) -> u32 {
+        self.active_instances
+    }
+
+    pub(crate) fn instance_slots(&self) -> u32 {
+        self.instances.len()
+    }
+
+    pub(crate) fn section_capacity(&self) -> u32 {
+        self.sections.len()
+    }
+
+    /// Uploads everything that changed since the last flush.
+    pub(crate) fn flush(&mut self) -> FlushReport {
+        let mut report = FlushReport {
+            bytes: std::mem::take(&mut self.pending_upload_bytes),
+            writes: 0,
+        };
+        if self.buckets_dirty {
+            self.buckets_dirty = false;
+            // Prefix sums over buckets: O(sections), only on frames that add or remove objects.
+            self.bucket_offsets
+                .resize(self.bucket_instances.len() as u32, 0);
+            let mut offset = 0;
+            for (bucket, &count) in self.bucket_instances.iter().enumerate() {
+                if self.bucket_offsets.get(bucket as u32) != Some(&offset) {
+                    self.bucket_offsets.set(bucket as u32, offset);
+                }
+                offset += count;
+            }
+        }
+        if self.lights_dirty {
+            self.lights_dirty = false;
+            let packed: Vec<GpuLight> = self
+                .lights
+                .iter()
+                .map(|(_, l)| pack_light(&l.desc))
+                .collect();
+            for (i, light) in packed.iter().enumerate() {
+                if i as u32 >= self.lights_table.len() {
+                    self.lights_table.push(*light);
+                } else {
+                    self.lights_table.set(i as u32, *light);
+                }
+            }
+        }
+        report += self.instances.flush(&self.device, &self.queue);
+        report += self.sections.flush(&self.device, &self.queue);
+        report += self.bucket_offsets.flush(&self.device, &self.queue);
+        report += self.materials_table.flush(&self.device, &self.queue);
+        report += self.lights_table.flush(&self.device, &self.queue);
+        report
+    }
+
+    /// Bytes of GPU buffers the scene owns (pools, tables, textures).
+    pub fn gpu_bytes(&self) -> u64 {
+        self.vertex_pool.size_bytes()
+            + self.index_pool.size_bytes()
+            + self.instances.buffer().size()
+            + self.materials_table.buffer().size()
+            + self.textures.bytes
+    }
+}
+
+fn pack_light(desc: &LightDesc) -> GpuLight {
+    let (kind, intensity, range, cones) = match desc.kind {
+        LightKind::Directional { illuminance_lux } => (0.0, illuminance_lux, 0.0, (0.0, 0.0)),
+        LightKind::Point {
+            intensity_cd,
+            range_m,
+        } => (1.0, intensity_cd, range_m, (-2.0, 1.0)),
+        LightKind::Spot {
+            intensity_cd,
+            range_m,
+            inner_cone_rad,
+            outer_cone_rad,
+        } => {
+            let cos_outer = outer_cone_rad.cos();
+            let cos_inner = inner_cone_rad.min(outer_cone_rad - 1e-3).cos();
+            (
+                2.0,
+                intensity_cd,
+                range_m,
+                (cos_outer, 1.0 / (cos_inner - cos_outer).max(1e-4)),
+            )
+        }
+    };
+    let color = desc.color * intensity;
+    GpuLight {
+        position_range: desc.position.extend(range.max(1e-3)).into(),
+        direction_kind: desc.direction.normalize_or(Vec3::NEG_Y).extend(kind).into(),
+        color_intensity: color.extend(0.0).into(),
+        cone_groups: [
+            cones.0,
+            cones.1,
+            f32::from_bits(desc.groups as u32),
+            f32::from_bits((desc.groups >> 32) as u32),
+        ],
+    }
+}

@@ -1,0 +1,200 @@
+//! A GPU storage buffer with a CPU mirror and dirty tracking.
+//!
+//! Writes touch the mirror and mark slots dirty; `flush` coalesces dirty slots into runs and
+//! uploads one `write_buffer` per run. A frame with no writes uploads nothing. Growth
+//! reallocates the buffer and uploads the whole mirror once (the `generation` changes so bind
+//! groups that point at the old buffer are rebuilt).
+
+use bytemuck::Pod;
+
+/// Slots closer than this are merged into one upload run (fewer, slightly larger writes).
+const MERGE_GAP_SLOTS: u32 = 4;
+
+pub struct GpuTable<T: Pod> {
+    label: &'static str,
+    usage: wgpu::BufferUsages,
+    mirror: Vec<T>,
+    buffer: wgpu::Buffer,
+    capacity: u32,
+    dirty: Vec<u32>,
+    dirty_flags: Vec<bool>,
+    realloc: bool,
+    generation: u64,
+}
+
+/// What a flush did, for frame statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FlushReport {
+    pub bytes: u64,
+    pub writes: u32,
+}
+
+impl std::ops::AddAssign for FlushReport {
+    fn add_assign(&mut self, rhs: Self) {
+        self.bytes += rhs.bytes;
+        self.writes += rhs.writes;
+    }
+}
+
+impl<T: Pod> GpuTable<T> {
+    pub fn new(
+        device: &wgpu::Device,
+        label: &'static str,
+        usage: wgpu::BufferUsages,
+        initial: u32,
+    ) -> Self {
+        let capacity = initial.max(1);
+        Self {
+            label,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mirror: Vec::new(),
+            buffer: Self::create(
+                device,
+                label,
+                usage | wgpu::BufferUsages::COPY_DST,
+                capacity,
+            ),
+            capacity,
+            dirty: Vec::new(),
+            dirty_flags: Vec::new(),
+            realloc: false,
+            generation: 0,
+        }
+    }
+
+    fn create(
+        device: &wgpu::Device,
+        label: &str,
+        usage: wgpu::BufferUsages,
+        capacity: u32,
+    ) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: u64::from(capacity) * std::mem::size_of::<T>() as u64,
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+
+    pub fn len(&self) -> u32 {
+        self.mirror.len() as u32
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.mirror.is_empty()
+    }
+
+    pub fn buffer(&self) -> &wgpu::Buffer {
+        &self.buffer
+    }
+
+    /// Changes whenever the buffer object is replaced.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    pub fn get(&self, slot: u32) -> Option<&T> {
+        self.mirror.get(slot as usize)
+    }
+
+    pub fn as_slice(&self) -> &[T] {
+        &self.mirror
+    }
+
+    /// Appends a value at the end and returns its slot.
+    pub fn push(&mut self, value: T) -> u32 {
+        let slot = self.len();
+        self.mirror.push(value);
+        self.dirty_flags.push(false);
+        self.mark(slot);
+        slot
+    }
+
+    /// Grows the mirror to `len` slots filled with `fill`.
+    pub fn resize(&mut self, len: u32, fill: T) {
+        while self.len() < len {
+            self.push(fill);
+        }
+    }
+
+    pub fn set(&mut self, slot: u32, value: T) {
+        if let Some(entry) = self.mirror.get_mut(slot as usize) {
+            *entry = value;
+            self.mark(slot);
+        }
+    }
+
+    /// Mutable access to a slot; marks it dirty.
+    pub fn get_mut(&mut self, slot: u32) -> Option<&mut T> {
+        if (slot as usize) < self.mirror.len() {
+            self.mark(slot);
+        }
+        self.mirror.get_mut(slot as usize)
+    }
+
+    fn mark(&mut self, slot: u32) {
+        if let Some(flag) = self.dirty_flags.get_mut(slot as usize) {
+            if !*flag {
+                *flag = true;
+                self.dirty.push(slot);
+            }
+        }
+    }
+
+    /// Number of slots waiting for upload.
+    pub fn dirty_count(&self) -> usize {
+        self.dirty.len()
+    }
+
+    /// Uploads dirty slots (or everything after a reallocation).
+    pub fn flush(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> FlushReport {
+        let mut report = FlushReport::default();
+        if self.len() > self.capacity {
+            let mut capacity = self.capacity;
+            while capacity < self.len() {
+                capacity = capacity.saturating_mul(2);
+            }
+            self.buffer = Self::create(device, self.label, self.usage, capacity);
+            self.capacity = capacity;
+            self.generation += 1;
+            self.realloc = true;
+        }
+        let stride = std::mem::size_of::<T>() as u64;
+        if self.realloc {
+            self.realloc = false;
+            for slot in self.dirty.drain(..) {
+                self.dirty_flags[slot as usize] = false;
+            }
+            if !self.mirror.is_empty() {
+                queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(&self.mirror));
+                report.bytes += stride * u64::from(self.len());
+                report.writes += 1;
+            }
+            return report;
+        }
+        if self.dirty.is_empty() {
+            return report;
+        }
+        self.dirty.sort_unstable();
+        let mut runs: Vec<(u32, u32)> = Vec::new();
+        for &slot in &self.dirty {
+            self.dirty_flags[slot as usize] = false;
+            match runs.last_mut() {
+                Some((_, end)) if slot <= *end + MERGE_GAP_SLOTS => *end = slot,
+                _ => runs.push((slot, slot)),
+            }
+        }
+        self.dirty.clear();
+        for (start, end) in runs {
+            let data = &self.mirror[start as usize..=end as usize];
+            queue.write_buffer(
+                &self.buffer,
+                u64::from(start) * stride,
+                bytemuck::cast_slice(data),
+            );
+            report.bytes += stride * u64::from(end - start + 1);
+            report.writes += 1;
+        }
+        report
+    }
+}

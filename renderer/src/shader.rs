@@ -1,0 +1,357 @@
+//! WGSL sources: the embedded copies, the one `#import` mechanism, tier conditionals and
+//! naga validation that reports file, line and column.
+//!
+//! Directives (each alone on its line): `#import "common/x.inc.wgsl"` pastes a file once per
+//! shader (a cycle or a missing file is an error); `#if NAME` / `#else` / `#endif` keep lines by
+//! whether `NAME` is defined (nesting allowed). The renderer defines `FULL_TIER` in the full tier.
+
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+use wgpu::naga;
+
+/// Every WGSL file shipped with the renderer, embedded at build time.
+pub const EMBEDDED: &[(&str, &str)] = &[
+    (
+        "common/camera.inc.wgsl",
+        include_str!("../../shaders/common/camera.inc.wgsl"),
+    ),
+    (
+        "common/scene.inc.wgsl",
+        include_str!("../../shaders/common/scene.inc.wgsl"),
+    ),
+    (
+        "common/material.inc.wgsl",
+        include_str!("../../shaders/common/material.inc.wgsl"),
+    ),
+    (
+        "common/brdf.inc.wgsl",
+        include_str!("../../shaders/common/brdf.inc.wgsl"),
+    ),
+    (
+        "common/fullscreen.inc.wgsl",
+        include_str!("../../shaders/common/fullscreen.inc.wgsl"),
+    ),
+    (
+        "common/geometry.inc.wgsl",
+        include_str!("../../shaders/common/geometry.inc.wgsl"),
+    ),
+    ("cull.wgsl", include_str!("../../shaders/cull.wgsl")),
+    (
+        "depth_prepass.wgsl",
+        include_str!("../../shaders/depth_prepass.wgsl"),
+    ),
+    ("gbuffer.wgsl", include_str!("../../shaders/gbuffer.wgsl")),
+    ("lighting.wgsl", include_str!("../../shaders/lighting.wgsl")),
+    ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
+];
+
+/// An error in a shader, located in its original file.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{file}:{line}:{column}: {message}")]
+pub struct ShaderError {
+    pub file: String,
+    pub line: u32,
+    pub column: u32,
+    pub message: String,
+}
+
+/// Preprocessed WGSL plus where each output line came from.
+#[derive(Clone, Debug)]
+pub struct Preprocessed {
+    pub source: String,
+    origins: Vec<(String, u32)>,
+}
+
+impl Preprocessed {
+    fn locate(&self, output_line: u32, column: u32, message: String) -> ShaderError {
+        let (file, line) = self
+            .origins
+            .get(output_line.saturating_sub(1) as usize)
+            .cloned()
+            .unwrap_or_else(|| ("<generated>".into(), output_line));
+        ShaderError {
+            file,
+            line,
+            column,
+            message,
+        }
+    }
+}
+
+/// Where shader text comes from: a folder on disk when one is set, else the embedded copies.
+#[derive(Clone, Debug, Default)]
+pub struct ShaderSource {
+    pub folder: Option<PathBuf>,
+}
+
+impl ShaderSource {
+    /// The source tree's `shaders/` folder when it exists (running from a checkout).
+    pub fn from_source_tree_or_embedded() -> Self {
+        let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
+        Self {
+            folder: dev.is_dir().then_some(dev),
+        }
+    }
+
+    pub fn embedded() -> Self {
+        Self { folder: None }
+    }
+
+    pub fn read(&self, name: &str) -> Option<String> {
+        if let Some(folder) = &self.folder {
+            if let Ok(text) = std::fs::read_to_string(folder.join(name)) {
+                return Some(text);
+            }
+        }
+        EMBEDDED
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, text)| (*text).to_owned())
+    }
+
+    /// Resolves imports and conditionals of `name` with the given defines.
+    pub fn preprocess(&self, name: &str, defines: &[&str]) -> Result<Preprocessed, ShaderError> {
+        let mut body = Preprocessed {
+            source: String::new(),
+            origins: Vec::new(),
+        };
+        let mut included = HashSet::new();
+        let defines: HashSet<&str> = defines.iter().copied().collect();
+        self.expand(
+            name,
+            &defines,
+            &mut Vec::new(),
+            &mut included,
+            &mut body,
+            None,
+        )?;
+        // WGSL wants `enable` directives before any declaration: hoist them, once each.
+        let mut out = Preprocessed {
+            source: String::new(),
+            origins: Vec::new(),
+        };
+        let mut rest = Preprocessed {
+            source: String::new(),
+            origins: Vec::new(),
+        };
+        let mut seen = HashSet::new();
+        for (line, origin) in body.source.lines().zip(body.origins) {
+            let is_enable = line.trim_start().starts_with("enable ");
+            if is_enable && !seen.insert(line.trim().to_owned()) {
+                continue;
+            }
+            let target = if is_enable { &mut out } else { &mut rest };
+            target.source.push_str(line);
+            target.source.push('\n');
+            target.origins.push(origin);
+        }
+        out.source.push_str(&rest.source);
+        out.origins.extend(rest.origins);
+        Ok(out)
+    }
+
+    fn expand(
+        &self,
+        name: &str,
+        defines: &HashSet<&str>,
+        stack: &mut Vec<String>,
+        included: &mut HashSet<String>,
+        out: &mut Preprocessed,
+        importer: Option<(&str, u32)>,
+    ) -> Result<(), ShaderError> {
+        let at = |message: String| {
+            let (file, line) = importer.map_or((name.to_owned(), 0), |(f, l)| (f.to_owned(), l));
+            ShaderError {
+                file,
+                line,
+                column: 1,
+                message,
+            }
+        };
+        if stack.iter().any(|s| s == name) {
+            return Err(at(format!(
+                "import cycle: {} -> {name}",
+                stack.join(" -> ")
+            )));
+        }
+        if !included.insert(name.to_owned()) {
+            return Ok(());
+        }
+        let text = self
+            .read(name)
+            .ok_or_else(|| at(format!("shader file '{name}' not found")))?;
+        stack.push(name.to_owned());
+        // Each entry: (branch taken, some branch already taken).
+        let mut conditions: Vec<(bool, bool)> = Vec::new();
+        for (index, line) in text.lines().enumerate() {
+            let line_no = index as u32 + 1;
+            let trimmed = line.trim();
+            let active = conditions.iter().all(|(taken, _)| *taken);
+            let err = |message: String| ShaderError {
+                file: name.to_owned(),
+                line: line_no,
+                column: 1,
+                message,
+            };
+            if let Some(rest) = trimmed.strip_prefix("#if ") {
+                let on = defines.contains(rest.trim());
+                conditions.push((on, on));
+            } else if trimmed == "#else" {
+                let (taken, any) = conditions
+                    .pop()
+                    .ok_or_else(|| err("#else without #if".into()))?;
+                let _ = taken;
+                conditions.push((!any, true));
+            } else if trimmed == "#endif" {
+                conditions
+                    .pop()
+                    .ok_or_else(|| err("#endif without #if".into()))?;
+            } else if let Some(rest) = trimmed.strip_prefix("#import ") {
+                if active {
+                    let target = rest.trim().trim_matches('"');
+                    self.expand(target, defines, stack, included, out, Some((name, line_no)))?;
+                }
+            } else if active {
+                out.source.push_str(line);
+                out.source.push('\n');
+                out.origins.push((name.to_owned(), line_no));
+            } else {
+                // Keep line numbers of inactive code out of the output entirely.
+            }
+        }
+        if !conditions.is_empty() {
+            return Err(ShaderError {
+                file: name.to_owned(),
+                line: text.lines().count() as u32,
+                column: 1,
+                message: "#if without #endif".into(),
+            });
+        }
+        stack.pop();
+        Ok(())
+    }
+
+    /// Preprocesses and validates with naga; errors point into the original files.
+    pub fn load_validated(&self, name: &str, defines: &[&str]) -> Result<String, ShaderError> {
+        let pre = self.preprocess(name, defines)?;
+        validate_wgsl(&pre)?;
+        Ok(pre.source)
+    }
+}
+
+/// Parses and validates preprocessed WGSL with naga.
+pub fn validate_wgsl(pre: &Preprocessed) -> Result<(), ShaderError> {
+    let module = naga::front::wgsl::parse_str(&pre.source).map_err(|e| {
+        let (line, column) = e
+            .location(&pre.source)
+            .map_or((0, 0), |l| (l.line_number, l.line_position));
+        pre.locate(line, column, e.message().to_owned())
+    })?;
+    let mut validator = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    );
+    validator.validate(&module).map_err(|e| {
+        let location = e.location(&pre.source);
+        let (line, column) = location.map_or((0, 0), |l| (l.line_number, l.line_position));
+        pre.locate(line, column, format!("{}", e.as_inner()))
+    })?;
+    Ok(())
+}
+
+/// Compiles the shaders of one tier lazily and caches the text by name.
+#[derive(Default)]
+pub struct ShaderCache {
+    texts: HashMap<String, String>,
+}
+
+impl ShaderCache {
+    pub fn get(
+        &mut self,
+        source: &ShaderSource,
+        name: &str,
+        defines: &[&str],
+    ) -> Result<&str, ShaderError> {
+        if !self.texts.contains_key(name) {
+            let text = source.load_validated(name, defines)?;
+            self.texts.insert(name.to_owned(), text);
+        }
+        Ok(self.texts.get(name).map_or("", String::as_str))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shader_validates_in_both_tiers() {
+        let source = ShaderSource::embedded();
+        for (name, _) in EMBEDDED.iter().filter(|(n, _)| !n.ends_with(".inc.wgsl")) {
+            for defines in [&["FULL_TIER"][..], &[][..]] {
+                if let Err(e) = source.load_validated(name, defines) {
+                    panic!("{name} with {defines:?}: {e}");
+                }
+            }
+        }
+    }
+
+    fn folder_with(files: &[(&str, &str)]) -> ShaderSource {
+        let dir = std::env::temp_dir().join(format!(
+            "renderer-shader-test-{}-{}",
+            std::process::id(),
+            files.len() + files.first().map_or(0, |f| f.1.len())
+        ));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        for (name, text) in files {
+            std::fs::write(dir.join(name), text).expect("write shader");
+        }
+        ShaderSource { folder: Some(dir) }
+    }
+
+    #[test]
+    fn errors_name_file_line_and_column() {
+        let source = folder_with(&[
+            (
+                "broken_inc.inc.wgsl",
+                "fn ok() -> f32 { return 1.0; }\nfn bad() -> f32 { return x; }\n",
+            ),
+            (
+                "broken_main.wgsl",
+                "#import \"broken_inc.inc.wgsl\"\n@compute @workgroup_size(1) fn main() {}\n",
+            ),
+        ]);
+        let err = source.load_validated("broken_main.wgsl", &[]).unwrap_err();
+        assert_eq!(err.file, "broken_inc.inc.wgsl");
+        assert_eq!(err.line, 2);
+        assert!(err.column > 1, "column {}", err.column);
+    }
+
+    #[test]
+    fn cycles_and_missing_imports_are_errors() {
+        let source = folder_with(&[
+            ("cyc_a.inc.wgsl", "#import \"cyc_b.inc.wgsl\"\n"),
+            ("cyc_b.inc.wgsl", "#import \"cyc_a.inc.wgsl\"\n"),
+            ("missing.wgsl", "\n#import \"nope.inc.wgsl\"\n"),
+        ]);
+        let err = source.preprocess("cyc_a.inc.wgsl", &[]).unwrap_err();
+        assert!(err.message.contains("cycle"), "{err}");
+        let err = source.preprocess("missing.wgsl", &[]).unwrap_err();
+        assert_eq!((err.file.as_str(), err.line), ("missing.wgsl", 2));
+        assert!(err.message.contains("not found"));
+    }
+
+    #[test]
+    fn conditionals_follow_defines() {
+        let source = folder_with(&[("cond.wgsl", "#if A\na\n#else\nb\n#endif\nc\n")]);
+        assert_eq!(
+            source.preprocess("cond.wgsl", &["A"]).expect("ok").source,
+            "a\nc\n"
+        );
+        assert_eq!(
+            source.preprocess("cond.wgsl", &[]).expect("ok").source,
+            "b\nc\n"
+        );
+    }
+}

@@ -1,0 +1,23 @@
+// Per-view uniforms shared by every pass (mirrors renderer::gpu_types::GpuFrame).
+struct Frame {
+    clip_from_world: mat4x4<f32>,
+    world_from_clip: mat4x4<f32>,
+    // xyz camera position, w exposure multiplier.
+    camera_position: vec4<f32>,
+    frustum_planes: array<vec4<f32>, 6>,
+    // width, height, 1/width, 1/height.
+    viewport: vec4<f32>,
+    // hidden groups lo, hi, instance slot count, light count.
+    counts: vec4<u32>,
+    ambient_sky: vec4<f32>,
+    ambient_ground: vec4<f32>,
+    // debug view, tier, unused, unused.
+    debug: vec4<u32>,
+};
+
+// Reverse-Z: depth 1 at the near plane, 0 at infinity.
+fn world_from_screen(frame: Frame, uv: vec2<f32>, depth: f32) -> vec3<f32> {
+    let ndc = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, depth, 1.0);
+    let world = frame.world_from_clip * ndc;
+    return world.xyz / world.w;
+}

@@ -1,0 +1,42 @@
+// Vertex stage shared by the depth prepass and the G-buffer: instances come from the culled
+// visible list by instance index; vertices from the shared pool.
+#import "common/camera.inc.wgsl"
+#import "common/scene.inc.wgsl"
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> instances: array<Instance>;
+@group(0) @binding(2) var<storage, read> visible_instances: array<u32>;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec4<f32>,
+    @location(2) tangent: vec4<f32>,
+    @location(3) uv: vec2<f32>,
+    @location(4) color: vec4<f32>,
+};
+
+struct VertexOut {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) world_normal: vec3<f32>,
+    @location(1) world_tangent: vec4<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec4<f32>,
+    @location(4) @interpolate(flat) material: u32,
+    @location(5) @interpolate(flat) instance: u32,
+};
+
+@vertex
+fn vs_main(vertex: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexOut {
+    let index = visible_instances[instance_index];
+    let inst = instances[index];
+    let world = transform_point(inst, vertex.position);
+    var out: VertexOut;
+    out.clip_position = frame.clip_from_world * vec4<f32>(world, 1.0);
+    out.world_normal = transform_normal(inst, vertex.normal.xyz);
+    out.world_tangent = vec4<f32>(transform_direction(inst, vertex.tangent.xyz), vertex.tangent.w);
+    out.uv = vertex.uv;
+    out.color = vertex.color;
+    out.material = inst.material;
+    out.instance = index;
+    return out;
+}

@@ -1,0 +1,53 @@
+// G-buffer: albedo (sRGB), world normal + dielectric F0, occlusion/roughness/metallic, emissive.
+#import "common/geometry.inc.wgsl"
+#import "common/material.inc.wgsl"
+
+struct GBufferOut {
+    @location(0) albedo: vec4<f32>,
+    @location(1) normal_f0: vec4<f32>,
+    @location(2) orm: vec4<f32>,
+    @location(3) emissive: vec4<f32>,
+};
+
+fn hash_color(i: u32) -> vec3<f32> {
+    var h = i * 747796405u + 2891336453u;
+    h = ((h >> ((h >> 28u) + 4u)) ^ h) * 277803737u;
+    h = (h >> 22u) ^ h;
+    return vec3<f32>(f32(h & 255u), f32((h >> 8u) & 255u), f32((h >> 16u) & 255u)) / 255.0;
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferOut {
+    let mat = materials[in.material];
+    let ddx = dpdx(in.uv);
+    let ddy = dpdy(in.uv);
+    let base = material_base_color(mat, in.uv, ddx, ddy, in.color);
+    if (mat.alpha.x > 0.0 && base.a < mat.alpha.x) {
+        discard;
+    }
+    var n = normalize(in.world_normal);
+    var t = in.world_tangent.xyz - n * dot(n, in.world_tangent.xyz);
+    if (!front_facing) {
+        n = -n;
+    }
+    let normal_sample = sample_material(mat, 2u, in.uv, ddx, ddy, vec4<f32>(0.5, 0.5, 1.0, 1.0));
+    if (bitcast<u32>(mat.textures[2].row0.w) != NO_TEXTURE && dot(t, t) > 1e-8) {
+        t = normalize(t);
+        let b = cross(n, t) * select(-1.0, 1.0, in.world_tangent.w >= 0.0);
+        let tn = (normal_sample.xyz * 2.0 - 1.0) * vec3<f32>(mat.params.z, mat.params.z, 1.0);
+        n = normalize(t * tn.x + b * tn.y + n * tn.z);
+    }
+    let mr = sample_material(mat, 1u, in.uv, ddx, ddy, vec4<f32>(1.0));
+    let occlusion = sample_material(mat, 3u, in.uv, ddx, ddy, vec4<f32>(1.0)).r;
+    let emissive = sample_material(mat, 4u, in.uv, ddx, ddy, vec4<f32>(1.0)).rgb * mat.emissive.rgb;
+
+    var out: GBufferOut;
+    out.albedo = vec4<f32>(base.rgb, 1.0);
+    if (frame.debug.x == 7u) {
+        out.albedo = vec4<f32>(hash_color(in.instance), 1.0);
+    }
+    out.normal_f0 = vec4<f32>(n, 0.04);
+    out.orm = vec4<f32>(1.0 + mat.params.w * (occlusion - 1.0), mat.params.y * mr.g, mat.params.x * mr.b, 1.0);
+    out.emissive = vec4<f32>(emissive, 1.0);
+    return out;
+}

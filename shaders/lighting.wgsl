@@ -1,0 +1,101 @@
+// Deferred lighting: reconstructs world position from reverse-Z depth, applies every light with
+// the Cook-Torrance BRDF (lux for directional, candela for point and spot with a windowed range
+// falloff) plus a hemisphere ambient, and writes linear HDR radiance. Also renders debug views.
+#import "common/camera.inc.wgsl"
+#import "common/scene.inc.wgsl"
+#import "common/brdf.inc.wgsl"
+#import "common/fullscreen.inc.wgsl"
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> lights: array<Light>;
+// Depth bound as unfilterable float: textureLoad of depth textures has no GLSL form.
+@group(1) @binding(0) var depth_tex: texture_2d<f32>;
+@group(1) @binding(1) var albedo_tex: texture_2d<f32>;
+@group(1) @binding(2) var normal_tex: texture_2d<f32>;
+@group(1) @binding(3) var orm_tex: texture_2d<f32>;
+@group(1) @binding(4) var emissive_tex: texture_2d<f32>;
+
+fn sky_color(dir: vec3<f32>) -> vec3<f32> {
+    let t = clamp(dir.y * 0.5 + 0.5, 0.0, 1.0);
+    return mix(frame.ambient_ground.rgb, frame.ambient_sky.rgb, t);
+}
+
+fn distance_attenuation(distance_sq: f32, range: f32) -> f32 {
+    let factor = distance_sq / (range * range);
+    let window = clamp(1.0 - factor * factor, 0.0, 1.0);
+    return window * window / max(distance_sq, 1e-4);
+}
+
+@fragment
+fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
+    let pixel = vec2<i32>(in.position.xy);
+    let depth = textureLoad(depth_tex, pixel, 0).r;
+    let world = world_from_screen(frame, in.uv, max(depth, 1e-7));
+    let v = normalize(frame.camera_position.xyz - world);
+    if (depth <= 0.0) {
+        if (frame.debug.x != 0u && frame.debug.x != 6u) {
+            return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+        }
+        return vec4<f32>(sky_color(-v), 1.0);
+    }
+    let albedo = textureLoad(albedo_tex, pixel, 0).rgb;
+    let normal_f0 = textureLoad(normal_tex, pixel, 0);
+    let orm = textureLoad(orm_tex, pixel, 0);
+    let emissive = textureLoad(emissive_tex, pixel, 0).rgb;
+    let n = normalize(normal_f0.xyz);
+    let ao = orm.r;
+    let roughness = orm.g;
+    let metallic = orm.b;
+
+    switch (frame.debug.x) {
+        case 1u: { return vec4<f32>(albedo, 1.0); }
+        case 2u: { return vec4<f32>(n * 0.5 + 0.5, 1.0); }
+        case 3u: { return vec4<f32>(vec3<f32>(roughness), 1.0); }
+        case 4u: { return vec4<f32>(vec3<f32>(metallic), 1.0); }
+        case 5u: { return vec4<f32>(vec3<f32>(ao), 1.0); }
+        case 7u: { return vec4<f32>(albedo, 1.0); }
+        case 8u: { return vec4<f32>(emissive, 1.0); }
+        case 9u: { return vec4<f32>(vec3<f32>(pow(depth, 0.25)), 1.0); }
+        default: {}
+    }
+
+    var radiance = vec3<f32>(0.0);
+    let light_count = frame.counts.w;
+    for (var i = 0u; i < light_count; i = i + 1u) {
+        let light = lights[i];
+        let kind = u32(light.direction_kind.w);
+        var l: vec3<f32>;
+        var attenuation = 1.0;
+        if (kind == 0u) {
+            l = -light.direction_kind.xyz;
+        } else {
+            let to_light = light.position_range.xyz - world;
+            let distance_sq = dot(to_light, to_light);
+            l = to_light * inverseSqrt(max(distance_sq, 1e-8));
+            attenuation = distance_attenuation(distance_sq, light.position_range.w);
+            if (kind == 2u) {
+                let cd = dot(light.direction_kind.xyz, -l);
+                let cone = clamp((cd - light.cone_groups.x) * light.cone_groups.y, 0.0, 1.0);
+                attenuation = attenuation * cone * cone;
+            }
+        }
+        if (attenuation <= 0.0) {
+            continue;
+        }
+        radiance = radiance + brdf(n, v, l, albedo, metallic, roughness, normal_f0.w) * light.color_intensity.rgb * attenuation;
+    }
+
+    // Hemisphere ambient: diffuse from the sky/ground blend along the normal, a rough specular
+    // term from the reflected direction.
+    let n_dot_v = max(dot(n, v), 1e-4);
+    let f0 = mix(vec3<f32>(normal_f0.w), albedo, metallic);
+    let fresnel = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_dot_v, 5.0);
+    let r = reflect(-v, n);
+    let ambient_diffuse = sky_color(n) * albedo * (1.0 - metallic);
+    let ambient_specular = mix(sky_color(r), sky_color(n), roughness * roughness) * fresnel;
+    radiance = radiance + (ambient_diffuse * (vec3<f32>(1.0) - fresnel) + ambient_specular) * ao;
+    if (frame.debug.x == 6u) {
+        // Culling debug: lighting of hash-coloured instances is shown via case 7 above; 6 is lit.
+    }
+    return vec4<f32>(radiance + emissive, 1.0);
+}
