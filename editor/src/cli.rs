@@ -88,7 +88,7 @@ mod tests {
                 height: 128
             })
         );
-        assert!("0x5".parse::<Size>().unwrap_err().contains("out of range"));
-        assert!("big".parse::<Size>().unwrap_err().contains("not a size"));
+        assert!("0x5".parse::<Size>().expect_err("zero").contains("out of range"));
+        assert!("big".parse::<Size>().expect_err("junk").contains("not a size"));
     }
 }

@@ -54,7 +54,7 @@ impl MeshData {
                 self.label
             ));
         }
-        if self.indices.len() % 3 != 0 {
+        if !self.indices.len().is_multiple_of(3) {
             return Err(format!(
                 "mesh '{}': index count is not a multiple of 3",
                 self.label

@@ -96,8 +96,16 @@ const BINDLESS: wgpu::Features = wgpu::Features::TEXTURE_BINDING_ARRAY
 pub const MAX_BINDLESS_TEXTURES: u32 = 1024;
 
 impl GpuContext {
-    /// Creates a headless context (no surface).
+    /// Creates a headless context (no surface); [`TIER_ENV`] may force the portable tier.
     pub fn new_headless(preference: AdapterPreference) -> Result<Self, DeviceError> {
+        Self::new_headless_with_tier(preference, false)
+    }
+
+    /// Like [`Self::new_headless`], with the portable tier forced when `force_portable`.
+    pub fn new_headless_with_tier(
+        preference: AdapterPreference,
+        force_portable: bool,
+    ) -> Result<Self, DeviceError> {
         // Native backends first; the GL backend only when they offer nothing (or GL is asked
         // for), which also keeps EGL's probing noise out of the log.
         let make = |backends| {
@@ -111,7 +119,7 @@ impl GpuContext {
             let instance =
                 make(wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12);
             match pick_adapter(&instance, preference) {
-                Ok(adapter) => return Self::from_adapter(instance, adapter),
+                Ok(adapter) => return Self::from_adapter(instance, adapter, force_portable),
                 Err(DeviceError::NoAdapter(names)) => tried.push(names),
                 Err(e) => return Err(e),
             }
@@ -124,19 +132,20 @@ impl GpuContext {
             }
             other => other,
         })?;
-        Self::from_adapter(instance, adapter)
+        Self::from_adapter(instance, adapter, force_portable)
     }
 
     /// Creates the device on a chosen adapter, deciding the tier.
     pub fn from_adapter(
         instance: wgpu::Instance,
         adapter: wgpu::Adapter,
+        force_portable: bool,
     ) -> Result<Self, DeviceError> {
         let info = adapter.get_info();
         let available = adapter.features();
         let limits = adapter.limits();
-        let forced_portable =
-            std::env::var(TIER_ENV).is_ok_and(|v| v.eq_ignore_ascii_case("portable"));
+        let forced_portable = force_portable
+            || std::env::var(TIER_ENV).is_ok_and(|v| v.eq_ignore_ascii_case("portable"));
 
         // GL timestamps have come back with end before begin: treat them as unavailable.
         let timestamps_usable = info.backend != wgpu::Backend::Gl;

@@ -206,11 +206,10 @@ impl StatsReadback {
                 .map(|view| *bytemuck::from_bytes::<GpuCullStats>(&view[..16]));
             slot.buffer.unmap();
             slot.state.store(FREE, Ordering::Release);
-            if let Some(stats) = stats {
-                if slot.frame > self.newest_frame && newest.is_none_or(|(f, _)| slot.frame > f) {
+            if let Some(stats) = stats
+                && slot.frame > self.newest_frame && newest.is_none_or(|(f, _)| slot.frame > f) {
                     newest = Some((slot.frame, stats));
                 }
-            }
         }
         newest.map(|(frame, stats)| {
             self.newest_frame = frame;

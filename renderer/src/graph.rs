@@ -439,9 +439,8 @@ mod tests {
         ];
         let mut graph = RenderGraph::new(passes, vec![target("x"), target("y")]).expect("valid");
         assert!(graph.set_enabled("a", false).is_err());
-        assert_eq!(
+        assert!(
             graph.passes()[0].1,
-            true,
             "refused toggle leaves the pass on"
         );
         assert!(graph.set_enabled("b", false).is_ok());

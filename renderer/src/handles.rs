@@ -221,7 +221,7 @@ mod tests {
         let a = map.insert("a");
         assert_eq!(map.get(a), Ok(&"a"));
         assert_eq!(map.remove(a), Ok("a"));
-        let err = map.get(a).unwrap_err();
+        let err = map.get(a).expect_err("must fail");
         assert_eq!(err.kind, ActorKind::Object);
         // The slot is reused with a new generation; the old handle stays stale.
         let b = map.insert("b");

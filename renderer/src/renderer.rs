@@ -264,7 +264,8 @@ impl Renderer {
             debug: [
                 s.debug_view.shader_index(),
                 u32::from(self.gpu.caps.bindless_textures),
-                self.scene.section_capacity(),
+                // The culling shader and the draws must agree on where double-sided commands start.
+                self.frame.section_capacity,
                 0,
             ],
         }

@@ -99,11 +99,10 @@ impl ShaderSource {
     }
 
     pub fn read(&self, name: &str) -> Option<String> {
-        if let Some(folder) = &self.folder {
-            if let Ok(text) = std::fs::read_to_string(folder.join(name)) {
+        if let Some(folder) = &self.folder
+            && let Ok(text) = std::fs::read_to_string(folder.join(name)) {
                 return Some(text);
             }
-        }
         EMBEDDED
             .iter()
             .find(|(n, _)| *n == name)
@@ -322,7 +321,7 @@ mod tests {
                 "#import \"broken_inc.inc.wgsl\"\n@compute @workgroup_size(1) fn main() {}\n",
             ),
         ]);
-        let err = source.load_validated("broken_main.wgsl", &[]).unwrap_err();
+        let err = source.load_validated("broken_main.wgsl", &[]).expect_err("must fail");
         assert_eq!(err.file, "broken_inc.inc.wgsl");
         assert_eq!(err.line, 2);
         assert!(err.column > 1, "column {}", err.column);
@@ -335,9 +334,9 @@ mod tests {
             ("cyc_b.inc.wgsl", "#import \"cyc_a.inc.wgsl\"\n"),
             ("missing.wgsl", "\n#import \"nope.inc.wgsl\"\n"),
         ]);
-        let err = source.preprocess("cyc_a.inc.wgsl", &[]).unwrap_err();
+        let err = source.preprocess("cyc_a.inc.wgsl", &[]).expect_err("must fail");
         assert!(err.message.contains("cycle"), "{err}");
-        let err = source.preprocess("missing.wgsl", &[]).unwrap_err();
+        let err = source.preprocess("missing.wgsl", &[]).expect_err("must fail");
         assert_eq!((err.file.as_str(), err.line), ("missing.wgsl", 2));
         assert!(err.message.contains("not found"));
     }

@@ -31,8 +31,8 @@ impl RenderPass for DepthPrepass {
         let bindings = self
             .bindings
             .get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
-        if self.pipelines.is_none() {
-            if let Some(module) = shader_module(ctx, "depth_prepass.wgsl") {
+        if self.pipelines.is_none()
+            && let Some(module) = shader_module(ctx, "depth_prepass.wgsl") {
                 self.pipelines = Some(geometry_pipelines(
                     ctx.device,
                     bindings,
@@ -41,7 +41,6 @@ impl RenderPass for DepthPrepass {
                     wgpu::CompareFunction::Greater,
                 ));
             }
-        }
         bindings.prepare(ctx);
     }
 

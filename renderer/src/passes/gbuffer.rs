@@ -41,8 +41,8 @@ impl RenderPass for GBufferPass {
         let bindings = self
             .bindings
             .get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
-        if self.pipelines.is_none() {
-            if let Some(module) = shader_module(ctx, "gbuffer.wgsl") {
+        if self.pipelines.is_none()
+            && let Some(module) = shader_module(ctx, "gbuffer.wgsl") {
                 let targets: Vec<Option<wgpu::ColorTargetState>> =
                     GBUFFER_FORMATS.iter().map(|f| Some((*f).into())).collect();
                 self.pipelines = Some(geometry_pipelines(
@@ -53,7 +53,6 @@ impl RenderPass for GBufferPass {
                     wgpu::CompareFunction::GreaterEqual,
                 ));
             }
-        }
         bindings.prepare(ctx);
     }
 

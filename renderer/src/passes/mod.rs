@@ -97,12 +97,15 @@ pub fn shader_module(ctx: &PrepareContext<'_>, name: &str) -> Option<wgpu::Shade
     }
 }
 
+/// Buffer generations a set of bind groups was built from.
+type BindingKey = (u64, u64, u64, u64);
+
 /// Bind groups 0 (frame, instances, visible list) and 1 (materials, sampler, textures) of
 /// the geometry passes, rebuilt only when a buffer behind them is replaced.
 pub struct GeometryBindings {
     pub layouts: [wgpu::BindGroupLayout; 2],
     sampler: wgpu::Sampler,
-    groups: Option<([wgpu::BindGroup; 2], (u64, u64, u64, u64))>,
+    groups: Option<([wgpu::BindGroup; 2], BindingKey)>,
 }
 
 impl GeometryBindings {

@@ -572,12 +572,11 @@ impl Scene {
 
     fn release_instances(&mut self, slots: &[u32]) {
         for &slot in slots {
-            if let Some(inst) = self.instances.get(slot) {
-                if inst.bucket != INACTIVE_SECTION {
+            if let Some(inst) = self.instances.get(slot)
+                && inst.bucket != INACTIVE_SECTION {
                     self.bucket_instances[inst.bucket as usize] -= 1;
                     self.active_instances -= 1;
                 }
-            }
             self.instances.set(slot, GpuInstance::inactive());
             self.free_instances.push(slot);
             self.buckets_dirty = true;

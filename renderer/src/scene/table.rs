@@ -80,10 +80,6 @@ impl<T: Pod> GpuTable<T> {
         self.mirror.len() as u32
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.mirror.is_empty()
-    }
-
     pub fn buffer(&self) -> &wgpu::Buffer {
         &self.buffer
     }
@@ -95,10 +91,6 @@ impl<T: Pod> GpuTable<T> {
 
     pub fn get(&self, slot: u32) -> Option<&T> {
         self.mirror.get(slot as usize)
-    }
-
-    pub fn as_slice(&self) -> &[T] {
-        &self.mirror
     }
 
     /// Appends a value at the end and returns its slot.
@@ -133,17 +125,11 @@ impl<T: Pod> GpuTable<T> {
     }
 
     fn mark(&mut self, slot: u32) {
-        if let Some(flag) = self.dirty_flags.get_mut(slot as usize) {
-            if !*flag {
+        if let Some(flag) = self.dirty_flags.get_mut(slot as usize)
+            && !*flag {
                 *flag = true;
                 self.dirty.push(slot);
             }
-        }
-    }
-
-    /// Number of slots waiting for upload.
-    pub fn dirty_count(&self) -> usize {
-        self.dirty.len()
     }
 
     /// Uploads dirty slots (or everything after a reallocation).

@@ -245,11 +245,10 @@ impl TextureStore {
             Storage::Arrays { arrays, .. } => {
                 let array = (reference >> 16) as usize;
                 let layer = (reference & 0xffff) as usize;
-                if let Some(Some(a)) = arrays.get_mut(array) {
-                    if let Some(u) = a.used.get_mut(layer) {
+                if let Some(Some(a)) = arrays.get_mut(array)
+                    && let Some(u) = a.used.get_mut(layer) {
                         *u = false;
                     }
-                }
             }
         }
     }

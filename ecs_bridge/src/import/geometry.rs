@@ -1,0 +1,387 @@
+//! Geometry shared by the importers: strip/fan triangulation, flat normals (un-indexing),
+//! MikkTSpace tangents with a fallback, and merging primitives into one sectioned `MeshData`.
+//!
+//! Inputs come from untrusted files: indices are checked and nothing here can panic.
+
+use glam::{Vec2, Vec3, Vec4};
+use renderer::{MeshData, MeshSection};
+
+/// One primitive's triangle list with every attribute filled in (normals, tangents, uvs).
+pub(super) struct Primitive {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub tangents: Vec<Vec4>,
+    pub uv0: Vec<Vec2>,
+    /// `None` when the source had no vertex colours (white).
+    pub colors: Option<Vec<Vec4>>,
+    pub indices: Vec<u32>,
+}
+
+/// A primitive as read from a file: optional attributes, indices already a triangle list.
+pub(super) struct RawPrimitive {
+    pub positions: Vec<Vec3>,
+    pub normals: Option<Vec<Vec3>>,
+    pub tangents: Option<Vec<Vec4>>,
+    pub uv0: Option<Vec<Vec2>>,
+    pub colors: Option<Vec<Vec4>>,
+    pub indices: Vec<u32>,
+}
+
+/// What happened while completing a primitive, for the importer's warnings.
+#[derive(Default)]
+pub(super) struct Repairs {
+    pub flat_normals: bool,
+    pub generated_tangents: bool,
+    pub tangents_without_uvs: bool,
+}
+
+/// Triangle-strip indices to a list; odd triangles are flipped to keep the winding.
+pub(super) fn strip_to_list(strip: &[u32]) -> Vec<u32> {
+    let mut list = Vec::with_capacity(strip.len().saturating_sub(2).saturating_mul(3));
+    for (i, w) in strip.windows(3).enumerate() {
+        if let [a, b, c] = *w {
+            if i % 2 == 0 {
+                list.extend([a, b, c]);
+            } else {
+                list.extend([b, a, c]);
+            }
+        }
+    }
+    list
+}
+
+/// Triangle-fan indices to a list.
+pub(super) fn fan_to_list(fan: &[u32]) -> Vec<u32> {
+    let Some((&hub, rest)) = fan.split_first() else {
+        return Vec::new();
+    };
+    let mut list = Vec::with_capacity(rest.len().saturating_sub(1).saturating_mul(3));
+    for w in rest.windows(2) {
+        if let [b, c] = *w {
+            list.extend([hub, b, c]);
+        }
+    }
+    list
+}
+
+/// Checks the primitive (counts and indices) and fills in missing normals and tangents.
+/// Errors are plain messages; the caller adds the file and primitive.
+pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primitive, String> {
+    let n = raw.positions.len();
+    let check = |len: Option<usize>, what: &str| match len {
+        Some(len) if len != n => Err(format!("{len} {what} for {n} positions")),
+        _ => Ok(()),
+    };
+    check(raw.normals.as_ref().map(Vec::len), "normals")?;
+    check(raw.tangents.as_ref().map(Vec::len), "tangents")?;
+    check(raw.uv0.as_ref().map(Vec::len), "texture coordinates")?;
+    check(raw.colors.as_ref().map(Vec::len), "colours")?;
+    if !raw.indices.len().is_multiple_of(3) {
+        return Err(format!(
+            "{} indices is not a whole number of triangles",
+            raw.indices.len()
+        ));
+    }
+    if let Some(bad) = raw.indices.iter().find(|&&i| i as usize >= n) {
+        return Err(format!("index {bad} is out of range ({n} vertices)"));
+    }
+    if let Some(i) = raw.positions.iter().position(|p| !p.is_finite()) {
+        return Err(format!("vertex {i} has a non-finite position"));
+    }
+    let mut prim = match raw.normals {
+        Some(normals) => Primitive {
+            normals: normals
+                .into_iter()
+                .map(|v| sanitize_direction(v, Vec3::Z))
+                .collect(),
+            positions: raw.positions,
+            tangents: raw.tangents.unwrap_or_default(),
+            uv0: raw.uv0.unwrap_or_default(),
+            colors: raw.colors,
+            indices: raw.indices,
+        },
+        None => {
+            repairs.flat_normals = true;
+            flat_shaded(raw)
+        }
+    };
+    let has_uvs = !prim.uv0.is_empty();
+    if prim.uv0.is_empty() {
+        prim.uv0 = vec![Vec2::ZERO; prim.positions.len()];
+    }
+    if prim.tangents.len() != prim.positions.len() {
+        if has_uvs {
+            repairs.generated_tangents = true;
+            prim.tangents = mikktspace_tangents(&prim);
+        } else {
+            repairs.tangents_without_uvs = true;
+            prim.tangents = prim.normals.iter().map(|&n| any_tangent(n)).collect();
+        }
+    } else {
+        for (t, &n) in prim.tangents.iter_mut().zip(&prim.normals) {
+            if !t.is_finite() || t.truncate().length_squared() < 1e-12 {
+                *t = any_tangent(n);
+            }
+        }
+    }
+    Ok(prim)
+}
+
+/// Un-indexes the triangles and gives each its face normal.
+fn flat_shaded(raw: RawPrimitive) -> Primitive {
+    let pick = |i: u32| i as usize;
+    let positions: Vec<Vec3> = raw
+        .indices
+        .iter()
+        .map(|&i| raw.positions.get(pick(i)).copied().unwrap_or(Vec3::ZERO))
+        .collect();
+    let mut normals = Vec::with_capacity(positions.len());
+    for tri in positions.chunks_exact(3) {
+        let normal = if let [a, b, c] = *tri {
+            (b - a).cross(c - a)
+        } else {
+            Vec3::Z
+        };
+        let normal = sanitize_direction(normal, Vec3::Z);
+        normals.extend([normal; 3]);
+    }
+    let gather2 = |v: &Vec<Vec2>| {
+        raw.indices
+            .iter()
+            .map(|&i| v.get(pick(i)).copied().unwrap_or(Vec2::ZERO))
+            .collect()
+    };
+    let gather4 = |v: &Vec<Vec4>, d: Vec4| {
+        raw.indices
+            .iter()
+            .map(|&i| v.get(pick(i)).copied().unwrap_or(d))
+            .collect()
+    };
+    Primitive {
+        uv0: raw.uv0.as_ref().map(gather2).unwrap_or_default(),
+        tangents: raw
+            .tangents
+            .as_ref()
+            .map(|t| gather4(t, Vec4::X))
+            .unwrap_or_default(),
+        colors: raw.colors.as_ref().map(|c| gather4(c, Vec4::ONE)),
+        indices: (0..positions.len())
+            .map(|i| u32::try_from(i).unwrap_or(0))
+            .collect(),
+        normals,
+        positions,
+    }
+}
+
+fn sanitize_direction(v: Vec3, fallback: Vec3) -> Vec3 {
+    if v.is_finite() {
+        v.normalize_or(fallback)
+    } else {
+        fallback
+    }
+}
+
+/// A unit tangent perpendicular to `normal`, for meshes without texture coordinates.
+fn any_tangent(normal: Vec3) -> Vec4 {
+    let helper = if normal.y.abs() < 0.99 {
+        Vec3::Y
+    } else {
+        Vec3::X
+    };
+    helper.cross(normal).normalize_or(Vec3::X).extend(1.0)
+}
+
+struct MikkInput<'a> {
+    prim: &'a Primitive,
+    tangents: Vec<Vec4>,
+}
+
+impl MikkInput<'_> {
+    fn vertex(&self, face: usize, vert: usize) -> usize {
+        face.checked_mul(3)
+            .and_then(|f| f.checked_add(vert))
+            .and_then(|i| self.prim.indices.get(i))
+            .map_or(0, |&i| i as usize)
+    }
+}
+
+impl mikktspace::Geometry for MikkInput<'_> {
+    fn num_faces(&self) -> usize {
+        self.prim.indices.len() / 3
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.prim
+            .positions
+            .get(self.vertex(face, vert))
+            .map_or([0.0; 3], Vec3::to_array)
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.prim
+            .normals
+            .get(self.vertex(face, vert))
+            .map_or([0.0, 0.0, 1.0], Vec3::to_array)
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        let uv = self
+            .prim
+            .uv0
+            .get(self.vertex(face, vert))
+            .copied()
+            .unwrap_or(Vec2::ZERO);
+        if uv.is_finite() {
+            uv.to_array()
+        } else {
+            [0.0; 2]
+        }
+    }
+    fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
+        let v = self.vertex(face, vert);
+        if let Some(slot) = self.tangents.get_mut(v) {
+            *slot = Vec4::from_array(tangent);
+        }
+    }
+}
+
+/// MikkTSpace tangents; vertices it could not handle get a tangent perpendicular to the normal.
+fn mikktspace_tangents(prim: &Primitive) -> Vec<Vec4> {
+    let mut input = MikkInput {
+        prim,
+        tangents: vec![Vec4::ZERO; prim.positions.len()],
+    };
+    // mikktspace 0.3 indexes out of bounds when the used vertices span no volume along their
+    // widest axis (all equal) or an infinite one; such meshes get the fallback tangents.
+    let (lo, hi) = prim
+        .indices
+        .iter()
+        .filter_map(|&i| prim.positions.get(i as usize))
+        .fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+    let extent = hi - lo;
+    let usable = !prim.indices.is_empty() && extent.is_finite() && extent.max_element() > 0.0;
+    // Last line of defence: a panic inside the crate becomes the fallback, not a crash.
+    let generated = usable
+        && std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            mikktspace::generate_tangents(&mut input)
+        }))
+        .unwrap_or(false);
+    if !generated {
+        input.tangents.fill(Vec4::ZERO);
+    }
+    let mut tangents = input.tangents;
+    for (t, &n) in tangents.iter_mut().zip(&prim.normals) {
+        if !t.is_finite() || t.truncate().length_squared() < 1e-12 {
+            *t = any_tangent(n);
+        } else {
+            let w = if t.w < 0.0 { -1.0 } else { 1.0 };
+            *t = t.truncate().normalize_or(Vec3::X).extend(w);
+        }
+    }
+    tangents
+}
+
+/// Concatenates primitives into one mesh with one section per primitive.
+/// Returns `None` when there is no primitive; fails if the mesh outgrows u32 indices.
+pub(super) fn merge(label: String, prims: Vec<Primitive>) -> Result<Option<MeshData>, String> {
+    if prims.is_empty() {
+        return Ok(None);
+    }
+    let vertex_count: usize = prims.iter().map(|p| p.positions.len()).sum();
+    let index_count: usize = prims.iter().map(|p| p.indices.len()).sum();
+    if u32::try_from(vertex_count).is_err() || u32::try_from(index_count).is_err() {
+        return Err(format!(
+            "mesh '{label}' has {vertex_count} vertices, more than 32-bit indices hold"
+        ));
+    }
+    let any_colors = prims.iter().any(|p| p.colors.is_some());
+    let mut mesh = MeshData {
+        label,
+        positions: Vec::with_capacity(vertex_count),
+        normals: Vec::with_capacity(vertex_count),
+        tangents: Vec::with_capacity(vertex_count),
+        uv0: Vec::with_capacity(vertex_count),
+        colors: Vec::with_capacity(if any_colors { vertex_count } else { 0 }),
+        indices: Vec::with_capacity(index_count),
+        sections: Vec::with_capacity(prims.len()),
+    };
+    for prim in prims {
+        // Both fit in u32: checked above against the totals.
+        let base = u32::try_from(mesh.positions.len()).unwrap_or(u32::MAX);
+        let first_index = u32::try_from(mesh.indices.len()).unwrap_or(u32::MAX);
+        let index_count = u32::try_from(prim.indices.len()).unwrap_or(u32::MAX);
+        let vertices = prim.positions.len();
+        if any_colors {
+            match prim.colors {
+                Some(c) => mesh.colors.extend(c),
+                None => mesh.colors.extend(std::iter::repeat_n(Vec4::ONE, vertices)),
+            }
+        }
+        mesh.positions.extend(prim.positions);
+        mesh.normals.extend(prim.normals);
+        mesh.tangents.extend(prim.tangents);
+        mesh.uv0.extend(prim.uv0);
+        mesh.indices
+            .extend(prim.indices.iter().map(|&i| i.saturating_add(base)));
+        mesh.sections.push(MeshSection {
+            first_index,
+            index_count,
+        });
+    }
+    Ok(Some(mesh))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strips_and_fans_become_lists() {
+        assert_eq!(strip_to_list(&[0, 1, 2, 3]), vec![0, 1, 2, 2, 1, 3]);
+        assert_eq!(fan_to_list(&[0, 1, 2, 3]), vec![0, 1, 2, 0, 2, 3]);
+        assert!(strip_to_list(&[0, 1]).is_empty());
+        assert!(fan_to_list(&[]).is_empty());
+    }
+
+    #[test]
+    fn flat_normals_and_tangents_are_filled_in() {
+        let raw = RawPrimitive {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE],
+            normals: None,
+            tangents: None,
+            uv0: Some(vec![Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE]),
+            colors: None,
+            indices: vec![0, 1, 2, 2, 1, 3],
+        };
+        let mut repairs = Repairs::default();
+        let prim = complete(raw, &mut repairs).expect("valid primitive");
+        assert!(repairs.flat_normals && repairs.generated_tangents);
+        assert_eq!(prim.positions.len(), 6);
+        assert!((prim.normals[0] - Vec3::Z).length() < 1e-5);
+        assert!(
+            (prim.tangents[0].truncate() - Vec3::X).length() < 1e-3,
+            "{:?}",
+            prim.tangents[0]
+        );
+        let mesh = merge("m".into(), vec![prim])
+            .expect("fits")
+            .expect("one primitive");
+        assert_eq!(mesh.validate(), Ok(()));
+    }
+
+    #[test]
+    fn bad_indices_are_errors() {
+        let raw = RawPrimitive {
+            positions: vec![Vec3::ZERO; 3],
+            normals: None,
+            tangents: None,
+            uv0: None,
+            colors: None,
+            indices: vec![0, 1, 7],
+        };
+        assert!(complete(raw, &mut Repairs::default()).is_err());
+    }
+}

@@ -1,0 +1,369 @@
+//! glTF materials, textures, samplers and images (KHR_texture_transform and
+//! KHR_materials_emissive_strength included); images are decoded in parallel.
+//!
+//! A glTF texture used both as colour and as data becomes two textures (sRGB and linear).
+
+use std::borrow::Cow;
+use std::collections::HashMap;
+
+use glam::{Vec2, Vec3, Vec4};
+use gltf::json;
+use json::validation::Checked;
+use renderer::{
+    AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, UvTransform, WrapMode,
+};
+
+use super::gltf::Doc;
+use super::images::{self, Encoded};
+use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, uri};
+
+/// glTF textures in use, keyed by (texture index, colour space), in first-use order.
+#[derive(Default)]
+struct TextureUses {
+    keys: Vec<(usize, ColorSpace)>,
+    index_of: HashMap<(usize, ColorSpace), usize>,
+}
+
+pub(super) fn import_materials(
+    doc: &Doc,
+    stats: &mut ImportStats,
+) -> Result<(Vec<ImportedMaterial>, Vec<TextureData>), ImportError> {
+    let mut uses = TextureUses::default();
+    let mut materials = Vec::with_capacity(doc.root.materials.len());
+    for (index, material) in doc.root.materials.iter().enumerate() {
+        materials.push(import_material(doc, index, material, &mut uses)?);
+    }
+    let textures = load_textures(doc, &uses, stats)?;
+    Ok((materials, textures))
+}
+
+fn import_material(
+    doc: &Doc,
+    index: usize,
+    m: &json::Material,
+    uses: &mut TextureUses,
+) -> Result<ImportedMaterial, ImportError> {
+    let ctx = doc.ctx;
+    let pbr = &m.pbr_metallic_roughness;
+    let alpha_mode = match m.alpha_mode {
+        Checked::Valid(json::material::AlphaMode::Opaque) => AlphaMode::Opaque,
+        Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask {
+            cutoff: finite_or(m.alpha_cutoff.map_or(0.5, |c| c.0), 0.5),
+        },
+        Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
+        Checked::Invalid => {
+            ctx.warn("a material has an invalid alphaMode; OPAQUE is used");
+            AlphaMode::Opaque
+        }
+    };
+    let emissive_strength = m
+        .extensions
+        .as_ref()
+        .and_then(|e| e.emissive_strength.as_ref())
+        .map_or(1.0, |s| finite_or(s.emissive_strength.0, 1.0).max(0.0));
+    let desc = MaterialDesc {
+        label: m
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("material {index}")),
+        base_color: finite_vec4(Vec4::from_array(pbr.base_color_factor.0), Vec4::ONE),
+        metallic: finite_or(pbr.metallic_factor.0, 1.0).clamp(0.0, 1.0),
+        roughness: finite_or(pbr.roughness_factor.0, 1.0).clamp(0.0, 1.0),
+        normal_scale: m
+            .normal_texture
+            .as_ref()
+            .map_or(1.0, |t| finite_or(t.scale, 1.0)),
+        occlusion_strength: m
+            .occlusion_texture
+            .as_ref()
+            .map_or(1.0, |t| finite_or(t.strength.0, 1.0)),
+        emissive: finite_vec3(Vec3::from_array(m.emissive_factor.0), Vec3::ZERO),
+        emissive_strength,
+        alpha_mode,
+        double_sided: m.double_sided,
+        ..MaterialDesc::default()
+    };
+    let mut out = ImportedMaterial::from_desc(desc);
+    let info = |info: &json::texture::Info, space, uses: &mut TextureUses| {
+        let transform = info
+            .extensions
+            .as_ref()
+            .and_then(|e| e.texture_transform.as_ref())
+            .map(|t| {
+                (
+                    UvTransform {
+                        offset: Vec2::from_array(t.offset.0),
+                        rotation_rad: t.rotation.0,
+                        scale: Vec2::from_array(t.scale.0),
+                    },
+                    t.tex_coord,
+                )
+            });
+        texture_ref(
+            doc,
+            uses,
+            info.index.value(),
+            info.tex_coord,
+            transform,
+            space,
+        )
+    };
+    if let Some(t) = &pbr.base_color_texture {
+        out.base_color_texture = info(t, ColorSpace::Srgb, uses)?;
+    }
+    if let Some(t) = &pbr.metallic_roughness_texture {
+        out.metallic_roughness_texture = info(t, ColorSpace::Linear, uses)?;
+    }
+    if let Some(t) = &m.emissive_texture {
+        out.emissive_texture = info(t, ColorSpace::Srgb, uses)?;
+    }
+    if let Some(t) = &m.normal_texture {
+        let transform = t
+            .extensions
+            .as_ref()
+            .and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
+        out.normal_texture = texture_ref(
+            doc,
+            uses,
+            t.index.value(),
+            t.tex_coord,
+            transform,
+            ColorSpace::Linear,
+        )?;
+    }
+    if let Some(t) = &m.occlusion_texture {
+        let transform = t
+            .extensions
+            .as_ref()
+            .and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
+        out.occlusion_texture = texture_ref(
+            doc,
+            uses,
+            t.index.value(),
+            t.tex_coord,
+            transform,
+            ColorSpace::Linear,
+        )?;
+    }
+    Ok(out)
+}
+
+/// KHR_texture_transform read from raw JSON (normal and occlusion texture infos).
+fn transform_from_value(value: Option<&json::Value>) -> Option<(UvTransform, Option<u32>)> {
+    let object = value?.as_object()?;
+    let pair = |key: &str, default: Vec2| {
+        object
+            .get(key)
+            .and_then(|v| v.as_array())
+            .and_then(|a| {
+                Some(Vec2::new(
+                    a.first()?.as_f64()? as f32,
+                    a.get(1)?.as_f64()? as f32,
+                ))
+            })
+            .unwrap_or(default)
+    };
+    let transform = UvTransform {
+        offset: pair("offset", Vec2::ZERO),
+        rotation_rad: object
+            .get("rotation")
+            .and_then(json::Value::as_f64)
+            .map_or(0.0, |r| r as f32),
+        scale: pair("scale", Vec2::ONE),
+    };
+    let tex_coord = object
+        .get("texCoord")
+        .and_then(json::Value::as_u64)
+        .and_then(|t| u32::try_from(t).ok());
+    Some((transform, tex_coord))
+}
+
+fn texture_ref(
+    doc: &Doc,
+    uses: &mut TextureUses,
+    texture: usize,
+    tex_coord: u32,
+    transform: Option<(UvTransform, Option<u32>)>,
+    space: ColorSpace,
+) -> Result<Option<ImportedTextureRef>, ImportError> {
+    let ctx = doc.ctx;
+    let json_texture = doc.root.textures.get(texture).ok_or_else(|| {
+        ctx.malformed(format!(
+            "a material uses texture {texture}, which does not exist"
+        ))
+    })?;
+    let image = json_texture.source.value();
+    if image == u32::MAX as usize {
+        // `source` may be absent when an extension (KTX2, WebP...) provides the image.
+        ctx.warn(format!(
+            "texture {texture} has no PNG/JPEG source; materials do without it"
+        ));
+        return Ok(None);
+    }
+    if image >= doc.root.images.len() {
+        return Err(ctx.malformed(format!(
+            "texture {texture} uses image {image}, which does not exist"
+        )));
+    }
+    if let Some(sampler) = json_texture
+        .sampler
+        .filter(|s| s.value() >= doc.root.samplers.len())
+    {
+        return Err(ctx.malformed(format!(
+            "texture {texture} uses sampler {}, which does not exist",
+            sampler.value()
+        )));
+    }
+    let (transform, tex_coord_override) = transform.unwrap_or_default();
+    let tex_coord = tex_coord_override.unwrap_or(tex_coord);
+    if tex_coord != 0 {
+        ctx.warn("textures that use a UV set other than 0 read set 0");
+    }
+    let sane = |v: Vec2, d: Vec2| if v.is_finite() { v } else { d };
+    let transform = UvTransform {
+        offset: sane(transform.offset, Vec2::ZERO),
+        rotation_rad: finite_or(transform.rotation_rad, 0.0),
+        scale: sane(transform.scale, Vec2::ONE),
+    };
+    let key = (texture, space);
+    let next = uses.keys.len();
+    let index = *uses.index_of.entry(key).or_insert(next);
+    if index == next {
+        uses.keys.push(key);
+    }
+    Ok(Some(ImportedTextureRef {
+        texture: index,
+        tex_coord,
+        transform,
+    }))
+}
+
+fn load_textures(
+    doc: &Doc,
+    uses: &TextureUses,
+    stats: &mut ImportStats,
+) -> Result<Vec<TextureData>, ImportError> {
+    let ctx = doc.ctx;
+    // Each image is read and decoded once, however many textures use it.
+    let mut image_slot: HashMap<usize, usize> = HashMap::new();
+    let mut encoded = Vec::new();
+    let mut texture_image = Vec::with_capacity(uses.keys.len());
+    for &(texture, _) in &uses.keys {
+        let image_index = doc
+            .root
+            .textures
+            .get(texture)
+            .map_or(0, |t| t.source.value());
+        if let Some(&slot) = image_slot.get(&image_index) {
+            texture_image.push(slot);
+            continue;
+        }
+        let image = doc
+            .root
+            .images
+            .get(image_index)
+            .ok_or_else(|| ctx.malformed(format!("image {image_index} does not exist")))?;
+        let what = format!("image {image_index}");
+        let bytes: Cow<[u8]> = match (&image.uri, image.buffer_view) {
+            (Some(uri), _) => Cow::Owned(uri::load_gltf_uri(ctx, uri, &what)?),
+            (None, Some(view)) => Cow::Borrowed(doc.view_bytes(view.value())?.0),
+            (None, None) => {
+                return Err(ctx.malformed(format!("{what} has neither a uri nor a bufferView")));
+            }
+        };
+        let label = image
+            .name
+            .clone()
+            .or_else(|| {
+                image
+                    .uri
+                    .as_deref()
+                    .filter(|u| !u.starts_with("data:"))
+                    .map(uri::shorten)
+            })
+            .unwrap_or(what);
+        image_slot.insert(image_index, encoded.len());
+        texture_image.push(encoded.len());
+        encoded.push(Encoded { label, bytes });
+        ctx.check_time("reading images")?;
+    }
+    let mut decoded = Vec::with_capacity(encoded.len());
+    for result in images::decode_all(ctx, &encoded, stats) {
+        decoded.push(Some(result?));
+    }
+    // The last texture using an image takes its pixels; earlier ones copy them.
+    let mut uses_left = vec![0_usize; decoded.len()];
+    for &slot in &texture_image {
+        if let Some(n) = uses_left.get_mut(slot) {
+            *n += 1;
+        }
+    }
+    let mut textures = Vec::with_capacity(uses.keys.len());
+    for (&(texture, color_space), &slot) in uses.keys.iter().zip(&texture_image) {
+        let json_texture = doc.root.textures.get(texture);
+        let (Some(left), Some(entry)) = (uses_left.get_mut(slot), decoded.get_mut(slot)) else {
+            continue;
+        };
+        *left = left.saturating_sub(1);
+        let image = if *left == 0 {
+            entry.take()
+        } else {
+            entry.clone()
+        };
+        let Some(image) = image else { continue };
+        let label = json_texture
+            .and_then(|t| t.name.clone())
+            .or_else(|| encoded.get(slot).map(|e| e.label.clone()))
+            .unwrap_or_else(|| format!("texture {texture}"));
+        let sampler = json_texture
+            .and_then(|t| t.sampler)
+            .and_then(|s| doc.root.samplers.get(s.value()))
+            .map(sampler_desc)
+            .unwrap_or_default();
+        textures.push(TextureData {
+            label,
+            width: image.width,
+            height: image.height,
+            rgba8: image.rgba8,
+            color_space,
+            sampler,
+        });
+    }
+    Ok(textures)
+}
+
+fn sampler_desc(sampler: &json::texture::Sampler) -> SamplerDesc {
+    use json::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |mode: Checked<WrappingMode>| match mode {
+        Checked::Valid(WrappingMode::ClampToEdge) => WrapMode::ClampToEdge,
+        Checked::Valid(WrappingMode::MirroredRepeat) => WrapMode::MirroredRepeat,
+        _ => WrapMode::Repeat,
+    };
+    let (min_linear, mipmaps) = match sampler.min_filter {
+        Some(Checked::Valid(MinFilter::Nearest)) => (false, false),
+        Some(Checked::Valid(MinFilter::Linear)) => (true, false),
+        Some(Checked::Valid(MinFilter::NearestMipmapNearest | MinFilter::NearestMipmapLinear)) => {
+            (false, true)
+        }
+        _ => (true, true),
+    };
+    SamplerDesc {
+        wrap_u: wrap(sampler.wrap_s),
+        wrap_v: wrap(sampler.wrap_t),
+        mag_linear: !matches!(sampler.mag_filter, Some(Checked::Valid(MagFilter::Nearest))),
+        min_linear,
+        mipmaps,
+    }
+}
+
+fn finite_or(v: f32, default: f32) -> f32 {
+    if v.is_finite() { v } else { default }
+}
+
+fn finite_vec3(v: Vec3, default: Vec3) -> Vec3 {
+    if v.is_finite() { v } else { default }
+}
+
+fn finite_vec4(v: Vec4, default: Vec4) -> Vec4 {
+    if v.is_finite() { v } else { default }
+}

@@ -1,0 +1,480 @@
+//! Import tests over the shared corpora (real models, the glTF validator's bad files, the
+//! tinyobjloader regressions, the glTF Asset Generator) and over bad files made on the fly.
+//!
+//! Corpus tests skip with a printed reason when `../shared/testdata` is absent.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use ecs_bridge::import::{ImportError, ImportLimits, ImportedScene, import_file};
+
+const PER_FILE_TIME: Duration = Duration::from_secs(5);
+
+fn testdata() -> Option<PathBuf> {
+    let dir = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/testdata"
+    ));
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        println!("skipped: test data folder {} is absent", dir.display());
+        None
+    }
+}
+
+fn files_with(dir: &Path, extensions: &[&str]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| extensions.iter().any(|x| e.eq_ignore_ascii_case(x)))
+            {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+enum Outcome {
+    Ok(Box<ImportedScene>),
+    Err(ImportError),
+    Panicked(String),
+    TimedOut,
+}
+
+/// Imports on a worker thread, catching panics and giving up waiting after a time limit.
+fn guarded_import(path: &Path) -> (Outcome, Duration) {
+    let limits = ImportLimits {
+        time_limit: PER_FILE_TIME,
+        ..ImportLimits::default()
+    };
+    let (send, receive) = mpsc::channel();
+    let owned = path.to_owned();
+    let started = Instant::now();
+    std::thread::spawn(move || {
+        let result = std::panic::catch_unwind(|| import_file(&owned, &limits));
+        let outcome = match result {
+            Ok(Ok(scene)) => Outcome::Ok(Box::new(scene)),
+            Ok(Err(e)) => Outcome::Err(e),
+            Err(payload) => Outcome::Panicked(
+                payload
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| payload.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                    .unwrap_or_default(),
+            ),
+        };
+        let _ = send.send(outcome);
+    });
+    let outcome = receive
+        .recv_timeout(PER_FILE_TIME * 2)
+        .unwrap_or(Outcome::TimedOut);
+    (outcome, started.elapsed())
+}
+
+fn import_ok(path: &Path) -> ImportedScene {
+    match guarded_import(path).0 {
+        Outcome::Ok(scene) => {
+            for mesh in &scene.meshes {
+                mesh.validate()
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            }
+            for texture in &scene.textures {
+                texture
+                    .validate()
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            }
+            for (i, node) in scene.nodes.iter().enumerate() {
+                assert!(
+                    node.parent.is_none_or(|p| p < i),
+                    "{}: node {i} before its parent",
+                    path.display()
+                );
+                if let Some(mesh) = node.mesh {
+                    let sections = scene.meshes.get(mesh).map(|m| m.sections.len());
+                    assert_eq!(
+                        sections,
+                        Some(node.materials.len()),
+                        "{}: node {i}",
+                        path.display()
+                    );
+                }
+            }
+            *scene
+        }
+        Outcome::Err(e) => panic!("{} should import: {e}", path.display()),
+        Outcome::Panicked(m) => panic!("{} panicked: {m}", path.display()),
+        Outcome::TimedOut => panic!("{} timed out", path.display()),
+    }
+}
+
+#[test]
+fn real_models_import_with_expected_content() {
+    let Some(data) = testdata() else { return };
+    let models = data.join("models");
+    // The corpus lacks the .bin files these two refer to: a clear error naming it is right.
+    let broken = [
+        ("TestScene.gltf", "TestScene.bin"),
+        ("many-cubes.gltf", "many-cubes.bin"),
+    ];
+    for path in files_with(&models, &["gltf", "glb", "obj"]) {
+        if let Some((_, missing)) = broken.iter().find(|(b, _)| path.ends_with(b)) {
+            match guarded_import(&path).0 {
+                Outcome::Err(e) if e.to_string().contains(missing) => {
+                    println!("{:<40} error as expected: {e}", path.display());
+                }
+                _ => panic!("{} should fail to import, naming {missing}", path.display()),
+            }
+            continue;
+        }
+        let scene = import_ok(&path);
+        let triangles: usize = scene.meshes.iter().map(|m| m.indices.len() / 3).sum();
+        println!(
+            "{:<40} meshes={} triangles={} materials={} textures={} nodes={} warnings={:?}",
+            path.strip_prefix(&models).unwrap_or(&path).display(),
+            scene.meshes.len(),
+            triangles,
+            scene.materials.len(),
+            scene.textures.len(),
+            scene.nodes.len(),
+            scene.warnings
+        );
+    }
+    let helmet = import_ok(&models.join("gltf/FlightHelmet/FlightHelmet.gltf"));
+    assert!(helmet.meshes.len() > 1 && helmet.materials.len() > 1 && !helmet.textures.is_empty());
+    assert!(helmet.stats.bytes_read > 1_000_000, "{:?}", helmet.stats);
+    let duck = import_ok(&models.join("gltf/Duck.glb"));
+    assert_eq!(duck.meshes.len(), 1);
+    assert!(
+        duck.materials
+            .iter()
+            .any(|m| m.base_color_texture.is_some())
+    );
+    let textured = import_ok(&models.join("gltf/BoxTextured.glb"));
+    assert!(
+        textured
+            .materials
+            .iter()
+            .any(|m| m.base_color_texture.is_some())
+    );
+    let nested = import_ok(&models.join("gltf/nested.glb"));
+    assert!(
+        nested.nodes.iter().any(|n| n.parent.is_some()),
+        "nested.glb has a hierarchy"
+    );
+    for name in ["negative_indices.obj", "polygonfaces.obj"] {
+        let scene = import_ok(&models.join("obj").join(name));
+        assert!(
+            scene.meshes.iter().any(|m| m.indices.len() >= 3),
+            "{name} has no triangles"
+        );
+    }
+    // fuze.obj.mtl's map_Kd names 'fuze uv.jpg', which the corpus lacks: a warning, no texture.
+    let fuze = import_ok(&models.join("obj/fuze.obj"));
+    assert_eq!(fuze.materials.len(), 1);
+    assert!(
+        fuze.warnings.iter().any(|w| w.contains("fuze uv.jpg")),
+        "{:?}",
+        fuze.warnings
+    );
+}
+
+/// Runs every file of a bad-input corpus; fails on any panic or hang, prints counts.
+fn run_bad_input_corpus(dir: &Path, extensions: &[&str]) {
+    let files = files_with(dir, extensions);
+    assert!(!files.is_empty(), "no files under {}", dir.display());
+    let mut by_kind: BTreeMap<&'static str, usize> = BTreeMap::new();
+    let mut ok = 0;
+    let mut failures = Vec::new();
+    let mut slowest = (Duration::ZERO, PathBuf::new());
+    for path in &files {
+        let (outcome, elapsed) = guarded_import(path);
+        if elapsed > slowest.0 {
+            slowest = (elapsed, path.clone());
+        }
+        match outcome {
+            Outcome::Ok(_) => ok += 1,
+            Outcome::Err(e) => {
+                let message = e.to_string();
+                if std::env::var_os("IMPORT_CORPUS_VERBOSE").is_some() {
+                    println!("  {message}");
+                }
+                assert!(
+                    message.contains(&path.display().to_string()),
+                    "error does not name the file: {message}"
+                );
+                *by_kind.entry(e.kind()).or_default() += 1;
+            }
+            Outcome::Panicked(m) => failures.push(format!("{}: panicked: {m}", path.display())),
+            Outcome::TimedOut => failures.push(format!("{}: timed out", path.display())),
+        }
+        if elapsed > PER_FILE_TIME + Duration::from_secs(1) {
+            failures.push(format!("{}: took {elapsed:?}", path.display()));
+        }
+    }
+    println!(
+        "{}: {} files, {ok} ok, {} err {by_kind:?}; slowest {:?} ({})",
+        dir.display(),
+        files.len(),
+        files.len() - ok - failures.len(),
+        slowest.0,
+        slowest.1.display()
+    );
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn gltf_validator_corpus_never_panics() {
+    let Some(data) = testdata() else { return };
+    run_bad_input_corpus(&data.join("gltf-validator"), &["gltf", "glb"]);
+}
+
+#[test]
+fn tinyobjloader_corpus_never_panics() {
+    let Some(data) = testdata() else { return };
+    run_bad_input_corpus(&data.join("obj-tinyobjloader"), &["obj"]);
+}
+
+#[test]
+fn asset_generator_models_import() {
+    let Some(data) = testdata() else { return };
+    let root = data.join("gltf-asset-generator");
+    let mut table: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    let mut failures = Vec::new();
+    for path in files_with(&root, &["gltf", "glb"]) {
+        let folder = path
+            .strip_prefix(&root)
+            .ok()
+            .and_then(|p| p.components().next())
+            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let row = table.entry(folder).or_default();
+        match guarded_import(&path).0 {
+            Outcome::Ok(scene) => {
+                row.0 += 1;
+                for mesh in &scene.meshes {
+                    if let Err(e) = mesh.validate() {
+                        failures.push(format!("{}: {e}", path.display()));
+                    }
+                }
+            }
+            Outcome::Err(ImportError::UnsupportedExtension { extension, .. }) => {
+                row.1 += 1;
+                println!("  {}: requires {extension}", path.display());
+            }
+            Outcome::Err(e) => {
+                row.1 += 1;
+                failures.push(e.to_string());
+            }
+            Outcome::Panicked(m) => failures.push(format!("{}: panicked: {m}", path.display())),
+            Outcome::TimedOut => failures.push(format!("{}: timed out", path.display())),
+        }
+    }
+    println!("{:<32} {:>4} {:>4}", "folder", "ok", "err");
+    for (folder, (ok, err)) in &table {
+        println!("{folder:<32} {ok:>4} {err:>4}");
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+// ---- files made by the test ----
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let dir =
+            std::env::temp_dir().join(format!("ecs_bridge_{name}_{}_{nanos}", std::process::id()));
+        std::fs::create_dir_all(dir.join("models")).expect("create temp dir");
+        Self(dir)
+    }
+
+    fn write(&self, name: &str, bytes: &[u8]) -> PathBuf {
+        let path = self.0.join("models").join(name);
+        std::fs::write(&path, bytes).expect("write temp file");
+        path
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut json = json.as_bytes().to_vec();
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend(u32::try_from(total).expect("small").to_le_bytes());
+    out.extend(u32::try_from(json.len()).expect("small").to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&json);
+    if !bin.is_empty() {
+        out.extend(u32::try_from(bin.len()).expect("small").to_le_bytes());
+        out.extend(b"BIN\0");
+        out.extend(&bin);
+    }
+    out
+}
+
+/// A triangle's positions (3 x vec3 f32) as a buffer.
+fn triangle_bytes() -> Vec<u8> {
+    [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect()
+}
+
+fn gltf_with_buffer(buffer_uri: Option<&str>, count: u64) -> String {
+    let uri = buffer_uri.map_or(String::new(), |u| format!(r#""uri": "{u}","#));
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+        "nodes": [{{"mesh": 0, "matrix": [2,0,0,0, 0,2,0,0, 0,0,2,0, 1,2,3,1]}}],
+        "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
+        "buffers": [{{{uri} "byteLength": 36}}],
+        "bufferViews": [{{"buffer": 0, "byteLength": 36}}],
+        "accessors": [{{"bufferView": 0, "componentType": 5126, "count": {count}, "type": "VEC3"}}]}}"#
+    )
+}
+
+fn expect_err(path: &Path, needle: &str) -> ImportError {
+    match guarded_import(path).0 {
+        Outcome::Err(e) => {
+            let message = e.to_string();
+            assert!(
+                message.contains(&path.display().to_string()),
+                "message does not name the file: {message}"
+            );
+            assert!(
+                message.contains(needle),
+                "message '{message}' does not mention '{needle}'"
+            );
+            println!("{message}");
+            e
+        }
+        Outcome::Ok(_) => panic!("{} imported but should not", path.display()),
+        Outcome::Panicked(m) => panic!("{} panicked: {m}", path.display()),
+        Outcome::TimedOut => panic!("{} timed out", path.display()),
+    }
+}
+
+#[test]
+fn crafted_bad_files_give_clear_errors() {
+    let dir = TempDir::new("bad");
+    let good = glb(&gltf_with_buffer(None, 3), &triangle_bytes());
+    let ok = dir.write("good.glb", &good);
+    let scene = import_ok(&ok);
+    assert_eq!(scene.meshes.len(), 1);
+    let node = scene.nodes.first().expect("a node");
+    assert!((node.translation - glam::Vec3::new(1.0, 2.0, 3.0)).length() < 1e-5);
+    assert!((node.scale - glam::Vec3::splat(2.0)).length() < 1e-5);
+
+    let truncated = dir.write(
+        "truncated.glb",
+        good.get(..good.len() - 10).expect("long enough"),
+    );
+    expect_err(&truncated, "truncated");
+    let mut wrong_magic = good.clone();
+    wrong_magic
+        .get_mut(..4)
+        .expect("header")
+        .copy_from_slice(b"glXF");
+    expect_err(&dir.write("magic.glb", &wrong_magic), "magic");
+    let tiny = dir.write("tiny.glb", b"glTF\x02\0\0\0");
+    expect_err(&tiny, "truncated");
+
+    let huge = glb(&gltf_with_buffer(None, 4_000_000_000), &triangle_bytes());
+    let e = expect_err(&dir.write("huge.glb", &huge), "4000000000");
+    assert!(matches!(
+        e,
+        ImportError::LimitExceeded { .. } | ImportError::Malformed { .. }
+    ));
+    let big = glb(&gltf_with_buffer(None, 1_000_000), &triangle_bytes());
+    expect_err(&dir.write("big.glb", &big), "buffer view");
+
+    std::fs::write(dir.0.join("outside.bin"), triangle_bytes()).expect("write outside file");
+    let escaping = gltf_with_buffer(Some("../outside.bin"), 3);
+    let e = expect_err(
+        &dir.write("escape.gltf", escaping.as_bytes()),
+        "outside.bin",
+    );
+    assert!(matches!(e, ImportError::UriRefused { .. }), "{e}");
+    let passwd = gltf_with_buffer(Some("../../etc/passwd"), 3);
+    assert!(matches!(
+        expect_err(&dir.write("passwd.gltf", passwd.as_bytes()), "passwd"),
+        ImportError::UriRefused { .. }
+    ));
+    let absolute = gltf_with_buffer(Some("/etc/passwd"), 3);
+    assert!(matches!(
+        expect_err(&dir.write("absolute.gltf", absolute.as_bytes()), "absolute"),
+        ImportError::UriRefused { .. }
+    ));
+    let http = gltf_with_buffer(Some("http://example.com/x.bin"), 3);
+    assert!(matches!(
+        expect_err(&dir.write("http.gltf", http.as_bytes()), "http"),
+        ImportError::UriRefused { .. }
+    ));
+    let file_scheme = gltf_with_buffer(Some("file:///etc/passwd"), 3);
+    expect_err(&dir.write("file.gltf", file_scheme.as_bytes()), "scheme");
+
+    expect_err(&dir.write("junk.gltf", b"{ not json"), "JSON");
+    expect_err(&dir.write("model.fbx", b"x"), "unsupported file type");
+    let required =
+        r#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"]}"#;
+    let e = expect_err(
+        &dir.write("draco.gltf", required.as_bytes()),
+        "KHR_draco_mesh_compression",
+    );
+    assert!(matches!(e, ImportError::UnsupportedExtension { .. }));
+    expect_err(&dir.write("bad.obj", b"v 1 2\nf 1 2 3\n"), "OBJ");
+    let mtl_escape = dir.write(
+        "escape.obj",
+        b"mtllib ../../../etc/passwd\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    let scene = import_ok(&mtl_escape);
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("leaves the model's folder")),
+        "{:?}",
+        scene.warnings
+    );
+}

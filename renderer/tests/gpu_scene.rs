@@ -1,0 +1,252 @@
+//! GPU scene behaviour on a real (software) device: stale handles, dirty tracking read from
+//! the upload counters, GPU culling read back from the GPU, visibility groups and pass timing.
+
+use glam::{Mat4, Vec3};
+use renderer::{
+    AdapterPreference, Camera, GpuContext, LightDesc, MaterialDesc, Movability, ObjectDesc,
+    Renderer, SceneActor, SceneActorId, SceneError, primitives,
+};
+
+/// A renderer on the CPU adapter, or `None` (with the reason printed) where no adapter exists.
+/// Under CI a missing adapter is a failure, not a skip.
+fn renderer() -> Option<Renderer> {
+    match GpuContext::new_headless(AdapterPreference::Cpu) {
+        Ok(gpu) => Some(Renderer::new(gpu).expect("renderer")),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping GPU test: {e}");
+            None
+        }
+        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
+    }
+}
+
+const SIZE: (u32, u32) = (64, 64);
+
+/// A camera at the origin looking down -Z.
+fn camera() -> Camera {
+    Camera::look_at(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0))
+}
+
+/// Inserts `count` cubes at `z`, spread along x, and returns their handles.
+fn cubes(r: &mut Renderer, count: usize, z: f32, groups: u64) -> Vec<renderer::ObjectId> {
+    let mesh = r.scene.insert_mesh(&primitives::cube(0.2)).expect("mesh");
+    let material = r
+        .scene
+        .insert_material(MaterialDesc::default())
+        .expect("material");
+    (0..count)
+        .map(|i| {
+            let x = (i as f32 - count as f32 * 0.5) * 0.05;
+            r.scene
+                .insert_object(ObjectDesc {
+                    mesh,
+                    materials: vec![material],
+                    world_from_local: Mat4::from_translation(Vec3::new(x, 0.0, z)),
+                    movability: Movability::Movable,
+                    groups,
+                })
+                .expect("object")
+        })
+        .collect()
+}
+
+#[test]
+fn stale_handles_are_errors_not_panics() {
+    let Some(mut r) = renderer() else { return };
+    let ids = cubes(&mut r, 2, -5.0, 1);
+    r.scene.remove_object(ids[0]).expect("first removal");
+    assert!(
+        matches!(r.scene.remove_object(ids[0]), Err(SceneError::Stale(_))),
+        "removing twice"
+    );
+    assert!(matches!(
+        r.scene.update_object_transform(ids[0], Mat4::IDENTITY),
+        Err(SceneError::Stale(_))
+    ));
+    // The slot is reused by the next object; the old handle still fails.
+    let again = cubes(&mut r, 1, -5.0, 1)[0];
+    assert_ne!(again, ids[0]);
+    assert!(r.scene.set_object_groups(ids[0], 2).is_err());
+    assert!(r.scene.set_object_groups(again, 2).is_ok());
+    // The generic API reports the same.
+    let light = r.scene.insert_actor(SceneActor::Light(
+        LightDesc::point(Vec3::ZERO, Vec3::ONE, 1.0, 1.0),
+        Movability::Movable,
+    ));
+    let light = light.expect("light");
+    assert!(r.scene.remove_actor(light).is_ok());
+    assert!(r.scene.remove_actor(light).is_err());
+    assert!(matches!(light, SceneActorId::Light(_)));
+}
+
+#[test]
+fn meshes_in_use_cannot_be_removed() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.scene.insert_mesh(&primitives::cube(1.0)).expect("mesh");
+    let object = r
+        .scene
+        .insert_object(ObjectDesc {
+            mesh,
+            materials: vec![],
+            world_from_local: Mat4::IDENTITY,
+            movability: Movability::Static,
+            groups: 1,
+        })
+        .expect("object");
+    assert!(matches!(
+        r.scene.remove_mesh(mesh),
+        Err(SceneError::InUse { .. })
+    ));
+    r.scene.remove_object(object).expect("remove object");
+    r.scene.remove_mesh(mesh).expect("remove mesh once unused");
+}
+
+#[test]
+fn steady_frames_upload_nothing_and_changes_upload_their_bytes() {
+    let Some(mut r) = renderer() else { return };
+    let ids = cubes(&mut r, 1000, -5.0, 1);
+    let first = r.render(&camera(), SIZE).expect("frame");
+    assert!(
+        first.bytes_uploaded >= 1000 * 128,
+        "first frame uploads the scene"
+    );
+    for _ in 0..3 {
+        let steady = r.render(&camera(), SIZE).expect("frame");
+        assert_eq!(
+            steady.bytes_uploaded, 0,
+            "a frame with no change uploads nothing"
+        );
+        assert_eq!(steady.upload_writes, 0);
+    }
+    // k contiguous changes upload exactly k instances.
+    for id in &ids[100..110] {
+        r.scene
+            .update_object_transform(*id, Mat4::from_translation(Vec3::new(0.0, 0.1, -5.0)))
+            .expect("move");
+    }
+    let stats = r.render(&camera(), SIZE).expect("frame");
+    assert_eq!(stats.bytes_uploaded, 10 * 128);
+    assert_eq!(
+        stats.upload_writes, 1,
+        "contiguous slots coalesce into one write"
+    );
+    // k scattered changes upload about k instances, one write each.
+    for id in ids.iter().step_by(100) {
+        r.scene
+            .update_object_transform(*id, Mat4::from_translation(Vec3::new(0.0, -0.1, -5.0)))
+            .expect("move");
+    }
+    let stats = r.render(&camera(), SIZE).expect("frame");
+    assert_eq!(stats.bytes_uploaded, 10 * 128);
+    assert_eq!(stats.upload_writes, 10);
+    // Moving the camera writes only the frame uniform.
+    let moved = r
+        .render(
+            &Camera::look_at(Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, -1.0)),
+            SIZE,
+        )
+        .expect("frame");
+    assert_eq!(moved.upload_writes, 1);
+    assert!(moved.bytes_uploaded < 1024);
+}
+
+#[test]
+fn static_objects_ignore_transform_updates() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.scene.insert_mesh(&primitives::cube(1.0)).expect("mesh");
+    let id = r
+        .scene
+        .insert_object(ObjectDesc {
+            mesh,
+            materials: vec![],
+            world_from_local: Mat4::IDENTITY,
+            movability: Movability::Static,
+            groups: 1,
+        })
+        .expect("object");
+    r.render(&camera(), SIZE).expect("frame");
+    r.scene
+        .update_object_transform(id, Mat4::from_translation(Vec3::X))
+        .expect("warned no-op");
+    assert_eq!(r.scene.object_transform(id).expect("alive"), Mat4::IDENTITY);
+    assert_eq!(r.render(&camera(), SIZE).expect("frame").bytes_uploaded, 0);
+}
+
+#[test]
+fn culling_drops_objects_behind_the_camera() {
+    let Some(mut r) = renderer() else { return };
+    cubes(&mut r, 30, -5.0, 1);
+    cubes(&mut r, 20, 5.0, 1);
+    r.render(&camera(), SIZE).expect("frame");
+    r.wait_idle();
+    let stats = r.stats();
+    assert_eq!(stats.instances, 50);
+    assert_eq!(
+        stats.visible_instances, 30,
+        "visible count read back from the GPU"
+    );
+    assert!(
+        stats.draw_commands >= 1 && stats.draw_commands <= 2,
+        "one command per mesh section: {}",
+        stats.draw_commands
+    );
+}
+
+#[test]
+fn hiding_a_group_removes_exactly_its_objects() {
+    let Some(mut r) = renderer() else { return };
+    cubes(&mut r, 12, -5.0, 0b01);
+    cubes(&mut r, 7, -5.0, 0b10);
+    r.render(&camera(), SIZE).expect("frame");
+    r.wait_idle();
+    assert_eq!(r.stats().visible_instances, 19);
+    r.scene.hide_groups(0b10);
+    let stats = r.render(&camera(), SIZE).expect("frame");
+    assert_eq!(
+        stats.upload_writes, 1,
+        "hiding a group is one uniform write"
+    );
+    r.wait_idle();
+    assert_eq!(r.stats().visible_instances, 12);
+    r.scene.show_groups(0b10);
+    r.render(&camera(), SIZE).expect("frame");
+    r.wait_idle();
+    assert_eq!(r.stats().visible_instances, 19);
+}
+
+#[test]
+fn every_pass_reports_timings() {
+    let Some(mut r) = renderer() else { return };
+    cubes(&mut r, 10, -5.0, 1);
+    for _ in 0..6 {
+        r.render(&camera(), SIZE).expect("frame");
+    }
+    r.wait_idle();
+    let frame = r.pass_timings().back().expect("timings recorded").clone();
+    let names: Vec<&str> = frame.iter().map(|t| t.name).collect();
+    assert_eq!(
+        names,
+        ["cull", "depth_prepass", "gbuffer", "lighting", "tonemap"]
+    );
+    for t in &frame {
+        assert!(t.cpu_ms > 0.0, "{} has a CPU time", t.name);
+        if r.caps().timestamps {
+            assert!(
+                t.gpu_ms.is_some_and(|ms| ms >= 0.0),
+                "{} has a GPU time",
+                t.name
+            );
+        }
+    }
+    // The depth prepass may be switched off; the G-buffer then writes depth itself.
+    r.set_pass_enabled("depth_prepass", false)
+        .expect("optional pass");
+    assert!(
+        r.set_pass_enabled("lighting", false).is_err(),
+        "tonemap needs lighting's output"
+    );
+    r.render(&camera(), SIZE).expect("frame without prepass");
+    r.wait_idle();
+    assert_eq!(r.stats().visible_instances, 10);
+    assert_eq!(r.gpu.error_count(), 0, "no wgpu validation errors");
+}
