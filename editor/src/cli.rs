@@ -88,7 +88,17 @@ mod tests {
                 height: 128
             })
         );
-        assert!("0x5".parse::<Size>().expect_err("zero").contains("out of range"));
-        assert!("big".parse::<Size>().expect_err("junk").contains("not a size"));
+        assert!(
+            "0x5"
+                .parse::<Size>()
+                .expect_err("zero")
+                .contains("out of range")
+        );
+        assert!(
+            "big"
+                .parse::<Size>()
+                .expect_err("junk")
+                .contains("not a size")
+        );
     }
 }

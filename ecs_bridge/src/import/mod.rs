@@ -82,6 +82,8 @@ pub struct ImportedScene {
     /// Unsupported features and repaired problems, each listed once.
     pub warnings: Vec<String>,
     pub stats: ImportStats,
+    /// Every file read, the model first; all inside the model's folder.
+    pub files_read: Vec<PathBuf>,
 }
 
 /// A material's use of one of [`ImportedScene::textures`].
@@ -214,6 +216,12 @@ pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, 
         Format::Obj => obj::import(&ctx, &bytes)?,
     };
     scene.warnings = ctx.take_warnings();
+    scene.files_read = std::mem::take(
+        &mut *ctx
+            .files
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner),
+    );
     scene.stats.bytes_read = ctx.bytes_read.load(Ordering::Relaxed);
     scene.stats.total_time = ctx.start.elapsed();
     Ok(scene)
@@ -233,6 +241,7 @@ pub(crate) struct Ctx<'a> {
     start: Instant,
     bytes_read: AtomicU64,
     warnings: Mutex<Vec<String>>,
+    files: Mutex<Vec<PathBuf>>,
 }
 
 impl<'a> Ctx<'a> {
@@ -253,6 +262,7 @@ impl<'a> Ctx<'a> {
             start: Instant::now(),
             bytes_read: AtomicU64::new(0),
             warnings: Mutex::new(Vec::new()),
+            files: Mutex::new(Vec::new()),
         })
     }
 
@@ -309,6 +319,14 @@ impl<'a> Ctx<'a> {
 
     /// Reads a whole file after checking its size against `max_file_bytes`.
     pub fn read_file(&self, file: &Path, what: &str) -> Result<Vec<u8>, ImportError> {
-        uri::read_bounded(self, file, what)
+        let bytes = uri::read_bounded(self, file, what)?;
+        let mut files = self
+            .files
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if !files.iter().any(|f| f == file) {
+            files.push(file.to_owned());
+        }
+        Ok(bytes)
     }
 }

@@ -88,6 +88,7 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
         nodes,
         warnings: Vec::new(),
         stats,
+        files_read: Vec::new(),
     })
 }
 

@@ -67,7 +67,7 @@ pub(super) fn load_gltf_uri(ctx: &Ctx, uri: &str, what: &str) -> Result<Vec<u8>,
         return Err(refused(ctx, uri, "the percent-decoded path is not UTF-8"));
     };
     let file = resolve_inside(ctx, uri, &relative)?;
-    read_bounded(ctx, &file, &format!("{what} '{}'", shorten(uri)))
+    ctx.read_file(&file, &format!("{what} '{}'", shorten(uri)))
 }
 
 /// Resolves a relative path (no percent-decoding, `\` taken as a separator) inside the model's

@@ -1,0 +1,179 @@
+//! The asset library: resolves [`AssetRef`]s (project-relative path + sub-asset id) to
+//! renderer handles, importing each model file once and keeping its data while a load runs.
+//! Built-in primitives live under the path `builtin:`.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use renderer::{MeshId, Scene, TextureId};
+
+use crate::components::AssetRef;
+use crate::import::{ImportLimits, ImportedScene, import_file};
+
+#[derive(Debug, Clone, thiserror::Error, PartialEq, Eq)]
+pub enum AssetError {
+    #[error("{asset}: {message}")]
+    Unavailable { asset: String, message: String },
+}
+
+/// Sub-asset ids inside a model file.
+pub fn mesh_sub(index: usize) -> String {
+    format!("mesh/{index}")
+}
+
+pub fn texture_sub(index: usize) -> String {
+    format!("texture/{index}")
+}
+
+fn parse_sub(sub: &str, kind: &str) -> Option<usize> {
+    sub.strip_prefix(kind)?.strip_prefix('/')?.parse().ok()
+}
+
+/// Meshes and textures known to the renderer, by asset reference.
+pub struct AssetLibrary {
+    root: PathBuf,
+    limits: ImportLimits,
+    meshes: HashMap<AssetRef, (MeshId, usize)>,
+    textures: HashMap<AssetRef, TextureId>,
+    models: HashMap<String, Arc<ImportedScene>>,
+    failures: HashMap<String, String>,
+}
+
+impl AssetLibrary {
+    /// A library resolving paths against the project folder `root`.
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        Self {
+            root: root.into(),
+            limits: ImportLimits::default(),
+            meshes: HashMap::new(),
+            textures: HashMap::new(),
+            models: HashMap::new(),
+            failures: HashMap::new(),
+        }
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    pub fn set_root(&mut self, root: impl Into<PathBuf>) {
+        self.root = root.into();
+    }
+
+    /// Makes an already imported model available under its project-relative `path`.
+    pub fn add_model(&mut self, path: &str, scene: Arc<ImportedScene>) {
+        self.failures.remove(path);
+        self.models.insert(path.to_owned(), scene);
+    }
+
+    /// Drops cached CPU copies of imported models (renderer handles stay).
+    pub fn release_cpu_data(&mut self) {
+        self.models.clear();
+    }
+
+    fn model(&mut self, path: &str) -> Result<Arc<ImportedScene>, AssetError> {
+        if let Some(m) = self.models.get(path) {
+            return Ok(m.clone());
+        }
+        if let Some(message) = self.failures.get(path) {
+            return Err(AssetError::Unavailable {
+                asset: path.to_owned(),
+                message: message.clone(),
+            });
+        }
+        match import_file(&self.root.join(path), &self.limits) {
+            Ok(scene) => {
+                let scene = Arc::new(scene);
+                self.models.insert(path.to_owned(), scene.clone());
+                Ok(scene)
+            }
+            Err(e) => {
+                self.failures.insert(path.to_owned(), e.to_string());
+                Err(AssetError::Unavailable {
+                    asset: path.to_owned(),
+                    message: e.to_string(),
+                })
+            }
+        }
+    }
+
+    fn unavailable(asset: &AssetRef, message: impl Into<String>) -> AssetError {
+        AssetError::Unavailable {
+            asset: asset.to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// The renderer mesh of an asset and its section count, inserting it on first use.
+    pub fn mesh(
+        &mut self,
+        asset: &AssetRef,
+        scene: &mut Scene,
+    ) -> Result<(MeshId, usize), AssetError> {
+        if let Some(m) = self.meshes.get(asset) {
+            return Ok(*m);
+        }
+        let data = if asset.is_builtin() {
+            builtin_mesh(&asset.sub)
+                .ok_or_else(|| Self::unavailable(asset, "no such built-in mesh"))?
+        } else {
+            let model = self.model(&asset.path)?;
+            let index = parse_sub(&asset.sub, "mesh")
+                .ok_or_else(|| Self::unavailable(asset, "not a mesh id"))?;
+            model
+                .meshes
+                .get(index)
+                .cloned()
+                .ok_or_else(|| Self::unavailable(asset, "no such mesh in the file"))?
+        };
+        let sections = data.sections.len();
+        let id = scene
+            .insert_mesh(&data)
+            .map_err(|e| Self::unavailable(asset, e.to_string()))?;
+        self.meshes.insert(asset.clone(), (id, sections));
+        Ok((id, sections))
+    }
+
+    /// The renderer texture of an asset, inserting it on first use.
+    pub fn texture(
+        &mut self,
+        asset: &AssetRef,
+        scene: &mut Scene,
+    ) -> Result<TextureId, AssetError> {
+        if let Some(t) = self.textures.get(asset) {
+            return Ok(*t);
+        }
+        let model = self.model(&asset.path)?;
+        let index = parse_sub(&asset.sub, "texture")
+            .ok_or_else(|| Self::unavailable(asset, "not a texture id"))?;
+        let data = model
+            .textures
+            .get(index)
+            .ok_or_else(|| Self::unavailable(asset, "no such texture in the file"))?;
+        let id = scene
+            .insert_texture(data)
+            .map_err(|e| Self::unavailable(asset, e.to_string()))?;
+        self.textures.insert(asset.clone(), id);
+        Ok(id)
+    }
+
+    pub fn mesh_count(&self) -> usize {
+        self.meshes.len()
+    }
+
+    pub fn texture_count(&self) -> usize {
+        self.textures.len()
+    }
+}
+
+/// The editor's primitives by name.
+pub fn builtin_mesh(name: &str) -> Option<renderer::MeshData> {
+    use renderer::primitives;
+    Some(match name {
+        "cube" => primitives::cube(1.0),
+        "sphere" => primitives::sphere(0.5, 48, 24),
+        "plane" => primitives::plane(10.0, 10.0),
+        _ => return None,
+    })
+}

@@ -1,0 +1,234 @@
+//! Serialisable entity records: the form an entity takes in a scene file, in an undo
+//! snapshot and on the clipboard. One record per entity; the hierarchy is by stable id.
+
+use glam::{Quat, Vec3};
+use renderer::{LightKind, Movability};
+use serde::{Deserialize, Serialize};
+
+use crate::components::{AssetRef, CameraComponent, Light, Transform};
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MovabilityDef {
+    Static,
+    Stationary,
+    #[default]
+    Movable,
+}
+
+impl From<Movability> for MovabilityDef {
+    fn from(m: Movability) -> Self {
+        match m {
+            Movability::Static => Self::Static,
+            Movability::Stationary => Self::Stationary,
+            Movability::Movable => Self::Movable,
+        }
+    }
+}
+
+impl From<MovabilityDef> for Movability {
+    fn from(m: MovabilityDef) -> Self {
+        match m {
+            MovabilityDef::Static => Self::Static,
+            MovabilityDef::Stationary => Self::Stationary,
+            MovabilityDef::Movable => Self::Movable,
+        }
+    }
+}
+
+/// Light parameters in physical units.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum LightKindDef {
+    Directional {
+        illuminance_lux: f32,
+    },
+    Point {
+        intensity_cd: f32,
+        range_m: f32,
+    },
+    Spot {
+        intensity_cd: f32,
+        range_m: f32,
+        inner_cone_deg: f32,
+        outer_cone_deg: f32,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LightRecord {
+    pub kind: LightKindDef,
+    pub color: [f32; 3],
+    #[serde(default)]
+    pub casts_shadows: bool,
+}
+
+impl From<&Light> for LightRecord {
+    fn from(l: &Light) -> Self {
+        let kind = match l.kind {
+            LightKind::Directional { illuminance_lux } => {
+                LightKindDef::Directional { illuminance_lux }
+            }
+            LightKind::Point {
+                intensity_cd,
+                range_m,
+            } => LightKindDef::Point {
+                intensity_cd,
+                range_m,
+            },
+            LightKind::Spot {
+                intensity_cd,
+                range_m,
+                inner_cone_rad,
+                outer_cone_rad,
+            } => LightKindDef::Spot {
+                intensity_cd,
+                range_m,
+                inner_cone_deg: inner_cone_rad.to_degrees(),
+                outer_cone_deg: outer_cone_rad.to_degrees(),
+            },
+        };
+        Self {
+            kind,
+            color: l.color.into(),
+            casts_shadows: l.casts_shadows,
+        }
+    }
+}
+
+impl From<&LightRecord> for Light {
+    fn from(r: &LightRecord) -> Self {
+        let kind = match r.kind {
+            LightKindDef::Directional { illuminance_lux } => {
+                LightKind::Directional { illuminance_lux }
+            }
+            LightKindDef::Point {
+                intensity_cd,
+                range_m,
+            } => LightKind::Point {
+                intensity_cd,
+                range_m,
+            },
+            LightKindDef::Spot {
+                intensity_cd,
+                range_m,
+                inner_cone_deg,
+                outer_cone_deg,
+            } => LightKind::Spot {
+                intensity_cd,
+                range_m,
+                inner_cone_rad: inner_cone_deg.to_radians(),
+                outer_cone_rad: outer_cone_deg.to_radians(),
+            },
+        };
+        Self {
+            kind,
+            color: Vec3::from(r.color),
+            casts_shadows: r.casts_shadows,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraRecord {
+    pub yfov_deg: f32,
+    pub znear_m: f32,
+}
+
+impl From<&CameraComponent> for CameraRecord {
+    fn from(c: &CameraComponent) -> Self {
+        Self {
+            yfov_deg: c.yfov_rad.to_degrees(),
+            znear_m: c.znear_m,
+        }
+    }
+}
+
+impl From<&CameraRecord> for CameraComponent {
+    fn from(c: &CameraRecord) -> Self {
+        Self {
+            yfov_rad: c.yfov_deg.to_radians(),
+            znear_m: c.znear_m,
+        }
+    }
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_groups() -> u64 {
+    1
+}
+
+fn default_scale() -> [f32; 3] {
+    [1.0; 3]
+}
+
+fn default_rotation() -> [f32; 4] {
+    [0.0, 0.0, 0.0, 1.0]
+}
+
+/// One entity with all its components.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EntityRecord {
+    pub id: u64,
+    pub name: String,
+    #[serde(default)]
+    pub parent: Option<u64>,
+    #[serde(default)]
+    pub translation: [f32; 3],
+    /// Quaternion x, y, z, w.
+    #[serde(default = "default_rotation")]
+    pub rotation: [f32; 4],
+    #[serde(default = "default_scale")]
+    pub scale: [f32; 3],
+    #[serde(default)]
+    pub mesh: Option<AssetRef>,
+    /// Material keys, one per mesh section.
+    #[serde(default)]
+    pub materials: Vec<String>,
+    #[serde(default)]
+    pub light: Option<LightRecord>,
+    #[serde(default)]
+    pub camera: Option<CameraRecord>,
+    #[serde(default)]
+    pub movability: MovabilityDef,
+    #[serde(default = "default_groups")]
+    pub groups: u64,
+    #[serde(default = "default_true")]
+    pub visible: bool,
+}
+
+impl EntityRecord {
+    /// An empty entity named `name` at the origin.
+    pub fn named(id: u64, name: &str) -> Self {
+        Self {
+            id,
+            name: name.to_owned(),
+            parent: None,
+            translation: [0.0; 3],
+            rotation: default_rotation(),
+            scale: default_scale(),
+            mesh: None,
+            materials: Vec::new(),
+            light: None,
+            camera: None,
+            movability: MovabilityDef::Movable,
+            groups: 1,
+            visible: true,
+        }
+    }
+
+    pub fn transform(&self) -> Transform {
+        Transform {
+            translation: Vec3::from(self.translation),
+            rotation: Quat::from_array(self.rotation).normalize(),
+            scale: Vec3::from(self.scale),
+        }
+    }
+
+    pub fn set_transform(&mut self, t: &Transform) {
+        self.translation = t.translation.into();
+        self.rotation = t.rotation.to_array();
+        self.scale = t.scale.into();
+    }
+}
