@@ -26,10 +26,13 @@ struct DrawCounts {
 @group(0) @binding(5) var<storage, read_write> visible_instances: array<u32>;
 @group(0) @binding(6) var<storage, read_write> draw_commands: array<DrawCommand>;
 @group(0) @binding(7) var<storage, read_write> draw_counts: DrawCounts;
+// The culled view: the camera's frame again, or a shadow cascade's (only its planes are read,
+// so hidden groups and counts always come from the camera's frame above).
+@group(0) @binding(8) var<uniform> view: Frame;
 
 fn sphere_visible(sphere: vec4<f32>) -> bool {
     for (var i = 0u; i < 6u; i = i + 1u) {
-        let plane = frame.frustum_planes[i];
+        let plane = view.frustum_planes[i];
         if (dot(plane.xyz, sphere.xyz) + plane.w < -sphere.w) {
             return false;
         }

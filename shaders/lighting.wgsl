@@ -1,10 +1,12 @@
 // Deferred lighting: reconstructs world position from reverse-Z depth, applies every light with
 // the Cook-Torrance BRDF (lux for directional, candela for point and spot with a windowed range
-// falloff) plus a hemisphere ambient, and writes linear HDR radiance. Also renders debug views.
+// falloff), cascaded shadows for the shadowed directional light, plus a hemisphere ambient, and
+// writes linear HDR radiance. Also renders debug views.
 #import "common/camera.inc.wgsl"
 #import "common/scene.inc.wgsl"
 #import "common/brdf.inc.wgsl"
 #import "common/fullscreen.inc.wgsl"
+#import "common/shadow.inc.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -60,6 +62,7 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     }
 
     var radiance = vec3<f32>(0.0);
+    var shadow_debug = 1.0;
     let light_count = frame.counts.w;
     for (var i = 0u; i < light_count; i = i + 1u) {
         let light = lights[i];
@@ -79,6 +82,11 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
                 attenuation = attenuation * cone * cone;
             }
         }
+        if (shadow.config.x != 0u && i == shadow.config.y) {
+            let lit = shadow_factor(world, frame.camera_position.xyz, n, l, in.position.xy);
+            attenuation = attenuation * lit;
+            shadow_debug = lit;
+        }
         if (attenuation <= 0.0) {
             continue;
         }
@@ -94,8 +102,15 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let ambient_diffuse = sky_color(n) * albedo * (1.0 - metallic);
     let ambient_specular = mix(sky_color(r), sky_color(n), roughness * roughness) * fresnel;
     radiance = radiance + (ambient_diffuse * (vec3<f32>(1.0) - fresnel) + ambient_specular) * ao;
-    if (frame.debug.x == 6u) {
-        // Culling debug: lighting of hash-coloured instances is shown via case 7 above; 6 is lit.
+    if (frame.debug.x == 11u) {
+        return vec4<f32>(vec3<f32>(shadow_debug), 1.0);
+    }
+    if (frame.debug.x == 10u) {
+        let cascade = shadow_cascade(dot(world - frame.camera_position.xyz, shadow.camera_forward.xyz));
+        var tints = array<vec3<f32>, 5>(
+            vec3<f32>(1.0, 0.3, 0.3), vec3<f32>(0.3, 1.0, 0.3), vec3<f32>(0.3, 0.5, 1.0),
+            vec3<f32>(1.0, 1.0, 0.3), vec3<f32>(1.0));
+        return vec4<f32>(tints[min(cascade, 4u)] * (0.25 + 0.75 * shadow_debug) * (albedo * 0.5 + 0.5), 1.0);
     }
     return vec4<f32>(radiance + emissive, 1.0);
 }

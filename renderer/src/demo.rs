@@ -322,3 +322,70 @@ pub fn build_material_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
         Vec3::new(0.0, -0.2, 0.0),
     ))
 }
+
+/// A large grey plane with a cube and a thin pillar under a low sun, seen from
+/// `camera_distance_m` away: the shadows fall in a nearer or farther cascade with the distance,
+/// and the pillar's long shadow shows PCSS contact hardening (sharp at its foot, soft at its tip).
+pub fn build_shadow_scene(scene: &mut Scene, camera_distance_m: f32) -> Result<Camera, SceneError> {
+    let plane = scene.insert_mesh(&primitives::plane(200.0, 1.0))?;
+    let cube = scene.insert_mesh(&primitives::cube(1.0))?;
+    let grey = scene.insert_material(MaterialDesc {
+        label: "grey".into(),
+        base_color: Vec4::splat(0.75),
+        roughness: 0.8,
+        ..Default::default()
+    })?;
+    let orange = scene.insert_material(MaterialDesc {
+        label: "orange".into(),
+        base_color: Vec4::new(0.9, 0.45, 0.15, 1.0),
+        roughness: 0.5,
+        ..Default::default()
+    })?;
+    let place = |scene: &mut Scene, material, world_from_local| {
+        scene.insert_object(ObjectDesc {
+            mesh: cube,
+            materials: vec![material],
+            world_from_local,
+            movability: Movability::Static,
+            groups: 1,
+        })
+    };
+    scene.insert_object(ObjectDesc {
+        mesh: plane,
+        materials: vec![grey],
+        world_from_local: Mat4::IDENTITY,
+        movability: Movability::Static,
+        groups: 1,
+    })?;
+    place(
+        scene,
+        orange,
+        Mat4::from_scale_rotation_translation(
+            Vec3::ONE,
+            Quat::from_rotation_y(0.4),
+            Vec3::new(-0.8, 0.5, 0.0),
+        ),
+    )?;
+    place(
+        scene,
+        orange,
+        Mat4::from_scale_rotation_translation(
+            Vec3::new(0.15, 2.5, 0.15),
+            Quat::IDENTITY,
+            Vec3::new(1.0, 1.25, 0.3),
+        ),
+    )?;
+    scene.insert_light(
+        LightDesc::directional(
+            Vec3::new(-0.6, -0.45, -0.65),
+            Vec3::new(1.0, 0.95, 0.85),
+            6.0,
+        ),
+        Movability::Static,
+    );
+    let dir = Vec3::new(0.15, 0.55, 1.0).normalize();
+    Ok(Camera::look_at(
+        Vec3::new(-0.8, 0.0, -1.0) + dir * camera_distance_m,
+        Vec3::new(-0.8, 0.0, -1.0),
+    ))
+}

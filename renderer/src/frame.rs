@@ -1,14 +1,133 @@
 //! Per-view GPU resources shared by the passes: the frame uniform, the culling outputs
-//! (per-bucket counts, visible-instance list, indirect commands and counts) and an
-//! asynchronous readback of the culling statistics.
+//! (per-bucket counts, visible-instance list, indirect commands and counts) of the camera and
+//! of each shadow cascade, the shadow atlas, and an asynchronous readback of the culling stats.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 
-use crate::gpu_types::{GpuCullStats, GpuFrame};
+use crate::gpu_types::{GpuCullStats, GpuFrame, GpuShadow};
+use crate::shadow::CASCADES;
 
 /// Bytes of one `DrawIndexedIndirect` command.
 pub const DRAW_COMMAND_BYTES: u64 = 20;
+
+/// Culling outputs of one view, borrowed: the camera's or a shadow cascade's.
+#[derive(Clone, Copy)]
+pub struct CullView<'a> {
+    /// A `GpuFrame` whose `clip_from_world` and frustum planes are this view's.
+    pub uniform: &'a wgpu::Buffer,
+    pub bucket_counts: &'a wgpu::Buffer,
+    pub visible_instances: &'a wgpu::Buffer,
+    pub draw_commands: &'a wgpu::Buffer,
+    pub draw_counts: &'a wgpu::Buffer,
+}
+
+/// Culling buffers owned by one shadow cascade.
+pub struct CascadeBuffers {
+    pub uniform: wgpu::Buffer,
+    pub bucket_counts: wgpu::Buffer,
+    pub visible_instances: wgpu::Buffer,
+    pub draw_commands: wgpu::Buffer,
+    pub draw_counts: wgpu::Buffer,
+}
+
+impl CascadeBuffers {
+    fn new(device: &wgpu::Device, instances: u32, sections: u32) -> Self {
+        Self {
+            uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("cascade frame uniform"),
+                size: std::mem::size_of::<GpuFrame>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            bucket_counts: storage(
+                device,
+                "cascade bucket counts",
+                u64::from(sections) * 2 * 4,
+                wgpu::BufferUsages::empty(),
+            ),
+            visible_instances: storage(
+                device,
+                "cascade visible instances",
+                u64::from(instances) * 4,
+                wgpu::BufferUsages::empty(),
+            ),
+            draw_commands: storage(
+                device,
+                "cascade draw commands",
+                u64::from(sections) * 2 * DRAW_COMMAND_BYTES,
+                wgpu::BufferUsages::INDIRECT,
+            ),
+            draw_counts: storage(
+                device,
+                "cascade draw counts",
+                16,
+                wgpu::BufferUsages::INDIRECT,
+            ),
+        }
+    }
+
+    pub fn view(&self) -> CullView<'_> {
+        CullView {
+            uniform: &self.uniform,
+            bucket_counts: &self.bucket_counts,
+            visible_instances: &self.visible_instances,
+            draw_commands: &self.draw_commands,
+            draw_counts: &self.draw_counts,
+        }
+    }
+}
+
+/// The cascades' depth maps: one `Depth32Float` 2D array, one layer per cascade.
+pub struct ShadowAtlas {
+    pub texture: wgpu::Texture,
+    /// All layers, for sampling.
+    pub array_view: wgpu::TextureView,
+    /// One view per layer, for drawing.
+    pub layer_views: Vec<wgpu::TextureView>,
+    pub size_px: u32,
+}
+
+impl ShadowAtlas {
+    fn new(device: &wgpu::Device, size_px: u32) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow atlas"),
+            size: wgpu::Extent3d {
+                width: size_px,
+                height: size_px,
+                depth_or_array_layers: CASCADES as u32,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let array_view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("shadow atlas array"),
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let layer_views = (0..CASCADES as u32)
+            .map(|layer| {
+                texture.create_view(&wgpu::TextureViewDescriptor {
+                    label: Some("shadow cascade"),
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: layer,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        Self {
+            texture,
+            array_view,
+            layer_views,
+            size_px,
+        }
+    }
+}
 
 pub struct FrameResources {
     pub frame_uniform: wgpu::Buffer,
@@ -19,7 +138,12 @@ pub struct FrameResources {
     pub draw_counts: wgpu::Buffer,
     pub instance_capacity: u32,
     pub section_capacity: u32,
-    /// Changes whenever a buffer above is replaced.
+    /// Culling outputs of each shadow cascade.
+    pub cascades: Vec<CascadeBuffers>,
+    /// `GpuShadow` for the lighting pass.
+    pub shadow_uniform: wgpu::Buffer,
+    pub shadow_atlas: ShadowAtlas,
+    /// Changes whenever a buffer or texture above is replaced.
     pub generation: u64,
     readback: StatsReadback,
 }
@@ -65,6 +189,14 @@ impl FrameResources {
             draw_counts,
             instance_capacity: 0,
             section_capacity: 0,
+            cascades: Vec::new(),
+            shadow_uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("shadow uniform"),
+                size: std::mem::size_of::<GpuShadow>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            shadow_atlas: ShadowAtlas::new(device, 16),
             generation: 0,
             readback: StatsReadback::new(device),
         };
@@ -101,6 +233,35 @@ impl FrameResources {
             );
             self.section_capacity = capacity;
             self.generation += 1;
+        }
+        if self.cascades.len() != CASCADES
+            || self.cascades[0].visible_instances.size() < u64::from(self.instance_capacity) * 4
+            || self.cascades[0].draw_commands.size()
+                < u64::from(self.section_capacity) * 2 * DRAW_COMMAND_BYTES
+        {
+            self.cascades = (0..CASCADES)
+                .map(|_| CascadeBuffers::new(device, self.instance_capacity, self.section_capacity))
+                .collect();
+            self.generation += 1;
+        }
+    }
+
+    /// Reallocates the shadow atlas when the cascade map size changes.
+    pub fn ensure_shadow_atlas(&mut self, device: &wgpu::Device, size_px: u32) {
+        if self.shadow_atlas.size_px != size_px {
+            self.shadow_atlas = ShadowAtlas::new(device, size_px);
+            self.generation += 1;
+        }
+    }
+
+    /// The camera's culling outputs.
+    pub fn main_view(&self) -> CullView<'_> {
+        CullView {
+            uniform: &self.frame_uniform,
+            bucket_counts: &self.bucket_counts,
+            visible_instances: &self.visible_instances,
+            draw_commands: &self.draw_commands,
+            draw_counts: &self.draw_counts,
         }
     }
 
@@ -207,9 +368,11 @@ impl StatsReadback {
             slot.buffer.unmap();
             slot.state.store(FREE, Ordering::Release);
             if let Some(stats) = stats
-                && slot.frame > self.newest_frame && newest.is_none_or(|(f, _)| slot.frame > f) {
-                    newest = Some((slot.frame, stats));
-                }
+                && slot.frame > self.newest_frame
+                && newest.is_none_or(|(f, _)| slot.frame > f)
+            {
+                newest = Some((slot.frame, stats));
+            }
         }
         newest.map(|(frame, stats)| {
             self.newest_frame = frame;

@@ -187,6 +187,27 @@ pub struct GpuFrame {
     pub debug: [u32; 4],
 }
 
+/// Cascaded-shadow uniform of the lighting pass (mirrors `shaders/common/shadow.inc.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuShadow {
+    /// Orthographic clip (forward Z) from world, per cascade.
+    pub light_clip_from_world: [[[f32; 4]; 4]; 4],
+    /// Far view distance of each cascade.
+    pub split_distance_m: [f32; 4],
+    /// World size of one shadow texel per cascade.
+    pub texel_size_m: [f32; 4],
+    /// Metres covered by shadow depth 0..1 per cascade.
+    pub depth_range_m: [f32; 4],
+    /// xyz camera forward (for the view distance), w blend fraction.
+    pub camera_forward: [f32; 4],
+    /// Normal bias texels, slope bias texels, tan(light angular radius), unused.
+    pub params: [f32; 4],
+    /// Enabled (1/0), shadowed light index, filter (0 PCF1, 1 PCF3x3, 2 PCSS16, 3 PCSS32),
+    /// map size in pixels.
+    pub config: [u32; 4],
+}
+
 /// Culling statistics written by the GPU.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -211,6 +232,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<GpuLight>(), 64);
         assert_eq!(std::mem::size_of::<GpuSection>(), 16);
         assert_eq!(std::mem::size_of::<GpuFrame>() % 16, 0);
+        assert_eq!(std::mem::size_of::<GpuShadow>(), 256 + 6 * 16);
     }
 
     #[test]

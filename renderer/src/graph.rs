@@ -14,6 +14,11 @@ use crate::shader::ShaderSource;
 /// Resources that exist before any pass runs (not produced by a pass).
 pub const EXTERNAL_RESOURCES: &[&str] = &["scene", "frame"];
 
+/// Resources that live in `FrameResources` rather than as viewport-sized targets (culling
+/// outputs, the shadow atlas): passes may write them; the graph orders and checks them but
+/// allocates nothing.
+pub const FRAME_RESOURCES: &[&str] = &["draws", "shadow_draws", "shadow_atlas"];
+
 /// A transient render target the graph allocates at viewport size.
 #[derive(Clone, Copy, Debug)]
 pub struct TargetDesc {
@@ -249,7 +254,9 @@ impl RenderGraph {
                 }
             }
             for &write in node.pass.writes() {
-                if !self.target_descs.iter().any(|t| t.name == write) {
+                if !self.target_descs.iter().any(|t| t.name == write)
+                    && !FRAME_RESOURCES.contains(&write)
+                {
                     return Err(GraphError::UndeclaredTarget {
                         pass: name,
                         resource: write,
@@ -267,6 +274,13 @@ impl RenderGraph {
             .iter()
             .map(|n| (n.pass.name(), n.enabled, n.pass.optional()))
             .collect()
+    }
+
+    /// Whether the named pass exists and is enabled.
+    pub fn is_enabled(&self, name: &str) -> bool {
+        self.nodes
+            .iter()
+            .any(|n| n.enabled && n.pass.name() == name)
     }
 
     /// Switches a pass on or off; refused (and nothing changes) when the graph would break.
@@ -439,10 +453,7 @@ mod tests {
         ];
         let mut graph = RenderGraph::new(passes, vec![target("x"), target("y")]).expect("valid");
         assert!(graph.set_enabled("a", false).is_err());
-        assert!(
-            graph.passes()[0].1,
-            "refused toggle leaves the pass on"
-        );
+        assert!(graph.passes()[0].1, "refused toggle leaves the pass on");
         assert!(graph.set_enabled("b", false).is_ok());
         assert!(graph.set_enabled("a", false).is_ok());
         assert!(matches!(

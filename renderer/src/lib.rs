@@ -34,6 +34,7 @@ pub mod primitives;
 mod renderer;
 pub mod scene;
 pub mod shader;
+pub mod shadow;
 
 pub use assets::*;
 pub use camera::Camera;
@@ -41,3 +42,4 @@ pub use device::{AdapterPreference, Capabilities, GpuContext, Tier};
 pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId};
 pub use renderer::{DebugView, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
 pub use scene::{Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError};
+pub use shadow::{ShadowQuality, ShadowSettings};

@@ -7,15 +7,16 @@ use std::time::Instant;
 use crate::camera::{Camera, frustum_planes};
 use crate::device::{Capabilities, GpuContext, Tier};
 use crate::frame::FrameResources;
-use crate::gpu_types::GpuFrame;
+use crate::gpu_types::{GpuFrame, GpuShadow};
 use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
 use crate::passes::{
     self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass,
     depth_prepass::DepthPrepass, gbuffer::GBufferPass, lighting::LightingPass,
-    tonemap::TonemapPass,
+    shadow_atlas::ShadowAtlasPass, tonemap::TonemapPass,
 };
 use crate::scene::Scene;
 use crate::shader::ShaderSource;
+use crate::shadow::{self, ShadowSettings};
 
 /// How many frames of pass timings are kept.
 pub const TIMING_HISTORY: usize = 300;
@@ -34,10 +35,14 @@ pub enum DebugView {
     Culling,
     Emissive,
     Depth,
+    /// The lit image tinted by shadow cascade (red, green, blue, yellow).
+    ShadowCascades,
+    /// The directional light's shadow factor alone.
+    Shadow,
 }
 
 impl DebugView {
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 11] = [
         Self::Lit,
         Self::Albedo,
         Self::Normals,
@@ -47,6 +52,8 @@ impl DebugView {
         Self::Culling,
         Self::Emissive,
         Self::Depth,
+        Self::ShadowCascades,
+        Self::Shadow,
     ];
 
     fn shader_index(self) -> u32 {
@@ -60,6 +67,8 @@ impl DebugView {
             Self::Culling => 7,
             Self::Emissive => 8,
             Self::Depth => 9,
+            Self::ShadowCascades => 10,
+            Self::Shadow => 11,
         }
     }
 }
@@ -71,6 +80,8 @@ pub struct RenderSettings {
     pub ambient_sky: glam::Vec3,
     pub ambient_ground: glam::Vec3,
     pub debug_view: DebugView,
+    /// Cascaded shadows of the first shadow-casting directional light.
+    pub shadows: ShadowSettings,
 }
 
 impl Default for RenderSettings {
@@ -79,6 +90,7 @@ impl Default for RenderSettings {
             ambient_sky: glam::Vec3::new(0.32, 0.45, 0.7) * 0.4,
             ambient_ground: glam::Vec3::new(0.2, 0.17, 0.14) * 0.3,
             debug_view: DebugView::Lit,
+            shadows: ShadowSettings::default(),
         }
     }
 }
@@ -131,6 +143,7 @@ pub struct Renderer {
     pending_gpu: VecDeque<(u64, Vec<PassTiming>)>,
     frame_index: u64,
     last_uniform: Option<GpuFrame>,
+    last_shadow: Option<(GpuShadow, [GpuFrame; shadow::CASCADES], u64)>,
 }
 
 fn default_graph() -> Result<RenderGraph, GraphError> {
@@ -154,13 +167,6 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
             usage: sampled | wgpu::TextureUsages::COPY_SRC,
             view_format: Some(wgpu::TextureFormat::Rgba8Unorm),
         },
-        // Culling outputs live in FrameResources; the name orders the passes.
-        TargetDesc {
-            name: "draws",
-            format: wgpu::TextureFormat::R8Unorm,
-            usage: sampled,
-            view_format: None,
-        },
     ];
     for (name, format) in passes::gbuffer::GBUFFER_TARGETS.iter().zip(GBUFFER_FORMATS) {
         targets.push(TargetDesc {
@@ -171,6 +177,8 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         });
     }
     let passes: Vec<Box<dyn RenderPass>> = vec![
+        Box::new(CullPass::shadow_cascades()),
+        Box::new(ShadowAtlasPass::default()),
         Box::new(CullPass::default()),
         Box::new(DepthPrepass::default()),
         Box::new(GBufferPass::default()),
@@ -201,8 +209,23 @@ impl Renderer {
             pending_gpu: VecDeque::new(),
             frame_index: 0,
             last_uniform: None,
+            last_shadow: None,
             gpu,
         })
+    }
+
+    /// Drops every mesh, texture, material, object and light, keeping the device (so a
+    /// window's surface and egui stay valid). Pipelines and bind groups are rebuilt.
+    pub fn clear_scene(&mut self) -> Result<(), RenderError> {
+        self.scene = Scene::new(
+            &self.gpu.device,
+            &self.gpu.queue,
+            self.gpu.caps.bindless_textures,
+        );
+        self.graph = default_graph()?;
+        self.frame = FrameResources::new(&self.gpu.device);
+        self.last_uniform = None;
+        Ok(())
     }
 
     pub fn caps(&self) -> &Capabilities {
@@ -300,6 +323,9 @@ impl Renderer {
             uniform_bytes = std::mem::size_of::<GpuFrame>() as u64;
         }
 
+        let uniform_writes = u32::from(uniform_bytes > 0);
+        let (shadow_bytes, shadow_writes) = self.write_shadow_uniforms(camera, size);
+
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("frame"),
         });
@@ -324,12 +350,70 @@ impl Renderer {
         self.collect_results(Some(timings));
 
         self.stats.frame = self.frame_index;
-        self.stats.bytes_uploaded = upload.bytes + uniform_bytes;
-        self.stats.upload_writes = upload.writes + u32::from(uniform_bytes > 0);
+        self.stats.bytes_uploaded = upload.bytes + uniform_bytes + shadow_bytes;
+        self.stats.upload_writes = upload.writes + uniform_writes + shadow_writes;
         self.stats.instances = self.scene.instance_count();
-        self.stats.draw_calls = 4;
+        // Two indirect draws per geometry pass and per shadow cascade.
+        self.stats.draw_calls = 4 + if shadow_writes > 0 || self.graph.is_enabled("shadow_atlas") {
+            2 * shadow::CASCADES as u32
+        } else {
+            0
+        };
         self.stats.cpu_frame_ms_x1000 = (start.elapsed().as_secs_f64() * 1e6) as u64;
         Ok(self.stats)
+    }
+
+    /// Fits the cascades and writes their culling uniforms and the lighting's shadow uniform
+    /// when they changed; returns the bytes and the number of writes.
+    fn write_shadow_uniforms(&mut self, camera: &Camera, size: (u32, u32)) -> (u64, u32) {
+        let settings = self.settings.shadows;
+        let max = self.gpu.device.limits().max_texture_dimension_2d;
+        let map_size = settings.map_size_px.clamp(16, max);
+        self.frame.ensure_shadow_atlas(&self.gpu.device, map_size);
+        let light = self
+            .scene
+            .shadow_casting_light()
+            .filter(|_| settings.enabled && self.graph.is_enabled("shadow_atlas"));
+        let aspect = size.0 as f32 / size.1 as f32;
+        let direction = light.map_or(glam::Vec3::NEG_Y, |(_, d)| d);
+        let settings = ShadowSettings {
+            map_size_px: map_size,
+            ..settings
+        };
+        let cascades = shadow::fit_cascades(camera, aspect, direction, &settings);
+        // Only the matrices and planes: hidden groups and counts are read from the camera's
+        // frame, so hiding a group stays one uniform write.
+        let views = cascades.map(|c| {
+            let mut view: GpuFrame = bytemuck::Zeroable::zeroed();
+            view.clip_from_world = c.light_clip_from_world.to_cols_array_2d();
+            view.world_from_clip = c.light_clip_from_world.inverse().to_cols_array_2d();
+            view.frustum_planes = shadow::cascade_planes(&c).map(Into::into);
+            if light.is_none() {
+                // Nothing is drawn: an empty frustum culls everything.
+                view.frustum_planes[0] = [0.0, 0.0, 0.0, -1.0];
+            }
+            view
+        });
+        let uniform = shadow::shadow_uniform(&cascades, camera, &settings, light.map(|(i, _)| i));
+        // The frame generation changes when the cascade buffers are replaced.
+        let new = (uniform, views, self.frame.generation);
+        if self.last_shadow.as_ref().is_some_and(|last| {
+            last.2 == new.2
+                && bytemuck::bytes_of(&last.0) == bytemuck::bytes_of(&new.0)
+                && bytemuck::cast_slice::<GpuFrame, u8>(&last.1)
+                    == bytemuck::cast_slice::<GpuFrame, u8>(&new.1)
+        }) {
+            return (0, 0);
+        }
+        let queue = &self.gpu.queue;
+        queue.write_buffer(&self.frame.shadow_uniform, 0, bytemuck::bytes_of(&new.0));
+        for (buffers, view) in self.frame.cascades.iter().zip(&new.1) {
+            queue.write_buffer(&buffers.uniform, 0, bytemuck::bytes_of(view));
+        }
+        self.last_shadow = Some(new);
+        let bytes =
+            std::mem::size_of::<GpuShadow>() + shadow::CASCADES * std::mem::size_of::<GpuFrame>();
+        (bytes as u64, 1 + shadow::CASCADES as u32)
     }
 
     /// Takes in whatever results have arrived: culling stats and GPU pass times.

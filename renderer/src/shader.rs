@@ -33,6 +33,10 @@ pub const EMBEDDED: &[(&str, &str)] = &[
         include_str!("../../shaders/common/fullscreen.inc.wgsl"),
     ),
     (
+        "common/shadow.inc.wgsl",
+        include_str!("../../shaders/common/shadow.inc.wgsl"),
+    ),
+    (
         "common/geometry.inc.wgsl",
         include_str!("../../shaders/common/geometry.inc.wgsl"),
     ),
@@ -100,9 +104,10 @@ impl ShaderSource {
 
     pub fn read(&self, name: &str) -> Option<String> {
         if let Some(folder) = &self.folder
-            && let Ok(text) = std::fs::read_to_string(folder.join(name)) {
-                return Some(text);
-            }
+            && let Ok(text) = std::fs::read_to_string(folder.join(name))
+        {
+            return Some(text);
+        }
         EMBEDDED
             .iter()
             .find(|(n, _)| *n == name)
@@ -321,7 +326,9 @@ mod tests {
                 "#import \"broken_inc.inc.wgsl\"\n@compute @workgroup_size(1) fn main() {}\n",
             ),
         ]);
-        let err = source.load_validated("broken_main.wgsl", &[]).expect_err("must fail");
+        let err = source
+            .load_validated("broken_main.wgsl", &[])
+            .expect_err("must fail");
         assert_eq!(err.file, "broken_inc.inc.wgsl");
         assert_eq!(err.line, 2);
         assert!(err.column > 1, "column {}", err.column);
@@ -334,9 +341,13 @@ mod tests {
             ("cyc_b.inc.wgsl", "#import \"cyc_a.inc.wgsl\"\n"),
             ("missing.wgsl", "\n#import \"nope.inc.wgsl\"\n"),
         ]);
-        let err = source.preprocess("cyc_a.inc.wgsl", &[]).expect_err("must fail");
+        let err = source
+            .preprocess("cyc_a.inc.wgsl", &[])
+            .expect_err("must fail");
         assert!(err.message.contains("cycle"), "{err}");
-        let err = source.preprocess("missing.wgsl", &[]).expect_err("must fail");
+        let err = source
+            .preprocess("missing.wgsl", &[])
+            .expect_err("must fail");
         assert_eq!((err.file.as_str(), err.line), ("missing.wgsl", 2));
         assert!(err.message.contains("not found"));
     }

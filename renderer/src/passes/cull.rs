@@ -1,8 +1,10 @@
-//! GPU culling pass: clears the per-bucket counters, runs `cull` over every instance slot and
-//! `compact` over every draw bucket (see `shaders/cull.wgsl`). The CPU records three
-//! dispatches whatever the scene size.
+//! GPU culling passes: clear the per-bucket counters, run `cull` over every instance slot and
+//! `compact` over every draw bucket (see `shaders/cull.wgsl`), for the camera (`cull`) or for
+//! each shadow cascade with its own planes (`shadow_cull`). The CPU records the same handful
+//! of commands per view whatever the scene size.
 
 use super::{buffer_binding, shader_module, storage_entry, uniform_entry};
+use crate::frame::{CullView, FrameResources};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
 
 const WORKGROUP: u32 = 64;
@@ -13,13 +15,38 @@ struct Pipelines {
     compact: wgpu::ComputePipeline,
 }
 
+/// Buffer generations the bind groups were built from.
+type CullKey = (u64, u64, u64, u64);
+
 #[derive(Default)]
 pub struct CullPass {
+    /// Culls for the shadow cascades instead of the camera.
+    shadow: bool,
     pipelines: Option<Pipelines>,
-    bind_group: Option<(wgpu::BindGroup, (u64, u64, u64, u64))>,
+    bind_groups: Option<(Vec<wgpu::BindGroup>, CullKey)>,
 }
 
 impl CullPass {
+    /// The culling pass of the shadow cascades.
+    pub fn shadow_cascades() -> Self {
+        Self {
+            shadow: true,
+            ..Self::default()
+        }
+    }
+
+    fn views<'a>(&self, frame: &'a FrameResources) -> Vec<CullView<'a>> {
+        if self.shadow {
+            frame
+                .cascades
+                .iter()
+                .map(crate::frame::CascadeBuffers::view)
+                .collect()
+        } else {
+            vec![frame.main_view()]
+        }
+    }
+
     fn create_pipelines(ctx: &PrepareContext<'_>) -> Option<Pipelines> {
         let module = shader_module(ctx, "cull.wgsl")?;
         let c = wgpu::ShaderStages::COMPUTE;
@@ -36,6 +63,7 @@ impl CullPass {
                     storage_entry(5, c, false),
                     storage_entry(6, c, false),
                     storage_entry(7, c, false),
+                    uniform_entry(8, c),
                 ],
             });
         let pipeline_layout = ctx
@@ -76,7 +104,7 @@ pub fn dispatch_size(items: u32, workgroup: u32, max_per_dimension: u32) -> (u32
 
 impl RenderPass for CullPass {
     fn name(&self) -> &'static str {
-        "cull"
+        if self.shadow { "shadow_cull" } else { "cull" }
     }
 
     fn reads(&self) -> &'static [&'static str] {
@@ -84,7 +112,15 @@ impl RenderPass for CullPass {
     }
 
     fn writes(&self) -> &'static [&'static str] {
-        &["draws"]
+        if self.shadow {
+            &["shadow_draws"]
+        } else {
+            &["draws"]
+        }
+    }
+
+    fn optional(&self) -> bool {
+        self.shadow
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
@@ -101,47 +137,59 @@ impl RenderPass for CullPass {
             scene.sections.generation(),
             scene.bucket_offsets.generation(),
         );
-        if self.bind_group.as_ref().is_some_and(|(_, k)| *k == key) {
+        if self.bind_groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
-        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("cull"),
-            layout: &pipelines.layout,
-            entries: &[
-                buffer_binding(0, &ctx.frame.frame_uniform),
-                buffer_binding(1, scene.instances.buffer()),
-                buffer_binding(2, scene.sections.buffer()),
-                buffer_binding(3, &ctx.frame.bucket_counts),
-                buffer_binding(4, scene.bucket_offsets.buffer()),
-                buffer_binding(5, &ctx.frame.visible_instances),
-                buffer_binding(6, &ctx.frame.draw_commands),
-                buffer_binding(7, &ctx.frame.draw_counts),
-            ],
-        });
-        self.bind_group = Some((group, key));
+        let groups = self
+            .views(ctx.frame)
+            .iter()
+            .map(|view| {
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("cull"),
+                    layout: &pipelines.layout,
+                    entries: &[
+                        buffer_binding(0, &ctx.frame.frame_uniform),
+                        buffer_binding(1, scene.instances.buffer()),
+                        buffer_binding(2, scene.sections.buffer()),
+                        buffer_binding(3, view.bucket_counts),
+                        buffer_binding(4, scene.bucket_offsets.buffer()),
+                        buffer_binding(5, view.visible_instances),
+                        buffer_binding(6, view.draw_commands),
+                        buffer_binding(7, view.draw_counts),
+                        buffer_binding(8, view.uniform),
+                    ],
+                })
+            })
+            .collect();
+        self.bind_groups = Some((groups, key));
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(pipelines), Some((group, _))) = (&self.pipelines, &self.bind_group) else {
+        let (Some(pipelines), Some((groups, _))) = (&self.pipelines, &self.bind_groups) else {
             return;
         };
-        let frame = ctx.frame;
-        ctx.encoder.clear_buffer(&frame.bucket_counts, 0, None);
-        ctx.encoder.clear_buffer(&frame.draw_counts, 0, None);
-        if !ctx.caps.indirect_count {
-            // Buckets without a compacted command keep zero instance counts.
-            ctx.encoder.clear_buffer(&frame.draw_commands, 0, None);
+        let views = self.views(ctx.frame);
+        for view in &views {
+            ctx.encoder.clear_buffer(view.bucket_counts, 0, None);
+            ctx.encoder.clear_buffer(view.draw_counts, 0, None);
+            if !ctx.caps.indirect_count {
+                // Buckets without a compacted command keep zero instance counts.
+                ctx.encoder.clear_buffer(view.draw_commands, 0, None);
+            }
         }
         let slots = ctx.scene.instance_slots();
         let buckets = ctx.scene.section_capacity() * 2;
         let max_dim = 65_535;
-        let mut pass = ctx.begin_compute_pass("cull");
-        pass.set_bind_group(0, group, &[]);
-        pass.set_pipeline(&pipelines.cull);
-        let (x, y) = dispatch_size(slots, WORKGROUP, max_dim);
-        pass.dispatch_workgroups(x, y, 1);
-        pass.set_pipeline(&pipelines.compact);
-        pass.dispatch_workgroups(buckets.div_ceil(WORKGROUP).max(1), 1, 1);
+        let label = self.name();
+        let mut pass = ctx.begin_compute_pass(label);
+        for group in groups {
+            pass.set_bind_group(0, group, &[]);
+            pass.set_pipeline(&pipelines.cull);
+            let (x, y) = dispatch_size(slots, WORKGROUP, max_dim);
+            pass.dispatch_workgroups(x, y, 1);
+            pass.set_pipeline(&pipelines.compact);
+            pass.dispatch_workgroups(buckets.div_ceil(WORKGROUP).max(1), 1, 1);
+        }
     }
 }
 

@@ -32,15 +32,16 @@ impl RenderPass for DepthPrepass {
             .bindings
             .get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
         if self.pipelines.is_none()
-            && let Some(module) = shader_module(ctx, "depth_prepass.wgsl") {
-                self.pipelines = Some(geometry_pipelines(
-                    ctx.device,
-                    bindings,
-                    &module,
-                    &[],
-                    wgpu::CompareFunction::Greater,
-                ));
-            }
+            && let Some(module) = shader_module(ctx, "depth_prepass.wgsl")
+        {
+            self.pipelines = Some(geometry_pipelines(
+                ctx.device,
+                bindings,
+                &module,
+                &[],
+                wgpu::CompareFunction::Greater,
+            ));
+        }
         bindings.prepare(ctx);
     }
 

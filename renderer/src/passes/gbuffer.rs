@@ -42,17 +42,18 @@ impl RenderPass for GBufferPass {
             .bindings
             .get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
         if self.pipelines.is_none()
-            && let Some(module) = shader_module(ctx, "gbuffer.wgsl") {
-                let targets: Vec<Option<wgpu::ColorTargetState>> =
-                    GBUFFER_FORMATS.iter().map(|f| Some((*f).into())).collect();
-                self.pipelines = Some(geometry_pipelines(
-                    ctx.device,
-                    bindings,
-                    &module,
-                    &targets,
-                    wgpu::CompareFunction::GreaterEqual,
-                ));
-            }
+            && let Some(module) = shader_module(ctx, "gbuffer.wgsl")
+        {
+            let targets: Vec<Option<wgpu::ColorTargetState>> =
+                GBUFFER_FORMATS.iter().map(|f| Some((*f).into())).collect();
+            self.pipelines = Some(geometry_pipelines(
+                ctx.device,
+                bindings,
+                &module,
+                &targets,
+                wgpu::CompareFunction::GreaterEqual,
+            ));
+        }
         bindings.prepare(ctx);
     }
 

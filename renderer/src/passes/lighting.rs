@@ -1,5 +1,5 @@
-//! Deferred lighting: one fullscreen triangle reads depth and the G-buffer and writes linear
-//! HDR radiance (see `shaders/lighting.wgsl`), or a debug view of one channel.
+//! Deferred lighting: one fullscreen triangle reads depth, the G-buffer and the shadow atlas
+//! and writes linear HDR radiance (see `shaders/lighting.wgsl`), or a debug view of one channel.
 
 use super::{
     GBUFFER_FORMATS, HDR_FORMAT, buffer_binding, fullscreen_pipeline, gbuffer::GBUFFER_TARGETS,
@@ -8,14 +8,15 @@ use super::{
 use crate::graph::{PassContext, PrepareContext, RenderPass};
 
 struct Pipeline {
-    layouts: [wgpu::BindGroupLayout; 2],
+    layouts: [wgpu::BindGroupLayout; 3],
     pipeline: wgpu::RenderPipeline,
+    shadow_sampler: wgpu::Sampler,
 }
 
 #[derive(Default)]
 pub struct LightingPass {
     pipeline: Option<Pipeline>,
-    groups: Option<([wgpu::BindGroup; 2], (u64, u64, u64))>,
+    groups: Option<([wgpu::BindGroup; 3], (u64, u64, u64))>,
 }
 
 impl LightingPass {
@@ -40,16 +41,47 @@ impl LightingPass {
                     label: Some("gbuffer"),
                     entries: &entries,
                 });
+        let shadow_layout = ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("lighting shadow"),
+                entries: &[
+                    uniform_entry(0, f),
+                    texture_entry(
+                        1,
+                        wgpu::TextureSampleType::Depth,
+                        wgpu::TextureViewDimension::D2Array,
+                    ),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 2,
+                        visibility: f,
+                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                        count: None,
+                    },
+                    texture_entry(3, unfilterable, wgpu::TextureViewDimension::D2Array),
+                ],
+            });
         let pipeline = fullscreen_pipeline(
             ctx.device,
             "lighting",
             &module,
-            &[&scene_layout, &gbuffer_layout],
+            &[&scene_layout, &gbuffer_layout, &shadow_layout],
             HDR_FORMAT,
         );
+        let shadow_sampler = ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow comparison"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            // Forward Z: lit where the receiver is no farther than the stored caster depth.
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
         Some(Pipeline {
-            layouts: [scene_layout, gbuffer_layout],
+            layouts: [scene_layout, gbuffer_layout, shadow_layout],
             pipeline,
+            shadow_sampler,
         })
     }
 }
@@ -111,7 +143,27 @@ impl RenderPass for LightingPass {
             layout: &p.layouts[1],
             entries: &entries,
         });
-        self.groups = Some(([scene_group, gbuffer_group], key));
+        let atlas = &ctx.frame.shadow_atlas.array_view;
+        let shadow_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lighting shadow"),
+            layout: &p.layouts[2],
+            entries: &[
+                buffer_binding(0, &ctx.frame.shadow_uniform),
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(atlas),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&p.shadow_sampler),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(atlas),
+                },
+            ],
+        });
+        self.groups = Some(([scene_group, gbuffer_group, shadow_group], key));
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
@@ -136,6 +188,7 @@ impl RenderPass for LightingPass {
         pass.set_pipeline(&p.pipeline);
         pass.set_bind_group(0, &groups[0], &[]);
         pass.set_bind_group(1, &groups[1], &[]);
+        pass.set_bind_group(2, &groups[2], &[]);
         pass.draw(0..3, 0..1);
     }
 }

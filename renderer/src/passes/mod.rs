@@ -6,11 +6,13 @@ pub mod cull;
 pub mod depth_prepass;
 pub mod gbuffer;
 pub mod lighting;
+pub mod shadow_atlas;
 pub mod tonemap;
 
 use std::num::NonZeroU32;
 
 use crate::device::MAX_BINDLESS_TEXTURES;
+use crate::frame::CullView;
 use crate::graph::PrepareContext;
 use crate::scene::PORTABLE_ARRAYS;
 
@@ -100,12 +102,13 @@ pub fn shader_module(ctx: &PrepareContext<'_>, name: &str) -> Option<wgpu::Shade
 /// Buffer generations a set of bind groups was built from.
 type BindingKey = (u64, u64, u64, u64);
 
-/// Bind groups 0 (frame, instances, visible list) and 1 (materials, sampler, textures) of
-/// the geometry passes, rebuilt only when a buffer behind them is replaced.
+/// Bind groups 0 (view uniform, instances, visible list; one per view) and 1 (materials,
+/// sampler, textures) of the geometry passes, rebuilt only when a buffer behind them is
+/// replaced.
 pub struct GeometryBindings {
     pub layouts: [wgpu::BindGroupLayout; 2],
     sampler: wgpu::Sampler,
-    groups: Option<([wgpu::BindGroup; 2], BindingKey)>,
+    groups: Option<(Vec<wgpu::BindGroup>, wgpu::BindGroup, BindingKey)>,
 }
 
 impl GeometryBindings {
@@ -164,7 +167,13 @@ impl GeometryBindings {
         }
     }
 
+    /// Builds the bind groups for the camera's view.
     pub fn prepare(&mut self, ctx: &PrepareContext<'_>) {
+        self.prepare_views(ctx, &[ctx.frame.main_view()]);
+    }
+
+    /// Builds the bind groups for `views` (group 0 of view `i` is used by `draw(.., i, ..)`).
+    pub fn prepare_views(&mut self, ctx: &PrepareContext<'_>, views: &[CullView<'_>]) {
         let scene = ctx.scene;
         let key = (
             ctx.frame.generation,
@@ -172,18 +181,23 @@ impl GeometryBindings {
             scene.materials_table.generation(),
             scene.textures.generation,
         );
-        if self.groups.as_ref().is_some_and(|(_, k)| *k == key) {
+        if self.groups.as_ref().is_some_and(|(_, _, k)| *k == key) {
             return;
         }
-        let group0 = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("geometry scene"),
-            layout: &self.layouts[0],
-            entries: &[
-                buffer_binding(0, &ctx.frame.frame_uniform),
-                buffer_binding(1, scene.instances.buffer()),
-                buffer_binding(2, &ctx.frame.visible_instances),
-            ],
-        });
+        let group0 = views
+            .iter()
+            .map(|view| {
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("geometry scene"),
+                    layout: &self.layouts[0],
+                    entries: &[
+                        buffer_binding(0, view.uniform),
+                        buffer_binding(1, scene.instances.buffer()),
+                        buffer_binding(2, view.visible_instances),
+                    ],
+                })
+            })
+            .collect();
         let views = scene.textures.views();
         let mut entries = vec![
             buffer_binding(0, scene.materials_table.buffer()),
@@ -210,7 +224,7 @@ impl GeometryBindings {
             layout: &self.layouts[1],
             entries: &entries,
         });
-        self.groups = Some(([group0, group1], key));
+        self.groups = Some((group0, group1, key));
     }
 
     pub fn pipeline_layout(&self, device: &wgpu::Device) -> wgpu::PipelineLayout {
@@ -221,8 +235,8 @@ impl GeometryBindings {
         })
     }
 
-    /// Binds the pools and groups, then draws every culled command with `pipelines`
-    /// (single-sided first, then double-sided).
+    /// Binds the pools and groups of the camera's view, then draws every culled command with
+    /// `pipelines` (single-sided first, then double-sided).
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
@@ -231,11 +245,37 @@ impl GeometryBindings {
         caps: &crate::device::Capabilities,
         pipelines: [&wgpu::RenderPipeline; 2],
     ) {
-        let Some((groups, _)) = &self.groups else {
+        self.draw_view(
+            pass,
+            ctx_scene,
+            frame,
+            0,
+            frame.main_view(),
+            caps,
+            pipelines,
+        );
+    }
+
+    /// Like [`Self::draw`] for view `index` of [`Self::prepare_views`].
+    #[allow(clippy::too_many_arguments, reason = "the view's state, passed once")]
+    pub fn draw_view(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        ctx_scene: &crate::scene::Scene,
+        frame: &crate::frame::FrameResources,
+        index: usize,
+        view: CullView<'_>,
+        caps: &crate::device::Capabilities,
+        pipelines: [&wgpu::RenderPipeline; 2],
+    ) {
+        let Some((group0, group1, _)) = &self.groups else {
             return;
         };
-        pass.set_bind_group(0, &groups[0], &[]);
-        pass.set_bind_group(1, &groups[1], &[]);
+        let Some(group0) = group0.get(index) else {
+            return;
+        };
+        pass.set_bind_group(0, group0, &[]);
+        pass.set_bind_group(1, group1, &[]);
         pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
         pass.set_index_buffer(
             ctx_scene.index_pool.buffer.slice(..),
@@ -249,14 +289,14 @@ impl GeometryBindings {
                 * crate::frame::DRAW_COMMAND_BYTES;
             if caps.indirect_count {
                 pass.multi_draw_indexed_indirect_count(
-                    &frame.draw_commands,
+                    view.draw_commands,
                     offset,
-                    &frame.draw_counts,
+                    view.draw_counts,
                     double_sided as u64 * 4,
                     sections,
                 );
             } else {
-                pass.multi_draw_indexed_indirect(&frame.draw_commands, offset, sections);
+                pass.multi_draw_indexed_indirect(view.draw_commands, offset, sections);
             }
         }
     }
@@ -307,6 +347,25 @@ pub fn geometry_pipelines(
     targets: &[Option<wgpu::ColorTargetState>],
     depth_compare: wgpu::CompareFunction,
 ) -> [wgpu::RenderPipeline; 2] {
+    geometry_pipelines_biased(
+        device,
+        bindings,
+        module,
+        targets,
+        depth_compare,
+        wgpu::DepthBiasState::default(),
+    )
+}
+
+/// [`geometry_pipelines`] with a rasteriser depth bias (shadow casters).
+pub fn geometry_pipelines_biased(
+    device: &wgpu::Device,
+    bindings: &GeometryBindings,
+    module: &wgpu::ShaderModule,
+    targets: &[Option<wgpu::ColorTargetState>],
+    depth_compare: wgpu::CompareFunction,
+    bias: wgpu::DepthBiasState,
+) -> [wgpu::RenderPipeline; 2] {
     let layout = bindings.pipeline_layout(device);
     let make = |cull_mode: Option<wgpu::Face>| {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -338,7 +397,7 @@ pub fn geometry_pipelines(
                 depth_write_enabled: Some(true),
                 depth_compare: Some(depth_compare),
                 stencil: wgpu::StencilState::default(),
-                bias: wgpu::DepthBiasState::default(),
+                bias,
             }),
             multisample: wgpu::MultisampleState::default(),
             multiview_mask: None,

@@ -573,10 +573,11 @@ impl Scene {
     fn release_instances(&mut self, slots: &[u32]) {
         for &slot in slots {
             if let Some(inst) = self.instances.get(slot)
-                && inst.bucket != INACTIVE_SECTION {
-                    self.bucket_instances[inst.bucket as usize] -= 1;
-                    self.active_instances -= 1;
-                }
+                && inst.bucket != INACTIVE_SECTION
+            {
+                self.bucket_instances[inst.bucket as usize] -= 1;
+                self.active_instances -= 1;
+            }
             self.instances.set(slot, GpuInstance::inactive());
             self.free_instances.push(slot);
             self.buckets_dirty = true;
@@ -762,6 +763,19 @@ impl Scene {
 
     pub fn object_count(&self) -> usize {
         self.objects.len()
+    }
+
+    /// The first shadow-casting directional light: its index in the packed GPU light array
+    /// and the direction its light travels. Loops over lights only (a handful).
+    pub fn shadow_casting_light(&self) -> Option<(u32, Vec3)> {
+        self.lights
+            .iter()
+            .enumerate()
+            .find_map(|(index, (_, light))| {
+                (matches!(light.desc.kind, LightKind::Directional { .. })
+                    && light.desc.casts_shadows)
+                    .then_some((index as u32, light.desc.direction))
+            })
     }
 
     pub fn light_count(&self) -> u32 {

@@ -126,10 +126,11 @@ impl<T: Pod> GpuTable<T> {
 
     fn mark(&mut self, slot: u32) {
         if let Some(flag) = self.dirty_flags.get_mut(slot as usize)
-            && !*flag {
-                *flag = true;
-                self.dirty.push(slot);
-            }
+            && !*flag
+        {
+            *flag = true;
+            self.dirty.push(slot);
+        }
     }
 
     /// Uploads dirty slots (or everything after a reallocation).

@@ -246,9 +246,10 @@ impl TextureStore {
                 let array = (reference >> 16) as usize;
                 let layer = (reference & 0xffff) as usize;
                 if let Some(Some(a)) = arrays.get_mut(array)
-                    && let Some(u) = a.used.get_mut(layer) {
-                        *u = false;
-                    }
+                    && let Some(u) = a.used.get_mut(layer)
+                {
+                    *u = false;
+                }
             }
         }
     }

@@ -1,0 +1,95 @@
+//! Shadow atlas: draws each cascade's culled casters (the same indirect draws as the camera,
+//! from `shadow_cull`) into its layer of the `Depth32Float` array. Forward Z (cleared to 1,
+//! compare Less) with a slope-scaled rasteriser bias; masked materials alpha-test.
+
+use super::{GeometryBindings, geometry_pipelines_biased, shader_module};
+use crate::graph::{PassContext, PrepareContext, RenderPass};
+
+#[derive(Default)]
+pub struct ShadowAtlasPass {
+    bindings: Option<GeometryBindings>,
+    pipelines: Option<[wgpu::RenderPipeline; 2]>,
+}
+
+impl RenderPass for ShadowAtlasPass {
+    fn name(&self) -> &'static str {
+        "shadow_atlas"
+    }
+
+    fn reads(&self) -> &'static [&'static str] {
+        &["scene", "frame", "shadow_draws"]
+    }
+
+    fn writes(&self) -> &'static [&'static str] {
+        &["shadow_atlas"]
+    }
+
+    fn optional(&self) -> bool {
+        true
+    }
+
+    fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
+        let bindings = self
+            .bindings
+            .get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
+        if self.pipelines.is_none()
+            && let Some(module) = shader_module(ctx, "depth_prepass.wgsl")
+        {
+            self.pipelines = Some(geometry_pipelines_biased(
+                ctx.device,
+                bindings,
+                &module,
+                &[],
+                wgpu::CompareFunction::Less,
+                wgpu::DepthBiasState {
+                    constant: 0,
+                    slope_scale: 1.5,
+                    clamp: 0.0,
+                },
+            ));
+        }
+        let views: Vec<_> = ctx
+            .frame
+            .cascades
+            .iter()
+            .map(crate::frame::CascadeBuffers::view)
+            .collect();
+        bindings.prepare_views(ctx, &views);
+    }
+
+    fn execute(&mut self, ctx: &mut PassContext<'_>) {
+        let (Some(bindings), Some(pipelines)) = (&self.bindings, &self.pipelines) else {
+            return;
+        };
+        let (scene, frame, caps) = (ctx.scene, ctx.frame, ctx.caps);
+        for (index, (cascade, layer)) in frame
+            .cascades
+            .iter()
+            .zip(&frame.shadow_atlas.layer_views)
+            .enumerate()
+        {
+            let mut pass = ctx.begin_render_pass(wgpu::RenderPassDescriptor {
+                label: Some("shadow cascade"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: layer,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            bindings.draw_view(
+                &mut pass,
+                scene,
+                frame,
+                index,
+                cascade.view(),
+                caps,
+                [&pipelines[0], &pipelines[1]],
+            );
+        }
+    }
+}
