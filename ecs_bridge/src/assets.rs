@@ -35,6 +35,7 @@ pub struct AssetLibrary {
     root: PathBuf,
     limits: ImportLimits,
     meshes: HashMap<AssetRef, (MeshId, usize)>,
+    mesh_spheres: HashMap<AssetRef, (glam::Vec3, f32)>,
     textures: HashMap<AssetRef, TextureId>,
     models: HashMap<String, Arc<ImportedScene>>,
     failures: HashMap<String, String>,
@@ -47,6 +48,7 @@ impl AssetLibrary {
             root: root.into(),
             limits: ImportLimits::default(),
             meshes: HashMap::new(),
+            mesh_spheres: HashMap::new(),
             textures: HashMap::new(),
             models: HashMap::new(),
             failures: HashMap::new(),
@@ -128,6 +130,8 @@ impl AssetLibrary {
                 .ok_or_else(|| Self::unavailable(asset, "no such mesh in the file"))?
         };
         let sections = data.sections.len();
+        self.mesh_spheres
+            .insert(asset.clone(), data.bounding_sphere());
         let id = scene
             .insert_mesh(&data)
             .map_err(|e| Self::unavailable(asset, e.to_string()))?;
@@ -156,6 +160,11 @@ impl AssetLibrary {
             .map_err(|e| Self::unavailable(asset, e.to_string()))?;
         self.textures.insert(asset.clone(), id);
         Ok(id)
+    }
+
+    /// Local bounding sphere (centre, radius) of a mesh already in the renderer.
+    pub fn mesh_bounds(&self, asset: &AssetRef) -> Option<(glam::Vec3, f32)> {
+        self.mesh_spheres.get(asset).copied()
     }
 
     pub fn mesh_count(&self) -> usize {

@@ -437,6 +437,60 @@ impl TrackedWorld {
         self.journal.record_material(key);
     }
 
+    /// Removes a material from the table (entities still naming it fall back to the default).
+    pub fn remove_material(&mut self, key: &str) -> Option<MaterialDef> {
+        let old = self.materials.remove(key);
+        self.journal.record_material(key);
+        old
+    }
+
+    /// Applies every component of `record` to the existing entity with its id, including the
+    /// parent (the local transform is taken as is). Used by undo/redo.
+    pub fn restore_record(
+        &mut self,
+        record: &EntityRecord,
+        sibling_index: Option<usize>,
+    ) -> Result<hecs::Entity, WorldError> {
+        let e = self
+            .entity(record.id)
+            .ok_or(WorldError::NoSuchId(record.id))?;
+        let parent = match record.parent {
+            Some(pid) => Some(self.entity(pid).ok_or(WorldError::NoSuchId(pid))?),
+            None => None,
+        };
+        if self.parent(e) != parent || sibling_index.is_some() {
+            self.set_parent(e, parent, sibling_index, false)?;
+        }
+        self.set_name(e, &record.name)?;
+        self.set_transform(e, record.transform())?;
+        let mesh = record.mesh.clone().map(|m| (m, record.materials.clone()));
+        if self.get::<MeshRef>(e).map(|m| m.0) != record.mesh
+            || self.get::<MaterialRef>(e).map(|m| m.0).unwrap_or_default() != record.materials
+        {
+            self.set_mesh(e, mesh)?;
+        }
+        let light = record.light.as_ref().map(Light::from);
+        if self.get::<Light>(e) != light {
+            self.set_light(e, light)?;
+        }
+        if self.get::<MovabilityComponent>(e).map(|m| m.0) != Some(record.movability.into()) {
+            self.set_movability(e, record.movability.into())?;
+        }
+        if self.get::<Groups>(e).map(|g| g.0) != Some(record.groups) {
+            self.set_groups(e, record.groups)?;
+        }
+        if self.get::<Visible>(e).map(|v| v.0) != Some(record.visible) {
+            self.set_visible(e, record.visible)?;
+        }
+        Ok(e)
+    }
+
+    /// Index of `e` among its parent's children (roots: `None`).
+    pub fn sibling_index(&self, e: hecs::Entity) -> Option<usize> {
+        let p = self.parent(e)?;
+        self.children(p).iter().position(|c| *c == e)
+    }
+
     /// A key not used yet, derived from `base`.
     pub fn unique_material_key(&self, base: &str) -> String {
         if !self.materials.contains_key(base) {

@@ -22,6 +22,8 @@ pub struct Cli {
 pub enum Command {
     /// Render a frame headlessly to a PNG (without a project: the built-in demo scene).
     Render(crate::render_cmd::RenderArgs),
+    /// Import glTF/OBJ files into a project's scene and save it.
+    Import(crate::import_cmd::ImportArgs),
 }
 
 /// A `WIDTHxHEIGHT` pixel size.
@@ -62,6 +64,7 @@ pub fn main() -> ExitCode {
     init_logging();
     let result = match cli.command {
         Some(Command::Render(args)) => crate::render_cmd::run(&args),
+        Some(Command::Import(args)) => crate::import_cmd::run(&args),
         None => Err(anyhow::anyhow!(
             "the GUI is not built yet; try `editor render --out frame.png` (see `editor --help`)"
         )),

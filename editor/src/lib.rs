@@ -1,7 +1,10 @@
-//! The scene editor: command line, headless rendering and (soon) the egui shell.
+//! The scene editor: a windowless core ([`core::Editor`]: world, renderer, commands, undo,
+//! project I/O) that the command line, scripts, tests and the egui shell all drive.
 //!
 //! The binary's `main` calls [`cli::main`], which parses arguments with clap and runs one
-//! subcommand. `render` draws the renderer's built-in demo scene headlessly and writes a PNG.
+//! subcommand (`render`, `import`, ...), or opens the GUI.
 
 pub mod cli;
+pub mod core;
+pub mod import_cmd;
 pub mod render_cmd;

@@ -1,16 +1,25 @@
-//! `editor render`: headless rendering of the built-in demo scene (projects come with the
-//! ECS bridge) into a PNG.
+//! `editor render`: headless rendering to a PNG of a project's scene, or (without a project)
+//! of the renderer's built-in demo scene.
 
 use std::path::PathBuf;
 
-use anyhow::Context;
+use anyhow::{Context, anyhow};
 use clap::Args;
 use renderer::{AdapterPreference, GpuContext, Renderer};
 
 use crate::cli::Size;
+use crate::core::Editor;
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
+    /// Project folder (default: the built-in demo scene, no project).
+    pub project: Option<PathBuf>,
+    /// Scene of the project (default: the project's default scene).
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// Name of a camera entity to look through (default: frame the whole scene).
+    #[arg(long)]
+    pub camera: Option<String>,
     /// Output PNG path.
     #[arg(long)]
     pub out: PathBuf,
@@ -19,27 +28,48 @@ pub struct RenderArgs {
     pub size: Size,
 }
 
-pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
-    // Fail on an unwritable path before spending time on the GPU.
-    let file = std::fs::File::create(&args.out)
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+/// A renderer on the best adapter (`RENDERER_ADAPTER` may say otherwise).
+pub fn headless_renderer() -> anyhow::Result<Renderer> {
     let gpu = GpuContext::new_headless(AdapterPreference::from_env_or(
         AdapterPreference::HighPerformance,
     ))?;
     log::info!("rendering on {}", gpu.describe());
-    let mut renderer = Renderer::new(gpu)?;
-    let camera = renderer::demo::build_demo_scene(&mut renderer.scene)?;
-    let image = renderer.render_to_image(&camera, (args.size.width, args.size.height))?;
+    Ok(Renderer::new(gpu)?)
+}
+
+pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    // Fail on an unwritable path before spending time on the GPU.
+    let file = std::fs::File::create(&args.out)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let size = (args.size.width, args.size.height);
+    let (image, stats) = match &args.project {
+        None => {
+            let mut renderer = headless_renderer()?;
+            let camera = renderer::demo::build_demo_scene(&mut renderer.scene)?;
+            let image = renderer.render_to_image(&camera, size)?;
+            (image, renderer.stats())
+        }
+        Some(dir) => {
+            let mut editor = Editor::new(headless_renderer()?);
+            editor.open_project(dir, args.scene.as_deref())?;
+            if let Some(name) = &args.camera {
+                editor
+                    .look_through(name)
+                    .ok_or_else(|| anyhow!("no camera named '{name}' in the scene"))?;
+            }
+            let image = editor.screenshot(size)?;
+            (image, editor.renderer.stats())
+        }
+    };
     let mut writer = std::io::BufWriter::new(file);
     image
         .write_to(&mut writer, image::ImageFormat::Png)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
-    let stats = renderer.stats();
     println!(
         "wrote {} ({}x{}, {} instances, {} visible, {} draws)",
         args.out.display(),
-        args.size.width,
-        args.size.height,
+        size.0,
+        size.1,
         stats.instances,
         stats.visible_instances,
         stats.draw_commands

@@ -8,12 +8,12 @@ use std::time::Duration;
 /// Why an import failed. `Display` starts with the model file's path.
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
-    #[error("{}: cannot read {what}: {source}", path.display())]
+    // The io error is part of the message, not a `source`, so chains print it once.
+    #[error("{}: cannot read {what}: {error}", path.display())]
     Io {
         path: PathBuf,
         what: String,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{}: unsupported file type '{extension}' (expected .gltf, .glb or .obj)", path.display())]
     UnsupportedFileType { path: PathBuf, extension: String },

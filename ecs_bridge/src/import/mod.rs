@@ -250,10 +250,10 @@ impl<'a> Ctx<'a> {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
         };
-        let base_dir = parent.canonicalize().map_err(|source| ImportError::Io {
+        let base_dir = parent.canonicalize().map_err(|error| ImportError::Io {
             path: path.to_owned(),
             what: format!("the model's folder {}", parent.display()),
-            source,
+            error,
         })?;
         Ok(Self {
             path,

@@ -12,10 +12,10 @@ use super::{Ctx, ImportError};
 
 /// Reads `file` (any path; callers resolve it first) if it is no larger than the limit.
 pub(super) fn read_bounded(ctx: &Ctx, file: &Path, what: &str) -> Result<Vec<u8>, ImportError> {
-    let io_error = |source| ImportError::Io {
+    let io_error = |error| ImportError::Io {
         path: ctx.path.to_owned(),
         what: what.to_owned(),
-        source,
+        error,
     };
     let handle = std::fs::File::open(file).map_err(io_error)?;
     let meta = handle.metadata().map_err(io_error)?;
@@ -101,10 +101,10 @@ fn resolve_inside(ctx: &Ctx, uri: &str, relative: &str) -> Result<PathBuf, Impor
         }
     }
     let joined = ctx.base_dir.join(candidate);
-    let canonical = joined.canonicalize().map_err(|source| ImportError::Io {
+    let canonical = joined.canonicalize().map_err(|error| ImportError::Io {
         path: ctx.path.to_owned(),
         what: format!("'{}' ({})", shorten(uri), joined.display()),
-        source,
+        error,
     })?;
     if !canonical.starts_with(&ctx.base_dir) {
         return Err(refused(

@@ -1,0 +1,268 @@
+//! Editor commands: the only way the world changes. The GUI, scripts and tests all build
+//! [`EditorCommand`]s and hand them to [`crate::core::Editor::execute`]; every edit becomes one
+//! undo entry of low-level [`Change`]s. Entities are addressed by stable id here; scripts
+//! resolve outliner paths to ids before building commands.
+
+use std::path::PathBuf;
+
+use ecs_bridge::{EntityRecord, LightKindDef, LightRecord, MaterialDef};
+use serde::{Deserialize, Serialize};
+
+/// How a selection command combines with the current selection.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SelectMode {
+    #[default]
+    Replace,
+    Add,
+    Toggle,
+}
+
+/// What the Create menu makes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CreateKind {
+    Empty,
+    Cube,
+    Sphere,
+    Plane,
+    PointLight,
+    SpotLight,
+    DirectionalLight,
+}
+
+impl CreateKind {
+    pub const ALL: [Self; 7] = [
+        Self::Empty,
+        Self::Cube,
+        Self::Sphere,
+        Self::Plane,
+        Self::PointLight,
+        Self::SpotLight,
+        Self::DirectionalLight,
+    ];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Empty => "Empty",
+            Self::Cube => "Cube",
+            Self::Sphere => "Sphere",
+            Self::Plane => "Plane",
+            Self::PointLight => "Point Light",
+            Self::SpotLight => "Spot Light",
+            Self::DirectionalLight => "Directional Light",
+        }
+    }
+
+    /// The record of a new entity of this kind (id 0: assigned on spawn).
+    pub fn record(self) -> EntityRecord {
+        let mut r = EntityRecord::named(0, self.label());
+        let light = |kind| {
+            Some(LightRecord {
+                kind,
+                color: [1.0, 1.0, 1.0],
+                casts_shadows: true,
+            })
+        };
+        match self {
+            Self::Empty => {}
+            Self::Cube | Self::Sphere | Self::Plane => {
+                let name = match self {
+                    Self::Cube => "cube",
+                    Self::Sphere => "sphere",
+                    _ => "plane",
+                };
+                r.mesh = Some(ecs_bridge::AssetRef::builtin(name));
+                r.materials = vec![super::DEFAULT_MATERIAL.to_owned()];
+            }
+            Self::PointLight => {
+                r.light = light(LightKindDef::Point {
+                    intensity_cd: 20.0,
+                    range_m: 10.0,
+                });
+                r.translation = [0.0, 2.0, 0.0];
+            }
+            Self::SpotLight => {
+                r.light = light(LightKindDef::Spot {
+                    intensity_cd: 100.0,
+                    range_m: 15.0,
+                    inner_cone_deg: 15.0,
+                    outer_cone_deg: 30.0,
+                });
+                r.translation = [0.0, 3.0, 0.0];
+                // Point straight down: rotate -Z onto -Y.
+                r.rotation = glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2).to_array();
+            }
+            Self::DirectionalLight => {
+                r.light = light(LightKindDef::Directional {
+                    illuminance_lux: 5.0,
+                });
+                r.translation = [0.0, 5.0, 0.0];
+                r.rotation = (glam::Quat::from_rotation_y(0.6) * glam::Quat::from_rotation_x(-0.9))
+                    .to_array();
+            }
+        }
+        r
+    }
+}
+
+/// Everything a user (or a script) can ask the editor to do.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum EditorCommand {
+    /// Create a project folder and open it with an empty scene.
+    NewProject {
+        path: PathBuf,
+    },
+    OpenProject {
+        path: PathBuf,
+        scene: Option<String>,
+    },
+    Save,
+    /// Save the project (scene and assets) into another folder and continue there.
+    SaveAs {
+        path: PathBuf,
+    },
+    /// Import a glTF or OBJ file; `position` places its root (e.g. under the cursor).
+    Import {
+        file: PathBuf,
+        parent: Option<u64>,
+        position: Option<[f32; 3]>,
+    },
+    Select {
+        ids: Vec<u64>,
+        mode: SelectMode,
+    },
+    Create {
+        kind: CreateKind,
+        parent: Option<u64>,
+        position: Option<[f32; 3]>,
+    },
+    Delete {
+        ids: Vec<u64>,
+    },
+    Duplicate {
+        ids: Vec<u64>,
+    },
+    /// Move an entity under another (or to the root), keeping its world transform.
+    Reparent {
+        id: u64,
+        parent: Option<u64>,
+        index: Option<usize>,
+    },
+    Rename {
+        id: u64,
+        name: String,
+    },
+    /// Replace entities' components with these records (the inspector's and gizmo's edit).
+    /// Edits with the same `merge` key in a row are one undo step (a drag).
+    Edit {
+        records: Vec<EntityRecord>,
+        label: String,
+        merge: Option<String>,
+    },
+    /// Set one field of an entity by path, e.g. `translation.1` or `light.kind.Point.intensity_cd`.
+    SetField {
+        id: u64,
+        field: String,
+        value: ron::Value,
+    },
+    SetMaterial {
+        key: String,
+        def: Box<MaterialDef>,
+        merge: Option<String>,
+    },
+    SetGroups {
+        ids: Vec<u64>,
+        groups: u64,
+    },
+    SetVisible {
+        ids: Vec<u64>,
+        visible: bool,
+    },
+    SetHiddenGroups {
+        mask: u64,
+    },
+    Undo,
+    Redo,
+}
+
+impl EditorCommand {
+    /// Whether the command edits the scene (and so marks it unsaved).
+    pub fn edits_scene(&self) -> bool {
+        !matches!(
+            self,
+            Self::NewProject { .. }
+                | Self::OpenProject { .. }
+                | Self::Save
+                | Self::SaveAs { .. }
+                | Self::Select { .. }
+        )
+    }
+}
+
+/// Sets `field` (a dot path into the record: struct fields, sequence indices and enum
+/// variant names, e.g. `light.kind.Point.intensity_cd`) to `value`.
+pub fn set_record_field(
+    record: &EntityRecord,
+    field: &str,
+    value: ron::Value,
+) -> Result<EntityRecord, String> {
+    // serde_json keeps enum variants as `{"Variant": ...}`, so the tree round-trips exactly.
+    let mut tree = serde_json::to_value(record).map_err(|e| e.to_string())?;
+    let slot = walk(&mut tree, field)?;
+    *slot = serde_json::to_value(&value).map_err(|e| e.to_string())?;
+    serde_json::from_value(tree).map_err(|e| format!("'{field}': {e}"))
+}
+
+/// Reads `field` of a record (same paths as [`set_record_field`]).
+pub fn get_record_field(record: &EntityRecord, field: &str) -> Result<serde_json::Value, String> {
+    let mut tree = serde_json::to_value(record).map_err(|e| e.to_string())?;
+    walk(&mut tree, field).map(|v| v.clone())
+}
+
+fn walk<'a>(
+    tree: &'a mut serde_json::Value,
+    field: &str,
+) -> Result<&'a mut serde_json::Value, String> {
+    let mut cursor = tree;
+    for part in field.split('.') {
+        cursor = match cursor {
+            serde_json::Value::Object(map) => map.get_mut(part),
+            serde_json::Value::Array(items) => part
+                .parse::<usize>()
+                .ok()
+                .and_then(move |i| items.get_mut(i)),
+            _ => None,
+        }
+        .ok_or_else(|| format!("no field '{part}' in '{field}'"))?;
+    }
+    Ok(cursor)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_are_set_by_path() {
+        let r = CreateKind::PointLight.record();
+        let moved = set_record_field(
+            &r,
+            "translation.1",
+            ron::Value::Number(ron::Number::F32(7.5.into())),
+        )
+        .expect("set");
+        assert_eq!(moved.translation[1], 7.5);
+        assert!(set_record_field(&r, "nope", ron::Value::Unit).is_err());
+        let v = get_record_field(&moved, "name").expect("name");
+        assert_eq!(v, serde_json::json!("Point Light"));
+        let brighter = set_record_field(
+            &moved,
+            "light.kind.Point.intensity_cd",
+            ron::Value::Number(ron::Number::F32(50.0.into())),
+        )
+        .expect("enum field");
+        assert_eq!(
+            get_record_field(&brighter, "light.kind.Point.intensity_cd").expect("get"),
+            serde_json::json!(50.0)
+        );
+    }
+}

@@ -1,0 +1,709 @@
+//! The windowless editor: world, renderer, assets, commands, undo stack and project I/O.
+//! The window shell, the CLI, scripts and tests all drive this one type the same way:
+//! build an [`EditorCommand`], call [`Editor::execute`], render with [`Editor::frame`].
+
+pub mod commands;
+pub mod undo;
+pub mod view;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use ecs_bridge::import::ImportLimits;
+use ecs_bridge::instantiate::import_into_project;
+use ecs_bridge::{
+    AssetLibrary, EntityRecord, MaterialDef, Project, SceneFile, SyncReport, SyncSystem,
+    TrackedWorld,
+};
+use glam::Vec3;
+use renderer::{FrameStats, Renderer};
+
+pub use commands::{CreateKind, EditorCommand, SelectMode};
+use undo::{Change, UndoEntry, UndoStack};
+pub use view::OrbitCamera;
+
+/// Material every world has; primitives start with it.
+pub const DEFAULT_MATERIAL: &str = "default";
+
+/// The editor without a window.
+pub struct Editor {
+    pub renderer: Renderer,
+    pub world: TrackedWorld,
+    pub assets: AssetLibrary,
+    pub sync: SyncSystem,
+    pub undo: UndoStack,
+    pub project: Option<Project>,
+    pub scene_name: String,
+    /// Selected entities by stable id, in selection order.
+    pub selection: Vec<u64>,
+    pub camera: OrbitCamera,
+    /// Unsaved changes since the last save or load.
+    pub dirty: bool,
+    /// Commands executed, when recording (Tools > Record script).
+    pub recording: Option<Vec<EditorCommand>>,
+    pub last_sync: SyncReport,
+    pub limits: ImportLimits,
+    /// What the last import brought in.
+    pub last_import: Option<ecs_bridge::instantiate::ImportSummary>,
+    /// A viewport light used while the scene has no light of its own (never saved).
+    default_light: Option<renderer::LightId>,
+}
+
+fn fresh_world() -> TrackedWorld {
+    let mut world = TrackedWorld::new();
+    world.set_material(
+        DEFAULT_MATERIAL,
+        MaterialDef {
+            label: "default".into(),
+            base_color: [0.8, 0.8, 0.8, 1.0],
+            ..MaterialDef::default()
+        },
+    );
+    world
+}
+
+impl Editor {
+    /// An editor with an empty, untitled scene.
+    pub fn new(renderer: Renderer) -> Self {
+        Self {
+            renderer,
+            world: fresh_world(),
+            assets: AssetLibrary::new(std::env::temp_dir()),
+            sync: SyncSystem::new(),
+            undo: UndoStack::default(),
+            project: None,
+            scene_name: "main".into(),
+            selection: Vec::new(),
+            camera: OrbitCamera::default(),
+            dirty: false,
+            recording: None,
+            last_sync: SyncReport::default(),
+            limits: ImportLimits::default(),
+            default_light: None,
+            last_import: None,
+        }
+    }
+
+    /// Title for the window: project, scene and an unsaved marker.
+    pub fn title(&self) -> String {
+        let project = self
+            .project
+            .as_ref()
+            .map_or("untitled", |p| p.file.name.as_str());
+        format!(
+            "{}{project} — {} — Scene Editor",
+            if self.dirty { "● " } else { "" },
+            self.scene_name
+        )
+    }
+
+    /// Empties the renderer's scene so the current world syncs into it afresh (after a load).
+    fn reset_renderer_scene(&mut self) -> Result<()> {
+        self.renderer.clear_scene()?;
+        self.default_light = None;
+        self.sync = SyncSystem::new();
+        Ok(())
+    }
+
+    /// Opens a project and one of its scenes (default: the project's default scene).
+    pub fn open_project(&mut self, root: &Path, scene: Option<&str>) -> Result<()> {
+        let project = Project::open(root)
+            .with_context(|| format!("cannot open project {}", root.display()))?;
+        let scene = scene.map_or_else(|| project.file.default_scene.clone(), str::to_owned);
+        let path = project.scene_path(&scene);
+        let world = if path.exists() {
+            let file = SceneFile::load(&path)?;
+            file.to_world(&path)?
+        } else {
+            fresh_world()
+        };
+        self.world = world;
+        if self.world.material(DEFAULT_MATERIAL).is_none() {
+            self.world
+                .set_material(DEFAULT_MATERIAL, MaterialDef::default());
+        }
+        self.assets = AssetLibrary::new(&project.root);
+        self.project = Some(project);
+        self.scene_name = scene;
+        self.selection.clear();
+        self.undo.clear();
+        self.dirty = false;
+        self.reset_renderer_scene()?;
+        self.sync_now();
+        self.assets.release_cpu_data();
+        self.frame_all();
+        Ok(())
+    }
+
+    /// Writes the current scene into the open project.
+    pub fn save(&mut self) -> Result<PathBuf> {
+        let project = self
+            .project
+            .as_ref()
+            .ok_or_else(|| anyhow!("no project is open; use Save As"))?;
+        let path = project.scene_path(&self.scene_name);
+        SceneFile::from_world(&self.world).save(&path)?;
+        self.dirty = false;
+        Ok(path)
+    }
+
+    /// The scene path the next save writes.
+    pub fn scene_path(&self) -> Option<PathBuf> {
+        self.project
+            .as_ref()
+            .map(|p| p.scene_path(&self.scene_name))
+    }
+
+    /// Applies pending world changes to the renderer.
+    pub fn sync_now(&mut self) -> &SyncReport {
+        self.last_sync =
+            self.sync
+                .sync(&mut self.world, &mut self.renderer.scene, &mut self.assets);
+        // Keep a scene without lights readable: a default sun, removed once the scene has one.
+        let own_lights =
+            self.renderer.scene.light_count() - u32::from(self.default_light.is_some());
+        match (own_lights, self.default_light) {
+            (0, None) => {
+                let sun = renderer::LightDesc::directional(
+                    Vec3::new(-0.4, -1.0, -0.6),
+                    Vec3::new(1.0, 0.97, 0.92),
+                    4.0,
+                );
+                self.default_light = Some(
+                    self.renderer
+                        .scene
+                        .insert_light(sun, renderer::Movability::Static),
+                );
+            }
+            (n, Some(id)) if n > 0 => {
+                let _ = self.renderer.scene.remove_light(id);
+                self.default_light = None;
+            }
+            _ => {}
+        }
+        &self.last_sync
+    }
+
+    /// Syncs and renders one frame of the viewport camera at `size`.
+    pub fn frame(&mut self, size: (u32, u32)) -> Result<FrameStats> {
+        self.sync_now();
+        let camera = self.camera.camera();
+        Ok(self.renderer.render(&camera, size)?)
+    }
+
+    /// Renders and reads back one frame.
+    pub fn screenshot(&mut self, size: (u32, u32)) -> Result<image::RgbaImage> {
+        self.sync_now();
+        let camera = self.camera.camera();
+        Ok(self.renderer.render_to_image(&camera, size)?)
+    }
+
+    /// World-space bounds of everything with a mesh (from the assets' bounding spheres).
+    pub fn bounds(&self, ids: Option<&[u64]>) -> Option<(Vec3, Vec3)> {
+        let mut lo = Vec3::splat(f32::MAX);
+        let mut hi = Vec3::splat(f32::MIN);
+        let mut any = false;
+        let entities: Vec<hecs::Entity> = match ids {
+            Some(ids) => ids
+                .iter()
+                .filter_map(|id| self.world.entity(*id))
+                .flat_map(|e| self.world.subtree(e))
+                .collect(),
+            None => self.world.hierarchy_order(),
+        };
+        for e in entities {
+            let m = self.world.global_transform(e);
+            let (centre, radius) = self
+                .world
+                .get::<ecs_bridge::MeshRef>(e)
+                .and_then(|mesh| self.assets.mesh_bounds(&mesh.0))
+                .map_or((Vec3::ZERO, 0.25), |(c, r)| (c, r));
+            let scale = m.to_scale_rotation_translation().0.abs().max_element();
+            let c = m.transform_point3(centre);
+            lo = lo.min(c - Vec3::splat(radius * scale));
+            hi = hi.max(c + Vec3::splat(radius * scale));
+            any = true;
+        }
+        any.then_some((lo, hi))
+    }
+
+    /// Puts the viewport camera where the camera entity named `name` is; `None` if there is none.
+    pub fn look_through(&mut self, name: &str) -> Option<()> {
+        let e = self.world.hierarchy_order().into_iter().find(|e| {
+            self.world.name(*e) == name
+                && self.world.get::<ecs_bridge::CameraComponent>(*e).is_some()
+        })?;
+        let camera = self.world.get::<ecs_bridge::CameraComponent>(e)?;
+        let m = self.world.compute_world_transform(e);
+        let eye = m.transform_point3(Vec3::ZERO);
+        let forward = m.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z);
+        self.camera.distance_m = self.camera.distance_m.max(1.0);
+        self.camera.target = eye + forward * self.camera.distance_m;
+        self.camera.yaw_rad = (-forward.x).atan2(-forward.z);
+        self.camera.pitch_rad = (-forward.y).asin();
+        self.camera.fov_y_rad = camera.yfov_rad;
+        Some(())
+    }
+
+    /// Points the viewport camera at the whole scene.
+    pub fn frame_all(&mut self) {
+        if let Some((lo, hi)) = self.bounds(None) {
+            self.camera.frame_bounds(lo, hi);
+        }
+    }
+
+    /// Points the viewport camera at the selection (F).
+    pub fn frame_selection(&mut self) {
+        let ids = self.selection.clone();
+        if let Some((lo, hi)) = self.bounds(Some(&ids)) {
+            self.camera.frame_bounds(lo, hi);
+        }
+    }
+
+    fn push(
+        &mut self,
+        label: impl Into<String>,
+        undo: Vec<Change>,
+        redo: Vec<Change>,
+        merge_key: Option<String>,
+    ) -> Result<()> {
+        for change in &redo {
+            change.apply(&mut self.world)?;
+        }
+        self.undo.push(UndoEntry {
+            label: label.into(),
+            undo,
+            redo,
+            merge_key,
+        });
+        self.dirty = true;
+        Ok(())
+    }
+
+    fn records(&self, ids: &[u64]) -> Result<Vec<(EntityRecord, Option<usize>)>> {
+        ids.iter()
+            .map(|id| {
+                let e = self
+                    .world
+                    .entity(*id)
+                    .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                let r = self
+                    .world
+                    .record_of(e)
+                    .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                Ok((r, self.world.sibling_index(e)))
+            })
+            .collect()
+    }
+
+    /// Ids among `ids` whose ancestors are not also in `ids` (so subtrees count once).
+    fn top_level(&self, ids: &[u64]) -> Vec<u64> {
+        ids.iter()
+            .copied()
+            .filter(|id| {
+                let mut cursor = self.world.entity(*id).and_then(|e| self.world.parent(e));
+                while let Some(p) = cursor {
+                    if self.world.id_of(p).is_some_and(|pid| ids.contains(&pid)) {
+                        return false;
+                    }
+                    cursor = self.world.parent(p);
+                }
+                true
+            })
+            .collect()
+    }
+
+    /// Runs one command. Errors are returned (the GUI shows them as toasts), never panics.
+    pub fn execute(&mut self, command: EditorCommand) -> Result<()> {
+        if let Some(rec) = &mut self.recording {
+            rec.push(command.clone());
+        }
+        match command {
+            EditorCommand::NewProject { path } => {
+                Project::create(
+                    &path,
+                    &path
+                        .file_name()
+                        .map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned()),
+                )?;
+                self.open_project(&path, None)?;
+                self.save()?;
+            }
+            EditorCommand::OpenProject { path, scene } => {
+                self.open_project(&path, scene.as_deref())?;
+            }
+            EditorCommand::Save => {
+                self.save()?;
+            }
+            EditorCommand::SaveAs { path } => self.save_as(&path)?,
+            EditorCommand::Import {
+                file,
+                parent,
+                position,
+            } => self.import(&file, parent, position)?,
+            EditorCommand::Select { ids, mode } => {
+                let known: Vec<u64> = ids
+                    .into_iter()
+                    .filter(|id| self.world.entity(*id).is_some())
+                    .collect();
+                match mode {
+                    SelectMode::Replace => self.selection = known,
+                    SelectMode::Add => {
+                        for id in known {
+                            if !self.selection.contains(&id) {
+                                self.selection.push(id);
+                            }
+                        }
+                    }
+                    SelectMode::Toggle => {
+                        for id in known {
+                            if let Some(i) = self.selection.iter().position(|s| *s == id) {
+                                self.selection.remove(i);
+                            } else {
+                                self.selection.push(id);
+                            }
+                        }
+                    }
+                }
+            }
+            EditorCommand::Create {
+                kind,
+                parent,
+                position,
+            } => {
+                let mut record = kind.record();
+                record.id = self.world.allocate_id();
+                record.parent = parent.filter(|p| self.world.entity(*p).is_some());
+                if let Some(p) = position {
+                    record.translation = p;
+                }
+                let id = record.id;
+                self.push(
+                    format!("Create {}", kind.label()),
+                    vec![Change::Despawn(vec![id])],
+                    vec![Change::Spawn(vec![record])],
+                    None,
+                )?;
+                self.selection = vec![id];
+            }
+            EditorCommand::Delete { ids } => {
+                let top = self.top_level(&ids);
+                if top.is_empty() {
+                    return Ok(());
+                }
+                let mut records = Vec::new();
+                let mut restore_order = Vec::new();
+                for id in &top {
+                    let e = self
+                        .world
+                        .entity(*id)
+                        .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                    records.extend(self.world.subtree_records(e));
+                    restore_order.push((
+                        self.world
+                            .record_of(e)
+                            .ok_or_else(|| anyhow!("entity {id} vanished"))?,
+                        self.world.sibling_index(e),
+                    ));
+                }
+                let label = if top.len() == 1 {
+                    format!("Delete {}", records[0].name)
+                } else {
+                    format!("Delete {} entities", top.len())
+                };
+                self.push(
+                    label,
+                    vec![Change::Spawn(records), Change::Restore(restore_order)],
+                    vec![Change::Despawn(top)],
+                    None,
+                )?;
+                self.selection.retain(|id| self.world.entity(*id).is_some());
+            }
+            EditorCommand::Duplicate { ids } => {
+                let top = self.top_level(&ids);
+                let mut spawned = Vec::new();
+                let mut new_roots = Vec::new();
+                for id in top {
+                    let e = self
+                        .world
+                        .entity(id)
+                        .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                    let originals = self.world.subtree_records(e);
+                    let mut remap = std::collections::HashMap::new();
+                    for r in &originals {
+                        remap.insert(r.id, self.world.allocate_id());
+                    }
+                    for (i, r) in originals.iter().enumerate() {
+                        let mut copy = r.clone();
+                        copy.id = remap[&r.id];
+                        copy.parent = r.parent.map(|p| remap.get(&p).copied().unwrap_or(p));
+                        if i == 0 {
+                            copy.name = format!("{} copy", r.name);
+                            new_roots.push(copy.id);
+                        }
+                        spawned.push(copy);
+                    }
+                }
+                if spawned.is_empty() {
+                    return Ok(());
+                }
+                self.push(
+                    "Duplicate",
+                    vec![Change::Despawn(new_roots.clone())],
+                    vec![Change::Spawn(spawned)],
+                    None,
+                )?;
+                self.selection = new_roots;
+            }
+            EditorCommand::Reparent { id, parent, index } => {
+                let e = self
+                    .world
+                    .entity(id)
+                    .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                let parent_e = match parent {
+                    Some(p) => Some(
+                        self.world
+                            .entity(p)
+                            .ok_or_else(|| anyhow!("no entity with id {p}"))?,
+                    ),
+                    None => None,
+                };
+                let before = self.records(&[id])?;
+                // Apply on the world first to compute the kept world transform, then record.
+                self.world.set_parent(e, parent_e, index, true)?;
+                let after = self.records(&[id])?;
+                self.undo.push(UndoEntry {
+                    label: format!("Reparent {}", before[0].0.name),
+                    undo: vec![Change::Restore(before)],
+                    redo: vec![Change::Restore(after)],
+                    merge_key: None,
+                });
+                self.dirty = true;
+            }
+            EditorCommand::Rename { id, name } => {
+                let before = self.records(&[id])?;
+                let mut after = before.clone();
+                after[0].0.name = name.clone();
+                self.push(
+                    format!("Rename to {name}"),
+                    vec![Change::Restore(before)],
+                    vec![Change::Restore(after)],
+                    None,
+                )?;
+            }
+            EditorCommand::Edit {
+                records,
+                label,
+                merge,
+            } => {
+                let ids: Vec<u64> = records.iter().map(|r| r.id).collect();
+                let before = self.records(&ids)?;
+                let after: Vec<(EntityRecord, Option<usize>)> = records
+                    .into_iter()
+                    .zip(&before)
+                    .map(|(r, (_, i))| (r, *i))
+                    .collect();
+                self.push(
+                    label,
+                    vec![Change::Restore(before)],
+                    vec![Change::Restore(after)],
+                    merge,
+                )?;
+            }
+            EditorCommand::SetField { id, field, value } => {
+                let before = self.records(&[id])?;
+                let updated = commands::set_record_field(&before[0].0, &field, value)
+                    .map_err(|e| anyhow!("{e}"))?;
+                self.push(
+                    format!("Set {field}"),
+                    vec![Change::Restore(before.clone())],
+                    vec![Change::Restore(vec![(updated, before[0].1)])],
+                    None,
+                )?;
+            }
+            EditorCommand::SetMaterial { key, def, merge } => {
+                let old = self.world.material(&key).cloned().map(Box::new);
+                self.push(
+                    format!("Edit material {key}"),
+                    vec![Change::Material(key.clone(), old)],
+                    vec![Change::Material(key, Some(def))],
+                    merge,
+                )?;
+            }
+            EditorCommand::SetGroups { ids, groups } => {
+                let before = self.records(&ids)?;
+                let after = before.iter().cloned().map(|(mut r, i)| {
+                    r.groups = groups;
+                    (r, i)
+                });
+                self.push(
+                    "Assign groups",
+                    vec![Change::Restore(before.clone())],
+                    vec![Change::Restore(after.collect())],
+                    None,
+                )?;
+            }
+            EditorCommand::SetVisible { ids, visible } => {
+                let before = self.records(&ids)?;
+                let after = before.iter().cloned().map(|(mut r, i)| {
+                    r.visible = visible;
+                    (r, i)
+                });
+                let label = if visible { "Show" } else { "Hide" };
+                self.push(
+                    label,
+                    vec![Change::Restore(before.clone())],
+                    vec![Change::Restore(after.collect())],
+                    None,
+                )?;
+            }
+            EditorCommand::SetHiddenGroups { mask } => {
+                let old = self.world.hidden_groups();
+                self.push(
+                    "Group visibility",
+                    vec![Change::HiddenGroups(old)],
+                    vec![Change::HiddenGroups(mask)],
+                    None,
+                )?;
+            }
+            EditorCommand::Undo => {
+                if let Some(entry) = self.undo.pop_undo() {
+                    for change in &entry.undo {
+                        change.apply(&mut self.world)?;
+                    }
+                    self.dirty = true;
+                    self.selection.retain(|id| self.world.entity(*id).is_some());
+                }
+            }
+            EditorCommand::Redo => {
+                if let Some(entry) = self.undo.pop_redo() {
+                    for change in &entry.redo {
+                        change.apply(&mut self.world)?;
+                    }
+                    self.dirty = true;
+                    self.selection.retain(|id| self.world.entity(*id).is_some());
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn import(
+        &mut self,
+        file: &Path,
+        parent: Option<u64>,
+        position: Option<[f32; 3]>,
+    ) -> Result<()> {
+        let project = self
+            .project
+            .clone()
+            .ok_or_else(|| anyhow!("open or create a project before importing"))?;
+        let parent_e = parent.and_then(|p| self.world.entity(p));
+        let summary = import_into_project(
+            &project,
+            &mut self.world,
+            &mut self.assets,
+            file,
+            parent_e,
+            &self.limits,
+        )?;
+        for w in &summary.warnings {
+            log::warn!("{}: {w}", file.display());
+        }
+        let root = summary.root;
+        if let Some(p) = position {
+            let mut t = self
+                .world
+                .get::<ecs_bridge::Transform>(root)
+                .unwrap_or_default();
+            t.translation = Vec3::from(p);
+            self.world.set_transform(root, t)?;
+        }
+        let root_id = self
+            .world
+            .id_of(root)
+            .ok_or_else(|| anyhow!("import produced no root"))?;
+        let records = self.world.subtree_records(root);
+        let materials: Vec<(String, MaterialDef)> = self
+            .world
+            .materials()
+            .iter()
+            .filter(|(k, _)| {
+                k.starts_with(&format!(
+                    "{}/",
+                    Path::new(&summary.asset_path)
+                        .file_stem()
+                        .map_or_else(String::new, |s| s.to_string_lossy().into_owned())
+                ))
+            })
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        let mut redo: Vec<Change> = materials
+            .iter()
+            .map(|(k, v)| Change::Material(k.clone(), Some(Box::new(v.clone()))))
+            .collect();
+        redo.push(Change::Spawn(records));
+        self.undo.push(UndoEntry {
+            label: format!(
+                "Import {}",
+                file.file_name()
+                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+            ),
+            undo: vec![Change::Despawn(vec![root_id])],
+            redo,
+            merge_key: None,
+        });
+        self.dirty = true;
+        self.selection = vec![root_id];
+        log::debug!(
+            "imported {}: {} entities, {} meshes, {} materials, {} textures in {:.0} ms",
+            file.display(),
+            summary.entities,
+            summary.meshes,
+            summary.materials,
+            summary.textures,
+            summary.duration.as_secs_f64() * 1e3
+        );
+        self.last_import = Some(summary);
+        Ok(())
+    }
+
+    /// Copies the project to `path` (project file, scenes, assets) and continues there.
+    fn save_as(&mut self, path: &Path) -> Result<()> {
+        if path.join(ecs_bridge::project::PROJECT_FILE).exists() {
+            bail!(
+                "{} already holds a project; choose an empty folder",
+                path.display()
+            );
+        }
+        let name = path
+            .file_name()
+            .map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned());
+        let new_project = Project::create(path, &name)?;
+        if let Some(old) = &self.project {
+            copy_dir(&old.root.join("assets"), &path.join("assets"))?;
+        }
+        self.project = Some(new_project);
+        self.assets.set_root(path);
+        self.save()?;
+        Ok(())
+    }
+}
+
+fn copy_dir(from: &Path, to: &Path) -> Result<()> {
+    if !from.is_dir() {
+        return Ok(());
+    }
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        let target = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            copy_dir(&entry.path(), &target)?;
+        } else {
+            std::fs::copy(entry.path(), &target)
+                .with_context(|| format!("copying {}", entry.path().display()))?;
+        }
+    }
+    Ok(())
+}

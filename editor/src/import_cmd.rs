@@ -1,0 +1,89 @@
+//! `editor import FILE... --into PROJECT_DIR [--scene S]`: imports models into a project's
+//! scene (creating the project when the folder is empty or missing) and saves it.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args;
+
+use crate::core::{Editor, EditorCommand};
+
+#[derive(Debug, Args)]
+pub struct ImportArgs {
+    /// glTF (.gltf, .glb) or OBJ files.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Project folder; created when missing or empty.
+    #[arg(long)]
+    pub into: PathBuf,
+    /// Scene to import into (default: the project's default scene).
+    #[arg(long)]
+    pub scene: Option<String>,
+}
+
+pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
+    let (_, created) = ecs_bridge::Project::open_or_create(&args.into)
+        .with_context(|| format!("cannot use {} as a project", args.into.display()))?;
+    if created {
+        println!("created project {}", args.into.display());
+    }
+    let mut editor = Editor::new(crate::render_cmd::headless_renderer()?);
+    editor.open_project(&args.into, args.scene.as_deref())?;
+    let mut failures = Vec::new();
+    for file in &args.files {
+        let start = Instant::now();
+        let before = editor.world.len();
+        let big = std::fs::metadata(file)
+            .map(|m| m.len() > 32 << 20)
+            .unwrap_or(false);
+        if big {
+            println!(
+                "importing {} ({} MB)...",
+                file.display(),
+                std::fs::metadata(file).map(|m| m.len() >> 20).unwrap_or(0)
+            );
+        }
+        if let Err(e) = editor.execute(EditorCommand::Import {
+            file: file.clone(),
+            parent: None,
+            position: None,
+        }) {
+            eprintln!("error: {e:#}");
+            failures.push(file.display().to_string());
+            continue;
+        }
+        let report = editor.sync_now().clone();
+        for e in &report.errors {
+            log::warn!("{e}");
+        }
+        let Some(s) = editor.last_import.clone() else {
+            continue;
+        };
+        println!(
+            "{}: {} entities, {} meshes, {} materials, {} textures, {:.1} MB in {:.0} ms (images {:.0} ms)",
+            file.display(),
+            editor.world.len() - before,
+            s.meshes,
+            s.materials,
+            s.textures,
+            s.file_bytes as f64 / 1e6,
+            start.elapsed().as_secs_f64() * 1e3,
+            s.image_decode.as_secs_f64() * 1e3
+        );
+    }
+    if failures.len() < args.files.len() {
+        let path = editor.save()?;
+        println!("saved {}", path.display());
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "{} of {} file(s) failed to import: {}",
+            failures.len(),
+            args.files.len(),
+            failures.join(", ")
+        )
+    }
+}

@@ -1,0 +1,173 @@
+//! Every editor command and its undo/redo on a headless editor, including reparenting,
+//! multi-select edits, drags merged into one step, import and save/reopen.
+
+use editor::core::{CreateKind, Editor, EditorCommand, SelectMode};
+use glam::Vec3;
+use renderer::{AdapterPreference, GpuContext, Renderer};
+
+fn editor() -> Option<Editor> {
+    match GpuContext::new_headless(AdapterPreference::Cpu) {
+        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping: {e}");
+            None
+        }
+        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
+    }
+}
+
+fn temp_project(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("editor-cmd-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn create(ed: &mut Editor, kind: CreateKind) -> u64 {
+    ed.execute(EditorCommand::Create { kind, parent: None, position: None }).expect("create");
+    ed.selection[0]
+}
+
+fn translation(ed: &Editor, id: u64) -> Vec3 {
+    let e = ed.world.entity(id).expect("alive");
+    ed.world.get::<ecs_bridge::Transform>(e).expect("transform").translation
+}
+
+#[test]
+fn create_delete_duplicate_and_their_undo() {
+    let Some(mut ed) = editor() else { return };
+    let cube = create(&mut ed, CreateKind::Cube);
+    let light = create(&mut ed, CreateKind::PointLight);
+    assert_eq!(ed.world.len(), 2);
+    ed.sync_now();
+    assert_eq!(ed.renderer.scene.object_count(), 1);
+
+    ed.execute(EditorCommand::Delete { ids: vec![cube] }).expect("delete");
+    assert!(ed.world.entity(cube).is_none());
+    ed.sync_now();
+    assert_eq!(ed.renderer.scene.object_count(), 0);
+    ed.execute(EditorCommand::Undo).expect("undo");
+    assert!(ed.world.entity(cube).is_some(), "undo restores the deleted entity with its id");
+    ed.sync_now();
+    assert_eq!(ed.renderer.scene.object_count(), 1);
+    ed.execute(EditorCommand::Redo).expect("redo");
+    assert!(ed.world.entity(cube).is_none());
+    ed.execute(EditorCommand::Undo).expect("undo again");
+
+    ed.execute(EditorCommand::Duplicate { ids: vec![cube, light] }).expect("duplicate");
+    assert_eq!(ed.world.len(), 4);
+    let copies = ed.selection.clone();
+    assert_eq!(copies.len(), 2);
+    assert!(ed.world.name(ed.world.entity(copies[0]).expect("copy")).ends_with("copy"));
+    ed.execute(EditorCommand::Undo).expect("undo duplicate");
+    assert_eq!(ed.world.len(), 2);
+    assert_eq!(ed.undo.undo_label(), Some("Create Point Light"));
+}
+
+#[test]
+fn multi_select_edits_and_drags_are_one_step() {
+    let Some(mut ed) = editor() else { return };
+    let a = create(&mut ed, CreateKind::Cube);
+    let b = create(&mut ed, CreateKind::Sphere);
+    ed.execute(EditorCommand::Select { ids: vec![a], mode: SelectMode::Replace }).expect("select");
+    ed.execute(EditorCommand::Select { ids: vec![b], mode: SelectMode::Add }).expect("extend");
+    assert_eq!(ed.selection, vec![a, b]);
+    let steps_before = ed.undo.len();
+    // A drag: 20 frames of edits to both selected entities, same merge key.
+    for frame in 1..=20 {
+        let records = [a, b]
+            .iter()
+            .map(|id| {
+                let e = ed.world.entity(*id).expect("alive");
+                let mut r = ed.world.record_of(e).expect("record");
+                r.translation[0] = frame as f32 * 0.1;
+                r
+            })
+            .collect();
+        ed.execute(EditorCommand::Edit { records, label: "Move".into(), merge: Some("drag-1".into()) }).expect("edit");
+    }
+    ed.undo.seal();
+    assert_eq!(ed.undo.len(), steps_before + 1, "one undo step per drag");
+    assert!((translation(&ed, a).x - 2.0).abs() < 1e-5 && (translation(&ed, b).x - 2.0).abs() < 1e-5);
+    ed.execute(EditorCommand::Undo).expect("undo drag");
+    assert_eq!(translation(&ed, a).x, 0.0);
+    assert_eq!(translation(&ed, b).x, 0.0);
+
+    ed.execute(EditorCommand::SetField { id: a, field: "translation.1".into(), value: ron::from_str("3.5").expect("ron") })
+        .expect("set field");
+    assert_eq!(translation(&ed, a).y, 3.5);
+    ed.execute(EditorCommand::SetGroups { ids: vec![a, b], groups: 0b110 }).expect("groups");
+    ed.execute(EditorCommand::SetVisible { ids: vec![b], visible: false }).expect("hide");
+    ed.sync_now();
+    assert_eq!(ed.renderer.scene.object_count(), 1);
+    ed.execute(EditorCommand::Undo).expect("undo hide");
+    ed.sync_now();
+    assert_eq!(ed.renderer.scene.object_count(), 2);
+    ed.execute(EditorCommand::Rename { id: a, name: "Crate".into() }).expect("rename");
+    assert_eq!(ed.world.name(ed.world.entity(a).expect("a")), "Crate");
+    ed.execute(EditorCommand::Select { ids: vec![a], mode: SelectMode::Toggle }).expect("toggle");
+    assert_eq!(ed.selection, vec![b]);
+}
+
+#[test]
+fn reparent_keeps_world_transform_and_undoes() {
+    let Some(mut ed) = editor() else { return };
+    let parent = create(&mut ed, CreateKind::Empty);
+    let child = create(&mut ed, CreateKind::Cube);
+    ed.execute(EditorCommand::SetField { id: parent, field: "translation.0".into(), value: ron::from_str("5.0").expect("ron") }).expect("move");
+    ed.execute(EditorCommand::SetField { id: child, field: "translation.2".into(), value: ron::from_str("2.0").expect("ron") }).expect("move");
+    ed.execute(EditorCommand::Reparent { id: child, parent: Some(parent), index: None }).expect("reparent");
+    let c = ed.world.entity(child).expect("child");
+    assert_eq!(ed.world.parent(c), ed.world.entity(parent));
+    let world_pos = ed.world.compute_world_transform(c).w_axis.truncate();
+    assert!(world_pos.abs_diff_eq(Vec3::new(0.0, 0.0, 2.0), 1e-4), "{world_pos}");
+    assert!((translation(&ed, child).x + 5.0).abs() < 1e-4, "local transform compensates");
+    ed.execute(EditorCommand::Undo).expect("undo");
+    assert_eq!(ed.world.parent(c), None);
+    assert_eq!(translation(&ed, child), Vec3::new(0.0, 0.0, 2.0));
+    ed.execute(EditorCommand::Redo).expect("redo");
+    assert_eq!(ed.world.parent(c), ed.world.entity(parent));
+    // Deleting the parent deletes the child; undo brings both back, hierarchy intact.
+    ed.execute(EditorCommand::Delete { ids: vec![parent] }).expect("delete");
+    assert_eq!(ed.world.len(), 0);
+    ed.execute(EditorCommand::Undo).expect("undo delete");
+    assert_eq!(ed.world.len(), 2);
+    assert_eq!(ed.world.parent(ed.world.entity(child).expect("child")), ed.world.entity(parent));
+    assert!(ed.execute(EditorCommand::Reparent { id: parent, parent: Some(child), index: None }).is_err(), "no cycles");
+}
+
+#[test]
+fn import_save_and_reopen_restore_the_scene() {
+    let Some(mut ed) = editor() else { return };
+    let dir = temp_project("io");
+    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    let duck = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/testdata/models/gltf/Duck.glb");
+    if duck.exists() {
+        ed.execute(EditorCommand::Import { file: duck, parent: None, position: Some([1.0, 0.0, 0.0]) }).expect("import");
+        assert!(ed.world.len() >= 2);
+        ed.execute(EditorCommand::Undo).expect("undo import");
+        assert_eq!(ed.world.len(), 0);
+        ed.execute(EditorCommand::Redo).expect("redo import");
+        assert!(ed.world.len() >= 2);
+        assert!(dir.join("assets/Duck/Duck.glb").exists(), "the model is copied into the project");
+    } else {
+        println!("skipping the import part: shared testdata is absent");
+    }
+    let cube = create(&mut ed, CreateKind::Cube);
+    ed.execute(EditorCommand::SetField { id: cube, field: "translation.1".into(), value: ron::from_str("1.25").expect("ron") }).expect("move");
+    assert!(ed.dirty);
+    assert!(ed.title().starts_with('●'));
+    ed.execute(EditorCommand::Save).expect("save");
+    assert!(!ed.dirty);
+    let count = ed.world.len();
+    let image_before = ed.screenshot((64, 64)).expect("render");
+
+    let Some(mut reopened) = editor() else { return };
+    reopened.execute(EditorCommand::OpenProject { path: dir.clone(), scene: None }).expect("open");
+    assert_eq!(reopened.world.len(), count);
+    assert_eq!(translation(&reopened, cube).y, 1.25);
+    reopened.camera = ed.camera;
+    let image_after = reopened.screenshot((64, 64)).expect("render");
+    let differing = image_before.pixels().zip(image_after.pixels()).filter(|(a, b)| a != b).count();
+    assert!(differing < 64, "the reopened scene renders the same ({differing} pixels differ)");
+    let _ = std::fs::remove_dir_all(dir);
+}
