@@ -1,6 +1,7 @@
 //! Renders the demo scene with a chosen debug view and shadow quality to a PNG, for looking at
 //! passes by eye: `cargo run -p renderer --example render_view -- OUT.png [VIEW] [QUALITY] [WxH] [shadow:DIST]`
-//! (VIEW: lit, cascades, shadow, ...; QUALITY: low, medium, high, ultra).
+//! (VIEW: lit, cascades, shadow, ...; QUALITY: low, medium, high, ultra, off); FRAMES=N
+//! renders N frames and prints median per-pass times.
 
 use renderer::{AdapterPreference, DebugView, GpuContext, Renderer, ShadowQuality, demo};
 
@@ -31,16 +32,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut r = Renderer::new(gpu)?;
     r.settings.debug_view = view;
     r.settings.shadows.quality = quality;
+    if args.get(2).is_some_and(|q| q == "off") {
+        r.set_pass_enabled("shadow_atlas", false)?;
+        r.set_pass_enabled("shadow_cull", false)?;
+    }
     let camera = match args.get(4).and_then(|s| s.strip_prefix("shadow:")) {
         Some(distance) => demo::build_shadow_scene(&mut r.scene, distance.parse()?)?,
         None => demo::build_demo_scene(&mut r.scene)?,
     };
+    let frames: usize = std::env::var("FRAMES")
+        .ok()
+        .and_then(|f| f.parse().ok())
+        .unwrap_or(1);
+    for _ in 1..frames {
+        r.render(&camera, size)?;
+        r.wait_idle();
+    }
     let image = r.render_to_image(&camera, size)?;
     image.save(out)?;
-    for frame in r.pass_timings().iter().rev().take(1) {
-        for t in frame {
-            println!("{:>14} cpu {:.2} ms gpu {:?}", t.name, t.cpu_ms, t.gpu_ms);
-        }
+    // Median GPU (else CPU) milliseconds per pass over the recorded frames.
+    let timings = r.pass_timings();
+    let Some(last) = timings.back() else {
+        return Ok(());
+    };
+    for (i, pass) in last.iter().enumerate() {
+        let median = |values: &mut Vec<f64>| {
+            values.sort_by(f64::total_cmp);
+            values.get(values.len() / 2).copied()
+        };
+        let mut gpu: Vec<f64> = timings.iter().filter_map(|f| f.get(i)?.gpu_ms).collect();
+        let mut cpu: Vec<f64> = timings
+            .iter()
+            .filter_map(|f| Some(f.get(i)?.cpu_ms))
+            .collect();
+        println!(
+            "{:>14} gpu {:>8} ms  cpu {:>7} ms  ({} frames)",
+            pass.name,
+            median(&mut gpu).map_or("-".into(), |v| format!("{v:.2}")),
+            median(&mut cpu).map_or("-".into(), |v| format!("{v:.2}")),
+            timings.len()
+        );
     }
     Ok(())
 }

@@ -7,11 +7,15 @@
 //! frame in which nothing changed uploads zero bytes ([`FrameStats::bytes_uploaded`]).
 //!
 //! **One frame** ([`Renderer::render`]): flush the scene; write the frame uniform if the view
-//! changed; run the [`graph::RenderGraph`]: `cull` (compute: every instance's bounding sphere
+//! changed; fit the shadow cascades of the first shadow-casting directional light on the CPU
+//! ([`shadow`]: PSSM splits, bounding spheres snapped to texels) and write their uniforms when
+//! they changed; run the [`graph::RenderGraph`]: `shadow_cull` (the culling compute once per
+//! cascade with that cascade's planes), `shadow_atlas` (the same indirect draws into a
+//! `Depth32Float` array, forward Z), `cull` (compute: every instance's bounding sphere
 //! against the frustum and the hidden groups, compacted into `DrawIndexedIndirect` commands,
 //! one per mesh section and sidedness), `depth_prepass` (reverse-Z), `gbuffer`, `lighting`
-//! (Cook-Torrance with physical light units) and `tonemap` (ACES, exposure from EV100) into
-//! an sRGB output texture. Geometry passes draw with `multi_draw_indexed_indirect_count` in
+//! (Cook-Torrance with physical light units, cascaded PCF/PCSS shadows) and `tonemap` (ACES,
+//! exposure from EV100) into an sRGB output texture. Geometry passes draw with `multi_draw_indexed_indirect_count` in
 //! the full tier and `multi_draw_indexed_indirect` with zero instance counts in the portable
 //! tier, so the CPU records the same handful of commands whether there are ten objects or a
 //! million. Each pass is timed on the CPU and, where supported, with GPU timestamps.
