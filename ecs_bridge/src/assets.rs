@@ -79,10 +79,7 @@ impl AssetLibrary {
             return Ok(m.clone());
         }
         if let Some(message) = self.failures.get(path) {
-            return Err(AssetError::Unavailable {
-                asset: path.to_owned(),
-                message: message.clone(),
-            });
+            return Err(AssetError::Unavailable { asset: path.to_owned(), message: message.clone() });
         }
         match import_file(&self.root.join(path), &self.limits) {
             Ok(scene) => {
@@ -92,72 +89,43 @@ impl AssetLibrary {
             }
             Err(e) => {
                 self.failures.insert(path.to_owned(), e.to_string());
-                Err(AssetError::Unavailable {
-                    asset: path.to_owned(),
-                    message: e.to_string(),
-                })
+                Err(AssetError::Unavailable { asset: path.to_owned(), message: e.to_string() })
             }
         }
     }
 
     fn unavailable(asset: &AssetRef, message: impl Into<String>) -> AssetError {
-        AssetError::Unavailable {
-            asset: asset.to_string(),
-            message: message.into(),
-        }
+        AssetError::Unavailable { asset: asset.to_string(), message: message.into() }
     }
 
     /// The renderer mesh of an asset and its section count, inserting it on first use.
-    pub fn mesh(
-        &mut self,
-        asset: &AssetRef,
-        scene: &mut Scene,
-    ) -> Result<(MeshId, usize), AssetError> {
+    pub fn mesh(&mut self, asset: &AssetRef, scene: &mut Scene) -> Result<(MeshId, usize), AssetError> {
         if let Some(m) = self.meshes.get(asset) {
             return Ok(*m);
         }
         let data = if asset.is_builtin() {
-            builtin_mesh(&asset.sub)
-                .ok_or_else(|| Self::unavailable(asset, "no such built-in mesh"))?
+            builtin_mesh(&asset.sub).ok_or_else(|| Self::unavailable(asset, "no such built-in mesh"))?
         } else {
             let model = self.model(&asset.path)?;
-            let index = parse_sub(&asset.sub, "mesh")
-                .ok_or_else(|| Self::unavailable(asset, "not a mesh id"))?;
-            model
-                .meshes
-                .get(index)
-                .cloned()
-                .ok_or_else(|| Self::unavailable(asset, "no such mesh in the file"))?
+            let index = parse_sub(&asset.sub, "mesh").ok_or_else(|| Self::unavailable(asset, "not a mesh id"))?;
+            model.meshes.get(index).cloned().ok_or_else(|| Self::unavailable(asset, "no such mesh in the file"))?
         };
         let sections = data.sections.len();
-        self.mesh_spheres
-            .insert(asset.clone(), data.bounding_sphere());
-        let id = scene
-            .insert_mesh(&data)
-            .map_err(|e| Self::unavailable(asset, e.to_string()))?;
+        self.mesh_spheres.insert(asset.clone(), data.bounding_sphere());
+        let id = scene.insert_mesh(&data).map_err(|e| Self::unavailable(asset, e.to_string()))?;
         self.meshes.insert(asset.clone(), (id, sections));
         Ok((id, sections))
     }
 
     /// The renderer texture of an asset, inserting it on first use.
-    pub fn texture(
-        &mut self,
-        asset: &AssetRef,
-        scene: &mut Scene,
-    ) -> Result<TextureId, AssetError> {
+    pub fn texture(&mut self, asset: &AssetRef, scene: &mut Scene) -> Result<TextureId, AssetError> {
         if let Some(t) = self.textures.get(asset) {
             return Ok(*t);
         }
         let model = self.model(&asset.path)?;
-        let index = parse_sub(&asset.sub, "texture")
-            .ok_or_else(|| Self::unavailable(asset, "not a texture id"))?;
-        let data = model
-            .textures
-            .get(index)
-            .ok_or_else(|| Self::unavailable(asset, "no such texture in the file"))?;
-        let id = scene
-            .insert_texture(data)
-            .map_err(|e| Self::unavailable(asset, e.to_string()))?;
+        let index = parse_sub(&asset.sub, "texture").ok_or_else(|| Self::unavailable(asset, "not a texture id"))?;
+        let data = model.textures.get(index).ok_or_else(|| Self::unavailable(asset, "no such texture in the file"))?;
+        let id = scene.insert_texture(data).map_err(|e| Self::unavailable(asset, e.to_string()))?;
         self.textures.insert(asset.clone(), id);
         Ok(id)
     }

@@ -27,17 +27,10 @@ impl Default for Transform {
 }
 
 impl Transform {
-    pub const IDENTITY: Self = Self {
-        translation: Vec3::ZERO,
-        rotation: Quat::IDENTITY,
-        scale: Vec3::ONE,
-    };
+    pub const IDENTITY: Self = Self { translation: Vec3::ZERO, rotation: Quat::IDENTITY, scale: Vec3::ONE };
 
     pub fn from_translation(translation: Vec3) -> Self {
-        Self {
-            translation,
-            ..Self::IDENTITY
-        }
+        Self { translation, ..Self::IDENTITY }
     }
 
     pub fn matrix(&self) -> Mat4 {
@@ -47,11 +40,7 @@ impl Transform {
     /// Decomposes an affine matrix (shear is lost).
     pub fn from_matrix(m: Mat4) -> Self {
         let (scale, rotation, translation) = m.to_scale_rotation_translation();
-        Self {
-            translation,
-            rotation: rotation.normalize(),
-            scale,
-        }
+        Self { translation, rotation: rotation.normalize(), scale }
     }
 }
 
@@ -78,10 +67,7 @@ impl AssetRef {
     pub const BUILTIN: &'static str = "builtin:";
 
     pub fn new(path: impl Into<String>, sub: impl Into<String>) -> Self {
-        Self {
-            path: path.into(),
-            sub: sub.into(),
-        }
+        Self { path: path.into(), sub: sub.into() }
     }
 
     pub fn builtin(name: &str) -> Self {

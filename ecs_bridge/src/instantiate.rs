@@ -19,10 +19,7 @@ pub enum InstantiateError {
     #[error(transparent)]
     Import(#[from] ImportError),
     #[error("{path}: copying into the project failed: {source}")]
-    Copy {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Copy { path: PathBuf, source: std::io::Error },
     #[error(transparent)]
     World(#[from] WorldError),
 }
@@ -62,19 +59,14 @@ pub fn spawn_imported(
     root_name: &str,
     parent: Option<hecs::Entity>,
 ) -> Result<(hecs::Entity, usize), WorldError> {
-    let stem = Path::new(asset_path)
-        .file_stem()
-        .map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
+    let stem =
+        Path::new(asset_path).file_stem().map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
     let material_keys: Vec<String> = imported
         .materials
         .iter()
         .enumerate()
         .map(|(i, m)| {
-            let label = if m.desc.label.is_empty() {
-                format!("material {i}")
-            } else {
-                m.desc.label.clone()
-            };
+            let label = if m.desc.label.is_empty() { format!("material {i}") } else { m.desc.label.clone() };
             let key = world.unique_material_key(&format!("{stem}/{label}"));
             let mut def = MaterialDef::from_desc(&m.desc);
             def.base_color_texture = slot(asset_path, &m.base_color_texture);
@@ -87,11 +79,7 @@ pub fn spawn_imported(
         })
         .collect();
     let default_key = "default".to_owned();
-    if world.material(&default_key).is_none()
-        && imported
-            .nodes
-            .iter()
-            .any(|n| n.materials.iter().any(Option::is_none))
+    if world.material(&default_key).is_none() && imported.nodes.iter().any(|n| n.materials.iter().any(Option::is_none))
     {
         world.set_material(&default_key, MaterialDef::default());
     }
@@ -102,17 +90,9 @@ pub fn spawn_imported(
     let root_id = world.id_of(root).unwrap_or_default();
     let mut ids: Vec<u64> = Vec::with_capacity(imported.nodes.len());
     for (i, node) in imported.nodes.iter().enumerate() {
-        let name = if node.name.is_empty() {
-            format!("node {i}")
-        } else {
-            node.name.clone()
-        };
+        let name = if node.name.is_empty() { format!("node {i}") } else { node.name.clone() };
         let mut r = EntityRecord::named(0, &name);
-        r.parent = Some(
-            node.parent
-                .and_then(|p| ids.get(p).copied())
-                .unwrap_or(root_id),
-        );
+        r.parent = Some(node.parent.and_then(|p| ids.get(p).copied()).unwrap_or(root_id));
         r.translation = node.translation.into();
         r.rotation = node.rotation.to_array();
         r.scale = node.scale.into();
@@ -121,23 +101,13 @@ pub fn spawn_imported(
             r.materials = node
                 .materials
                 .iter()
-                .map(|m| {
-                    m.and_then(|m| material_keys.get(m).cloned())
-                        .unwrap_or_else(|| default_key.clone())
-                })
+                .map(|m| m.and_then(|m| material_keys.get(m).cloned()).unwrap_or_else(|| default_key.clone()))
                 .collect();
         }
-        r.light = node.light.map(|l| {
-            LightRecord::from(&Light {
-                kind: l.kind,
-                color: l.color,
-                casts_shadows: l.casts_shadows,
-            })
-        });
-        r.camera = node.camera.map(|c| CameraRecord {
-            yfov_deg: c.yfov_rad.to_degrees(),
-            znear_m: c.znear,
-        });
+        r.light = node
+            .light
+            .map(|l| LightRecord::from(&Light { kind: l.kind, color: l.color, casts_shadows: l.casts_shadows }));
+        r.camera = node.camera.map(|c| CameraRecord { yfov_deg: c.yfov_rad.to_degrees(), znear_m: c.znear });
         let e = world.spawn(r)?;
         ids.push(world.id_of(e).unwrap_or_default());
     }
@@ -145,26 +115,17 @@ pub fn spawn_imported(
 }
 
 /// Copies `files` (all inside `model_dir`) to `dest_dir`, keeping relative paths.
-fn copy_into(
-    files: &[PathBuf],
-    model_dir: &Path,
-    dest_dir: &Path,
-) -> Result<u64, InstantiateError> {
+fn copy_into(files: &[PathBuf], model_dir: &Path, dest_dir: &Path) -> Result<u64, InstantiateError> {
     let mut bytes = 0;
     for file in files {
         let rel = file.strip_prefix(model_dir).unwrap_or(file.as_path());
         let dest = dest_dir.join(rel);
         if let Some(parent) = dest.parent() {
-            std::fs::create_dir_all(parent).map_err(|source| InstantiateError::Copy {
-                path: dest.clone(),
-                source,
-            })?;
+            std::fs::create_dir_all(parent).map_err(|source| InstantiateError::Copy { path: dest.clone(), source })?;
         }
         if file.canonicalize().ok() != dest.canonicalize().ok() {
-            bytes += std::fs::copy(file, &dest).map_err(|source| InstantiateError::Copy {
-                path: file.clone(),
-                source,
-            })?;
+            bytes +=
+                std::fs::copy(file, &dest).map_err(|source| InstantiateError::Copy { path: file.clone(), source })?;
         }
     }
     Ok(bytes)
@@ -185,35 +146,22 @@ pub fn import_into_project(
     let asset_path = match project.relative(file) {
         Some(rel) => rel,
         None => {
-            let stem = file
-                .file_stem()
-                .map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
+            let stem = file.file_stem().map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
             let mut folder = format!("assets/{stem}");
             let mut n = 2;
             while project.root.join(&folder).exists() {
                 folder = format!("assets/{stem} {n}");
                 n += 1;
             }
-            let model_dir = file
-                .parent()
-                .and_then(|p| p.canonicalize().ok())
-                .unwrap_or_default();
-            let files: Vec<PathBuf> = imported
-                .files_read
-                .iter()
-                .filter_map(|f| f.canonicalize().ok())
-                .collect();
+            let model_dir = file.parent().and_then(|p| p.canonicalize().ok()).unwrap_or_default();
+            let files: Vec<PathBuf> = imported.files_read.iter().filter_map(|f| f.canonicalize().ok()).collect();
             copy_into(&files, &model_dir, &project.root.join(&folder))?;
-            let name = file
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
+            let name = file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             format!("{folder}/{name}")
         }
     };
-    let root_name = Path::new(&asset_path)
-        .file_stem()
-        .map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned());
+    let root_name =
+        Path::new(&asset_path).file_stem().map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned());
     let (root, entities) = spawn_imported(world, &imported, &asset_path, &root_name, parent)?;
     let summary = ImportSummary {
         root,

@@ -96,10 +96,7 @@ impl Journal {
         self.events.clear();
         let order = std::mem::take(&mut self.order);
         let mut summary = std::mem::take(&mut self.summary);
-        let changes = order
-            .into_iter()
-            .filter_map(|e| summary.remove(&e).map(|k| (e, k)))
-            .collect();
+        let changes = order.into_iter().filter_map(|e| summary.remove(&e).map(|k| (e, k))).collect();
         (changes, std::mem::take(&mut self.changed_materials))
     }
 
@@ -124,13 +121,7 @@ mod tests {
         j.record(b, ChangeKind::MATERIAL);
         assert_eq!(j.events().len(), 4);
         let (changes, _) = j.drain();
-        assert_eq!(
-            changes,
-            vec![
-                (b, ChangeKind::TRANSFORM | ChangeKind::MATERIAL),
-                (a, ChangeKind::GROUPS)
-            ]
-        );
+        assert_eq!(changes, vec![(b, ChangeKind::TRANSFORM | ChangeKind::MATERIAL), (a, ChangeKind::GROUPS)]);
         assert!(j.is_empty());
     }
 }

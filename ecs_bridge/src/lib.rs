@@ -34,4 +34,4 @@ pub use project::Project;
 pub use records::{EntityRecord, LightKindDef, LightRecord, MovabilityDef};
 pub use scene_file::{FileError, SceneFile};
 pub use sync::{SyncReport, SyncSystem};
-pub use world::{TrackedWorld, WorldError};
+pub use world::{GroupDef, TrackedWorld, Viewpoint, WorldError};

@@ -27,13 +27,7 @@ fn one2() -> [f32; 2] {
 
 impl TextureSlot {
     pub fn new(texture: AssetRef) -> Self {
-        Self {
-            texture,
-            tex_coord: 0,
-            offset: [0.0; 2],
-            rotation_rad: 0.0,
-            scale: [1.0; 2],
-        }
+        Self { texture, tex_coord: 0, offset: [0.0; 2], rotation_rad: 0.0, scale: [1.0; 2] }
     }
 
     fn to_ref(&self, id: TextureId) -> TextureRef {
@@ -142,10 +136,7 @@ impl MaterialDef {
 
     /// The renderer material; `texture` resolves an asset to a handle (None drops the slot).
     pub fn to_desc(&self, mut texture: impl FnMut(&AssetRef) -> Option<TextureId>) -> MaterialDesc {
-        let mut slot = |s: &Option<TextureSlot>| {
-            s.as_ref()
-                .and_then(|s| texture(&s.texture).map(|id| s.to_ref(id)))
-        };
+        let mut slot = |s: &Option<TextureSlot>| s.as_ref().and_then(|s| texture(&s.texture).map(|id| s.to_ref(id)));
         MaterialDesc {
             label: self.label.clone(),
             base_color: Vec4::from(self.base_color),

@@ -31,32 +31,20 @@ impl Project {
     /// Opens `root/project.ron`.
     pub fn open(root: &Path) -> Result<Self, FileError> {
         let path = root.join(PROJECT_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|source| FileError::Io {
-            path: path.clone(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(&path).map_err(|source| FileError::Io { path: path.clone(), source })?;
         check_header(&path, &text, PROJECT_FORMAT, PROJECT_VERSION)?;
         let file: ProjectFile = ron::from_str(&text).map_err(|e| parse_error(&path, &e))?;
-        Ok(Self {
-            root: root.to_owned(),
-            file,
-        })
+        Ok(Self { root: root.to_owned(), file })
     }
 
     /// Creates a project in `root` (which must be missing or empty of a project file).
     pub fn create(root: &Path, name: &str) -> Result<Self, FileError> {
         let path = root.join(PROJECT_FILE);
         if path.exists() {
-            return Err(FileError::Invalid {
-                path,
-                message: "a project already exists here".into(),
-            });
+            return Err(FileError::Invalid { path, message: "a project already exists here".into() });
         }
         for dir in ["scenes", "assets"] {
-            std::fs::create_dir_all(root.join(dir)).map_err(|source| FileError::Io {
-                path: root.join(dir),
-                source,
-            })?;
+            std::fs::create_dir_all(root.join(dir)).map_err(|source| FileError::Io { path: root.join(dir), source })?;
         }
         let project = Self {
             root: root.to_owned(),
@@ -76,21 +64,15 @@ impl Project {
         if root.join(PROJECT_FILE).exists() {
             return Self::open(root).map(|p| (p, false));
         }
-        let name = root.file_name().map_or_else(
-            || "project".to_owned(),
-            |n| n.to_string_lossy().into_owned(),
-        );
+        let name = root.file_name().map_or_else(|| "project".to_owned(), |n| n.to_string_lossy().into_owned());
         Self::create(root, &name).map(|p| (p, true))
     }
 
     pub fn save(&self) -> Result<(), FileError> {
         let path = self.root.join(PROJECT_FILE);
         let config = ron::ser::PrettyConfig::new().indentor("  ".to_owned());
-        let mut text =
-            ron::ser::to_string_pretty(&self.file, config).map_err(|e| FileError::Invalid {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
+        let mut text = ron::ser::to_string_pretty(&self.file, config)
+            .map_err(|e| FileError::Invalid { path: path.clone(), message: e.to_string() })?;
         text.push('\n');
         write_atomic(&path, text.as_bytes())
     }
@@ -105,12 +87,7 @@ impl Project {
             .into_iter()
             .flatten()
             .flatten()
-            .filter_map(|e| {
-                e.file_name()
-                    .to_str()
-                    .and_then(|n| n.strip_suffix(".scene.ron"))
-                    .map(str::to_owned)
-            })
+            .filter_map(|e| e.file_name().to_str().and_then(|n| n.strip_suffix(".scene.ron")).map(str::to_owned))
             .collect();
         names.sort();
         names
@@ -121,11 +98,6 @@ impl Project {
         let root = self.root.canonicalize().ok()?;
         let path = path.canonicalize().ok()?;
         let rel = path.strip_prefix(root).ok()?;
-        Some(
-            rel.components()
-                .map(|c| c.as_os_str().to_string_lossy())
-                .collect::<Vec<_>>()
-                .join("/"),
-        )
+        Some(rel.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/"))
     }
 }

@@ -38,19 +38,9 @@ impl From<MovabilityDef> for Movability {
 /// Light parameters in physical units.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum LightKindDef {
-    Directional {
-        illuminance_lux: f32,
-    },
-    Point {
-        intensity_cd: f32,
-        range_m: f32,
-    },
-    Spot {
-        intensity_cd: f32,
-        range_m: f32,
-        inner_cone_deg: f32,
-        outer_cone_deg: f32,
-    },
+    Directional { illuminance_lux: f32 },
+    Point { intensity_cd: f32, range_m: f32 },
+    Spot { intensity_cd: f32, range_m: f32, inner_cone_deg: f32, outer_cone_deg: f32 },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,66 +54,32 @@ pub struct LightRecord {
 impl From<&Light> for LightRecord {
     fn from(l: &Light) -> Self {
         let kind = match l.kind {
-            LightKind::Directional { illuminance_lux } => {
-                LightKindDef::Directional { illuminance_lux }
-            }
-            LightKind::Point {
-                intensity_cd,
-                range_m,
-            } => LightKindDef::Point {
-                intensity_cd,
-                range_m,
-            },
-            LightKind::Spot {
-                intensity_cd,
-                range_m,
-                inner_cone_rad,
-                outer_cone_rad,
-            } => LightKindDef::Spot {
+            LightKind::Directional { illuminance_lux } => LightKindDef::Directional { illuminance_lux },
+            LightKind::Point { intensity_cd, range_m } => LightKindDef::Point { intensity_cd, range_m },
+            LightKind::Spot { intensity_cd, range_m, inner_cone_rad, outer_cone_rad } => LightKindDef::Spot {
                 intensity_cd,
                 range_m,
                 inner_cone_deg: inner_cone_rad.to_degrees(),
                 outer_cone_deg: outer_cone_rad.to_degrees(),
             },
         };
-        Self {
-            kind,
-            color: l.color.into(),
-            casts_shadows: l.casts_shadows,
-        }
+        Self { kind, color: l.color.into(), casts_shadows: l.casts_shadows }
     }
 }
 
 impl From<&LightRecord> for Light {
     fn from(r: &LightRecord) -> Self {
         let kind = match r.kind {
-            LightKindDef::Directional { illuminance_lux } => {
-                LightKind::Directional { illuminance_lux }
-            }
-            LightKindDef::Point {
-                intensity_cd,
-                range_m,
-            } => LightKind::Point {
-                intensity_cd,
-                range_m,
-            },
-            LightKindDef::Spot {
-                intensity_cd,
-                range_m,
-                inner_cone_deg,
-                outer_cone_deg,
-            } => LightKind::Spot {
+            LightKindDef::Directional { illuminance_lux } => LightKind::Directional { illuminance_lux },
+            LightKindDef::Point { intensity_cd, range_m } => LightKind::Point { intensity_cd, range_m },
+            LightKindDef::Spot { intensity_cd, range_m, inner_cone_deg, outer_cone_deg } => LightKind::Spot {
                 intensity_cd,
                 range_m,
                 inner_cone_rad: inner_cone_deg.to_radians(),
                 outer_cone_rad: outer_cone_deg.to_radians(),
             },
         };
-        Self {
-            kind,
-            color: Vec3::from(r.color),
-            casts_shadows: r.casts_shadows,
-        }
+        Self { kind, color: Vec3::from(r.color), casts_shadows: r.casts_shadows }
     }
 }
 
@@ -135,19 +91,13 @@ pub struct CameraRecord {
 
 impl From<&CameraComponent> for CameraRecord {
     fn from(c: &CameraComponent) -> Self {
-        Self {
-            yfov_deg: c.yfov_rad.to_degrees(),
-            znear_m: c.znear_m,
-        }
+        Self { yfov_deg: c.yfov_rad.to_degrees(), znear_m: c.znear_m }
     }
 }
 
 impl From<&CameraRecord> for CameraComponent {
     fn from(c: &CameraRecord) -> Self {
-        Self {
-            yfov_rad: c.yfov_deg.to_radians(),
-            znear_m: c.znear_m,
-        }
+        Self { yfov_rad: c.yfov_deg.to_radians(), znear_m: c.znear_m }
     }
 }
 

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::materials::MaterialDef;
 use crate::records::EntityRecord;
-use crate::world::{TrackedWorld, WorldError};
+use crate::world::{GroupDef, TrackedWorld, Viewpoint, WorldError};
 
 pub const SCENE_FORMAT: &str = "scene-editor/scene";
 pub const SCENE_VERSION: u32 = 1;
@@ -20,31 +20,13 @@ pub const SCENE_VERSION: u32 = 1;
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
     #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}:{column}: {message}")]
-    Parse {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
-    #[error(
-        "{path}: written by a newer editor (format version {found}, this editor reads up to {supported})"
-    )]
-    NewerVersion {
-        path: PathBuf,
-        found: u32,
-        supported: u32,
-    },
+    Parse { path: PathBuf, line: usize, column: usize, message: String },
+    #[error("{path}: written by a newer editor (format version {found}, this editor reads up to {supported})")]
+    NewerVersion { path: PathBuf, found: u32, supported: u32 },
     #[error("{path}: not a {expected} file (format '{found}')")]
-    WrongFormat {
-        path: PathBuf,
-        expected: &'static str,
-        found: String,
-    },
+    WrongFormat { path: PathBuf, expected: &'static str, found: String },
     #[error("{path}: {source}")]
     World { path: PathBuf, source: WorldError },
     #[error("{path}: {message}")]
@@ -58,6 +40,12 @@ pub struct SceneFile {
     pub version: u32,
     #[serde(default)]
     pub hidden_groups: u64,
+    /// Named groups by bit index.
+    #[serde(default)]
+    pub groups: BTreeMap<u8, GroupDef>,
+    /// Where the viewport looked when the scene was saved.
+    #[serde(default)]
+    pub viewpoint: Option<Viewpoint>,
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDef>,
     #[serde(default)]
@@ -70,12 +58,10 @@ impl SceneFile {
             format: SCENE_FORMAT.to_owned(),
             version: SCENE_VERSION,
             hidden_groups: world.hidden_groups(),
+            groups: world.group_defs().clone(),
+            viewpoint: world.viewpoint,
             materials: world.materials().clone(),
-            entities: world
-                .hierarchy_order()
-                .into_iter()
-                .filter_map(|e| world.record_of(e))
-                .collect(),
+            entities: world.hierarchy_order().into_iter().filter_map(|e| world.record_of(e)).collect(),
         }
     }
 
@@ -86,34 +72,24 @@ impl SceneFile {
             world.set_material(key, def.clone());
         }
         world.set_hidden_groups(self.hidden_groups);
+        world.viewpoint = self.viewpoint;
+        for (bit, def) in &self.groups {
+            world.set_group_def(*bit, Some(def.clone()));
+        }
         let known: std::collections::HashSet<u64> = self.entities.iter().map(|e| e.id).collect();
         for record in &self.entities {
             let mut record = record.clone();
-            if record
-                .parent
-                .is_some_and(|p| !known.contains(&p) || world.entity(p).is_none())
-            {
-                log::warn!(
-                    "{}: entity {} has a missing parent; it becomes a root",
-                    path.display(),
-                    record.id
-                );
+            if record.parent.is_some_and(|p| !known.contains(&p) || world.entity(p).is_none()) {
+                log::warn!("{}: entity {} has a missing parent; it becomes a root", path.display(), record.id);
                 record.parent = None;
             }
-            world
-                .spawn_record(&record)
-                .map_err(|source| FileError::World {
-                    path: path.to_owned(),
-                    source,
-                })?;
+            world.spawn_record(&record).map_err(|source| FileError::World { path: path.to_owned(), source })?;
         }
         Ok(world)
     }
 
     pub fn to_ron(&self) -> Result<String, ron::Error> {
-        let config = ron::ser::PrettyConfig::new()
-            .struct_names(false)
-            .indentor("  ".to_owned());
+        let config = ron::ser::PrettyConfig::new().struct_names(false).indentor("  ".to_owned());
         ron::ser::to_string_pretty(self, config).map(|mut s| {
             s.push('\n');
             s
@@ -126,18 +102,12 @@ impl SceneFile {
     }
 
     pub fn load(path: &Path) -> Result<Self, FileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.to_owned(), source })?;
         Self::parse(path, &text)
     }
 
     pub fn save(&self, path: &Path) -> Result<(), FileError> {
-        let text = self.to_ron().map_err(|e| FileError::Invalid {
-            path: path.to_owned(),
-            message: e.to_string(),
-        })?;
+        let text = self.to_ron().map_err(|e| FileError::Invalid { path: path.to_owned(), message: e.to_string() })?;
         write_atomic(path, text.as_bytes())
     }
 }
@@ -152,39 +122,23 @@ pub(crate) fn parse_error(path: &Path, e: &ron::error::SpannedError) -> FileErro
 }
 
 /// Checks `format` and `version` before the body is interpreted.
-pub(crate) fn check_header(
-    path: &Path,
-    text: &str,
-    format: &'static str,
-    supported: u32,
-) -> Result<(), FileError> {
+pub(crate) fn check_header(path: &Path, text: &str, format: &'static str, supported: u32) -> Result<(), FileError> {
     // Unknown fields are fine here: only the header is read.
     let options = ron::Options::default();
     let header: Header = match options.from_str::<ron::Value>(text) {
         Ok(value) => match value.into_rust::<Header>() {
             Ok(h) => h,
             Err(e) => {
-                return Err(FileError::Invalid {
-                    path: path.to_owned(),
-                    message: format!("missing header: {e}"),
-                });
+                return Err(FileError::Invalid { path: path.to_owned(), message: format!("missing header: {e}") });
             }
         },
         Err(e) => return Err(parse_error(path, &e)),
     };
     if header.format != format {
-        return Err(FileError::WrongFormat {
-            path: path.to_owned(),
-            expected: format,
-            found: header.format,
-        });
+        return Err(FileError::WrongFormat { path: path.to_owned(), expected: format, found: header.format });
     }
     if header.version > supported {
-        return Err(FileError::NewerVersion {
-            path: path.to_owned(),
-            found: header.version,
-            supported,
-        });
+        return Err(FileError::NewerVersion { path: path.to_owned(), found: header.version, supported });
     }
     Ok(())
 }
@@ -199,17 +153,11 @@ struct Header {
 /// Writes `bytes` to a temporary file beside `path`, syncs it, then renames it over `path`,
 /// so a crash leaves either the old file or the new one, never half of one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    let io = |source| FileError::Io {
-        path: path.to_owned(),
-        source,
-    };
+    let io = |source| FileError::Io { path: path.to_owned(), source };
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io)?;
     }
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;

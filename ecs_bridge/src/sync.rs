@@ -12,9 +12,7 @@ use glam::{Mat4, Vec3};
 use renderer::{LightDesc, MaterialId, Movability, ObjectDesc, Scene};
 
 use crate::assets::AssetLibrary;
-use crate::components::{
-    Groups, Light, MaterialRef, MeshRef, MovabilityComponent, RenderLink, Transform, Visible,
-};
+use crate::components::{Groups, Light, MaterialRef, MeshRef, MovabilityComponent, RenderLink, Transform, Visible};
 use crate::journal::ChangeKind;
 use crate::world::TrackedWorld;
 
@@ -80,10 +78,7 @@ impl SyncSystem {
             return Some(*id);
         }
         let Some(def) = world.material(key) else {
-            self.error(
-                report,
-                format!("material '{key}' is not in the scene's material table"),
-            );
+            self.error(report, format!("material '{key}' is not in the scene's material table"));
             return None;
         };
         let mut failures = Vec::new();
@@ -111,12 +106,7 @@ impl SyncSystem {
     }
 
     /// Applies every change since the last sync.
-    pub fn sync(
-        &mut self,
-        world: &mut TrackedWorld,
-        scene: &mut Scene,
-        assets: &mut AssetLibrary,
-    ) -> SyncReport {
+    pub fn sync(&mut self, world: &mut TrackedWorld, scene: &mut Scene, assets: &mut AssetLibrary) -> SyncReport {
         let mut report = SyncReport::default();
         if self.hidden_applied != Some(world.hidden_groups()) {
             scene.set_hidden_groups(world.hidden_groups());
@@ -147,12 +137,8 @@ impl SyncSystem {
                     continue;
                 };
                 let mut failures = Vec::new();
-                let desc = def.to_desc(|asset| {
-                    assets
-                        .texture(asset, scene)
-                        .map_err(|e| failures.push(e.to_string()))
-                        .ok()
-                });
+                let desc =
+                    def.to_desc(|asset| assets.texture(asset, scene).map_err(|e| failures.push(e.to_string())).ok());
                 for f in failures {
                     self.error(&mut report, f);
                 }
@@ -171,20 +157,14 @@ impl SyncSystem {
                 continue;
             }
             kinds.insert(*e, *kind);
-            if kind.intersects(ChangeKind::TRANSFORM | ChangeKind::PARENT | ChangeKind::SPAWNED)
-                && !moved.contains(e)
-            {
-                let parent_world = world
-                    .parent(*e)
-                    .map_or(Mat4::IDENTITY, |p| world.compute_world_transform(p));
+            if kind.intersects(ChangeKind::TRANSFORM | ChangeKind::PARENT | ChangeKind::SPAWNED) && !moved.contains(e) {
+                let parent_world = world.parent(*e).map_or(Mat4::IDENTITY, |p| world.compute_world_transform(p));
                 let mut stack = vec![(*e, parent_world)];
                 while let Some((x, parent)) = stack.pop() {
                     if !moved.insert(x) {
                         continue;
                     }
-                    let local = world
-                        .get::<Transform>(x)
-                        .map_or(Mat4::IDENTITY, |t| t.matrix());
+                    let local = world.get::<Transform>(x).map_or(Mat4::IDENTITY, |t| t.matrix());
                     let global = parent * local;
                     world.set_global_transform(x, global);
                     report.transforms_recomputed += 1;
@@ -218,15 +198,13 @@ impl SyncSystem {
         let mut link = world.get::<RenderLink>(e).unwrap_or_default();
         let global = world.global_transform(e);
         let visible = world.get::<Visible>(e).is_none_or(|v| v.0);
-        let movability = world
-            .get::<MovabilityComponent>(e)
-            .map_or(Movability::Movable, |m| m.0);
+        let movability = world.get::<MovabilityComponent>(e).map_or(Movability::Movable, |m| m.0);
         let groups = world.get::<Groups>(e).map_or(1, |g| g.0);
 
         // Objects.
         let mesh = world.get::<MeshRef>(e);
-        let rebuild_object = kind.intersects(STRUCTURE)
-            || (kind.contains(ChangeKind::TRANSFORM) && movability != Movability::Movable);
+        let rebuild_object =
+            kind.intersects(STRUCTURE) || (kind.contains(ChangeKind::TRANSFORM) && movability != Movability::Movable);
         if rebuild_object {
             if let Some(o) = link.object.take() {
                 let _ = scene.remove_object(o);
@@ -267,9 +245,7 @@ impl SyncSystem {
         }
 
         // Lights.
-        if kind
-            .intersects(STRUCTURE | ChangeKind::LIGHT | ChangeKind::TRANSFORM | ChangeKind::GROUPS)
-        {
+        if kind.intersects(STRUCTURE | ChangeKind::LIGHT | ChangeKind::TRANSFORM | ChangeKind::GROUPS) {
             let light = world.get::<Light>(e).filter(|_| visible);
             match (light, link.light) {
                 (Some(l), Some(id)) if movability == Movability::Movable => {
@@ -280,8 +256,7 @@ impl SyncSystem {
                     if let Some(id) = existing {
                         let _ = scene.remove_light(id);
                     }
-                    link.light =
-                        Some(scene.insert_light(light_desc(&l, global, groups), movability));
+                    link.light = Some(scene.insert_light(light_desc(&l, global, groups), movability));
                     report.renderer_calls += 1;
                 }
                 (None, Some(id)) => {
@@ -301,9 +276,7 @@ fn light_desc(light: &Light, world_from_local: Mat4, groups: u64) -> LightDesc {
         kind: light.kind,
         color: light.color,
         position: world_from_local.transform_point3(Vec3::ZERO),
-        direction: world_from_local
-            .transform_vector3(Vec3::NEG_Z)
-            .normalize_or(Vec3::NEG_Y),
+        direction: world_from_local.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Y),
         casts_shadows: light.casts_shadows,
         groups,
     }

@@ -7,12 +7,31 @@ use std::collections::{BTreeMap, HashMap};
 use glam::Mat4;
 
 use crate::components::{
-    AssetRef, CameraComponent, Children, EntityId, GlobalTransform, Groups, Light, MaterialRef,
-    MeshRef, MovabilityComponent, Name, Parent, RenderLink, Transform, Visible,
+    AssetRef, CameraComponent, Children, EntityId, GlobalTransform, Groups, Light, MaterialRef, MeshRef,
+    MovabilityComponent, Name, Parent, RenderLink, Transform, Visible,
 };
 use crate::journal::{ChangeKind, Journal};
 use crate::materials::MaterialDef;
 use crate::records::EntityRecord;
+
+/// A saved view: eye and target in world space, vertical field of view.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Viewpoint {
+    pub eye: [f32; 3],
+    pub target: [f32; 3],
+    pub fov_y_deg: f32,
+}
+
+/// A named visibility group (a bit of the `Groups` mask).
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct GroupDef {
+    pub name: String,
+    /// sRGB tag colour shown in the outliner.
+    pub color: [u8; 3],
+    /// Entities of a locked group cannot be selected in the viewport.
+    #[serde(default)]
+    pub locked: bool,
+}
 
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum WorldError {
@@ -35,16 +54,16 @@ pub struct TrackedWorld {
     by_id: HashMap<EntityId, hecs::Entity>,
     next_id: u64,
     hidden_groups: u64,
+    groups: BTreeMap<u8, GroupDef>,
+    /// The view saved with the scene (not an entity; never journaled).
+    pub viewpoint: Option<Viewpoint>,
     /// Render handles of despawned entities, released by the next sync.
     pub(crate) pending_removals: Vec<RenderLink>,
 }
 
 impl TrackedWorld {
     pub fn new() -> Self {
-        Self {
-            next_id: 1,
-            ..Self::default()
-        }
+        Self { next_id: 1, ..Self::default() }
     }
 
     /// Read access to every component.
@@ -88,10 +107,7 @@ impl TrackedWorld {
     }
 
     pub fn name(&self, e: hecs::Entity) -> String {
-        self.world
-            .get::<&Name>(e)
-            .map(|n| n.0.clone())
-            .unwrap_or_default()
+        self.world.get::<&Name>(e).map(|n| n.0.clone()).unwrap_or_default()
     }
 
     pub fn parent(&self, e: hecs::Entity) -> Option<hecs::Entity> {
@@ -99,10 +115,7 @@ impl TrackedWorld {
     }
 
     pub fn children(&self, e: hecs::Entity) -> Vec<hecs::Entity> {
-        self.world
-            .get::<&Children>(e)
-            .map(|c| c.0.clone())
-            .unwrap_or_default()
+        self.world.get::<&Children>(e).map(|c| c.0.clone()).unwrap_or_default()
     }
 
     /// Root entities ordered by stable id.
@@ -131,9 +144,7 @@ impl TrackedWorld {
 
     /// The entity's world transform as last propagated (identity before the first sync).
     pub fn global_transform(&self, e: hecs::Entity) -> Mat4 {
-        self.world
-            .get::<&GlobalTransform>(e)
-            .map_or(Mat4::IDENTITY, |g| g.0)
+        self.world.get::<&GlobalTransform>(e).map_or(Mat4::IDENTITY, |g| g.0)
     }
 
     /// World transform computed now from the local transforms up the hierarchy.
@@ -142,10 +153,7 @@ impl TrackedWorld {
         let mut cursor = Some(e);
         let mut guard = 0;
         while let Some(c) = cursor {
-            let local = self
-                .world
-                .get::<&Transform>(c)
-                .map_or(Mat4::IDENTITY, |t| t.matrix());
+            let local = self.world.get::<&Transform>(c).map_or(Mat4::IDENTITY, |t| t.matrix());
             m = local * m;
             cursor = self.parent(c);
             guard += 1;
@@ -163,11 +171,7 @@ impl TrackedWorld {
     }
 
     fn exists(&self, e: hecs::Entity) -> Result<(), WorldError> {
-        if self.world.contains(e) {
-            Ok(())
-        } else {
-            Err(WorldError::NoSuchEntity(e))
-        }
+        if self.world.contains(e) { Ok(()) } else { Err(WorldError::NoSuchEntity(e)) }
     }
 
     /// Spawns an entity from a record (its `parent` id must exist already, or be `None`).
@@ -225,10 +229,7 @@ impl TrackedWorld {
         r.materials = self.get::<MaterialRef>(e).map(|m| m.0).unwrap_or_default();
         r.light = self.get::<Light>(e).map(|l| (&l).into());
         r.camera = self.get::<CameraComponent>(e).map(|c| (&c).into());
-        r.movability = self
-            .get::<MovabilityComponent>(e)
-            .map(|m| m.0.into())
-            .unwrap_or_default();
+        r.movability = self.get::<MovabilityComponent>(e).map(|m| m.0.into()).unwrap_or_default();
         r.groups = self.get::<Groups>(e).map_or(1, |g| g.0);
         r.visible = self.get::<Visible>(e).is_none_or(|v| v.0);
         Some(r)
@@ -236,10 +237,7 @@ impl TrackedWorld {
 
     /// Records of an entity and its whole subtree, parents first.
     pub fn subtree_records(&self, e: hecs::Entity) -> Vec<EntityRecord> {
-        self.subtree(e)
-            .into_iter()
-            .filter_map(|x| self.record_of(x))
-            .collect()
+        self.subtree(e).into_iter().filter_map(|x| self.record_of(x)).collect()
     }
 
     /// The entity and its descendants, parents first.
@@ -327,8 +325,7 @@ impl TrackedWorld {
             self.link_child(p, e, index);
         }
         if keep_world {
-            let parent_world =
-                new_parent.map_or(Mat4::IDENTITY, |p| self.compute_world_transform(p));
+            let parent_world = new_parent.map_or(Mat4::IDENTITY, |p| self.compute_world_transform(p));
             let local = parent_world.inverse() * world_before;
             let _ = self.world.insert_one(e, Transform::from_matrix(local));
         }
@@ -357,11 +354,7 @@ impl TrackedWorld {
     }
 
     /// Sets (or with `None` removes) the mesh and its per-section materials.
-    pub fn set_mesh(
-        &mut self,
-        e: hecs::Entity,
-        mesh: Option<(AssetRef, Vec<String>)>,
-    ) -> Result<(), WorldError> {
+    pub fn set_mesh(&mut self, e: hecs::Entity, mesh: Option<(AssetRef, Vec<String>)>) -> Result<(), WorldError> {
         self.exists(e)?;
         match mesh {
             Some((m, materials)) => {
@@ -375,11 +368,7 @@ impl TrackedWorld {
         Ok(())
     }
 
-    pub fn set_materials(
-        &mut self,
-        e: hecs::Entity,
-        materials: Vec<String>,
-    ) -> Result<(), WorldError> {
+    pub fn set_materials(&mut self, e: hecs::Entity, materials: Vec<String>) -> Result<(), WorldError> {
         self.set_component(e, MaterialRef(materials), ChangeKind::MATERIAL)
     }
 
@@ -397,11 +386,7 @@ impl TrackedWorld {
         Ok(())
     }
 
-    pub fn set_movability(
-        &mut self,
-        e: hecs::Entity,
-        m: renderer::Movability,
-    ) -> Result<(), WorldError> {
+    pub fn set_movability(&mut self, e: hecs::Entity, m: renderer::Movability) -> Result<(), WorldError> {
         self.set_component(e, MovabilityComponent(m), ChangeKind::MOVABILITY)
     }
 
@@ -451,9 +436,7 @@ impl TrackedWorld {
         record: &EntityRecord,
         sibling_index: Option<usize>,
     ) -> Result<hecs::Entity, WorldError> {
-        let e = self
-            .entity(record.id)
-            .ok_or(WorldError::NoSuchId(record.id))?;
+        let e = self.entity(record.id).ok_or(WorldError::NoSuchId(record.id))?;
         let parent = match record.parent {
             Some(pid) => Some(self.entity(pid).ok_or(WorldError::NoSuchId(pid))?),
             None => None,
@@ -496,10 +479,7 @@ impl TrackedWorld {
         if !self.materials.contains_key(base) {
             return base.to_owned();
         }
-        (2..)
-            .map(|i| format!("{base} {i}"))
-            .find(|k| !self.materials.contains_key(k))
-            .unwrap_or_default()
+        (2..).map(|i| format!("{base} {i}")).find(|k| !self.materials.contains_key(k)).unwrap_or_default()
     }
 
     // ----- groups -------------------------------------------------------------------
@@ -511,5 +491,25 @@ impl TrackedWorld {
     /// Hides exactly the groups in `mask` (one renderer uniform, no per-entity work).
     pub fn set_hidden_groups(&mut self, mask: u64) {
         self.hidden_groups = mask;
+    }
+
+    /// Named visibility groups by bit index (0..64); unnamed bits still work as groups.
+    pub fn group_defs(&self) -> &BTreeMap<u8, GroupDef> {
+        &self.groups
+    }
+
+    /// Names, recolours or (with `None`) forgets a group; bits >= 64 are ignored.
+    pub fn set_group_def(&mut self, bit: u8, def: Option<GroupDef>) {
+        if bit >= 64 {
+            return;
+        }
+        match def {
+            Some(d) => {
+                self.groups.insert(bit, d);
+            }
+            None => {
+                self.groups.remove(&bit);
+            }
+        }
     }
 }

@@ -7,8 +7,8 @@ use renderer::{AdapterPreference, GpuContext, LightKind, Renderer};
 
 use ecs_bridge::records::LightKindDef;
 use ecs_bridge::{
-    AssetLibrary, AssetRef, EntityRecord, FileError, LightRecord, MaterialDef, Project, SceneFile,
-    SyncSystem, TrackedWorld, Transform,
+    AssetLibrary, AssetRef, EntityRecord, FileError, LightRecord, MaterialDef, Project, SceneFile, SyncSystem,
+    TrackedWorld, Transform,
 };
 
 fn renderer() -> Option<Renderer> {
@@ -32,13 +32,7 @@ fn cube_record(name: &str, x: f32) -> EntityRecord {
 
 fn world_with_material() -> TrackedWorld {
     let mut w = TrackedWorld::new();
-    w.set_material(
-        "red",
-        MaterialDef {
-            base_color: [0.8, 0.1, 0.1, 1.0],
-            ..MaterialDef::default()
-        },
-    );
+    w.set_material("red", MaterialDef { base_color: [0.8, 0.1, 0.1, 1.0], ..MaterialDef::default() });
     w
 }
 
@@ -53,10 +47,7 @@ fn scripted_edits_make_exactly_the_expected_renderer_calls() {
     let b = world.spawn(cube_record("b", 2.0)).expect("spawn");
     let mut lamp = EntityRecord::named(0, "lamp");
     lamp.light = Some(LightRecord {
-        kind: LightKindDef::Point {
-            intensity_cd: 10.0,
-            range_m: 5.0,
-        },
+        kind: LightKindDef::Point { intensity_cd: 10.0, range_m: 5.0 },
         color: [1.0; 3],
         casts_shadows: false,
     });
@@ -77,37 +68,16 @@ fn scripted_edits_make_exactly_the_expected_renderer_calls() {
     assert_eq!(sync.idle_frames, 3);
 
     // Two writes to one entity merge into one update call.
-    world
-        .set_transform(a, Transform::from_translation(Vec3::new(0.0, 1.0, 0.0)))
-        .expect("move");
-    world
-        .set_transform(a, Transform::from_translation(Vec3::new(0.0, 2.0, 0.0)))
-        .expect("move");
+    world.set_transform(a, Transform::from_translation(Vec3::new(0.0, 1.0, 0.0))).expect("move");
+    world.set_transform(a, Transform::from_translation(Vec3::new(0.0, 2.0, 0.0))).expect("move");
     let report = sync.sync(&mut world, &mut r.scene, &mut assets);
-    assert_eq!(
-        (
-            report.changed_entities,
-            report.renderer_calls,
-            report.transforms_recomputed
-        ),
-        (1, 1, 1)
-    );
-    let object = world
-        .get::<ecs_bridge::RenderLink>(a)
-        .and_then(|l| l.object)
-        .expect("linked");
-    assert_eq!(
-        r.scene.object_transform(object).expect("alive"),
-        Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0))
-    );
+    assert_eq!((report.changed_entities, report.renderer_calls, report.transforms_recomputed), (1, 1, 1));
+    let object = world.get::<ecs_bridge::RenderLink>(a).and_then(|l| l.object).expect("linked");
+    assert_eq!(r.scene.object_transform(object).expect("alive"), Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0)));
 
     // Groups, visibility, despawn.
     world.set_groups(b, 4).expect("groups");
-    assert_eq!(
-        sync.sync(&mut world, &mut r.scene, &mut assets)
-            .renderer_calls,
-        1
-    );
+    assert_eq!(sync.sync(&mut world, &mut r.scene, &mut assets).renderer_calls, 1);
     world.set_visible(b, false).expect("hide");
     sync.sync(&mut world, &mut r.scene, &mut assets);
     assert_eq!(r.scene.object_count(), 1);
@@ -117,18 +87,8 @@ fn scripted_edits_make_exactly_the_expected_renderer_calls() {
     assert_eq!(r.scene.light_count(), 0);
 
     // A material edit is one renderer call, whatever uses it.
-    world.set_material(
-        "red",
-        MaterialDef {
-            roughness: 0.9,
-            ..MaterialDef::default()
-        },
-    );
-    assert_eq!(
-        sync.sync(&mut world, &mut r.scene, &mut assets)
-            .renderer_calls,
-        1
-    );
+    world.set_material("red", MaterialDef { roughness: 0.9, ..MaterialDef::default() });
+    assert_eq!(sync.sync(&mut world, &mut r.scene, &mut assets).renderer_calls, 1);
 }
 
 #[test]
@@ -173,15 +133,10 @@ fn hierarchy_propagation_in_deep_and_wide_trees() {
     let report = sync.sync(&mut world, &mut r.scene, &mut assets);
     assert_eq!(report.transforms_recomputed, 200);
     let tip_world = world.global_transform(tip).w_axis;
-    assert!(
-        (tip_world.x - 1.0).abs() < 1e-2 && (tip_world.y - 199.0).abs() < 1e-2,
-        "{tip_world}"
-    );
+    assert!((tip_world.x - 1.0).abs() < 1e-2 && (tip_world.y - 199.0).abs() < 1e-2, "{tip_world}");
 
     // Moving the hub updates its 1000 leaves' objects.
-    world
-        .set_transform(hub, Transform::from_translation(Vec3::Y))
-        .expect("move hub");
+    world.set_transform(hub, Transform::from_translation(Vec3::Y)).expect("move hub");
     let report = sync.sync(&mut world, &mut r.scene, &mut assets);
     assert_eq!(report.transforms_recomputed, 1001);
     assert_eq!(report.renderer_calls, 1000);
@@ -189,15 +144,10 @@ fn hierarchy_propagation_in_deep_and_wide_trees() {
     // Reparenting keeps the world transform.
     let leaf = world.children(hub)[10];
     let before = world.compute_world_transform(leaf);
-    world
-        .set_parent(leaf, Some(tip), None, true)
-        .expect("reparent");
+    world.set_parent(leaf, Some(tip), None, true).expect("reparent");
     let after = world.compute_world_transform(leaf);
     assert!(before.abs_diff_eq(after, 1e-3), "{before} vs {after}");
-    assert!(
-        world.set_parent(chain[0], Some(tip), None, true).is_err(),
-        "cycles are refused"
-    );
+    assert!(world.set_parent(chain[0], Some(tip), None, true).is_err(), "cycles are refused");
 }
 
 fn sample_world() -> TrackedWorld {
@@ -212,9 +162,7 @@ fn sample_world() -> TrackedWorld {
     }
     let mut sun = EntityRecord::named(0, "Sun");
     sun.light = Some(LightRecord {
-        kind: LightKindDef::Directional {
-            illuminance_lux: 5.0,
-        },
+        kind: LightKindDef::Directional { illuminance_lux: 5.0 },
         color: [1.0, 0.9, 0.8],
         casts_shadows: true,
     });
@@ -233,23 +181,13 @@ fn save_load_save_is_byte_identical() {
     let file = SceneFile::from_world(&world);
     file.save(&path).expect("save");
     let first = std::fs::read(&path).expect("read");
-    let loaded = SceneFile::load(&path)
-        .expect("load")
-        .to_world(&path)
-        .expect("world");
-    SceneFile::from_world(&loaded)
-        .save(&path)
-        .expect("save again");
+    let loaded = SceneFile::load(&path).expect("load").to_world(&path).expect("world");
+    SceneFile::from_world(&loaded).save(&path).expect("save again");
     let second = std::fs::read(&path).expect("read");
-    assert_eq!(
-        String::from_utf8_lossy(&first),
-        String::from_utf8_lossy(&second)
-    );
+    assert_eq!(String::from_utf8_lossy(&first), String::from_utf8_lossy(&second));
     assert_eq!(SceneFile::from_world(&loaded), file, "equal worlds");
     assert_eq!(loaded.len(), world.len());
-    let crate3 = loaded
-        .entity(world.id_of(world.roots()[0]).expect("id") + 4)
-        .expect("by id");
+    let crate3 = loaded.entity(world.id_of(world.roots()[0]).expect("id") + 4).expect("by id");
     assert_eq!(loaded.name(crate3), "Crate 3");
     // No temporary files left behind.
     let leftovers: Vec<_> = std::fs::read_dir(path.parent().expect("dir"))
@@ -266,42 +204,23 @@ fn newer_or_damaged_files_are_clear_errors_and_untouched() {
     let dir = std::env::temp_dir().join(format!("bridge-bad-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
     let newer = dir.join("newer.scene.ron");
-    std::fs::write(
-        &newer,
-        "(format: \"scene-editor/scene\", version: 99, entities: [])\n",
-    )
-    .expect("write");
+    std::fs::write(&newer, "(format: \"scene-editor/scene\", version: 99, entities: [])\n").expect("write");
     let err = SceneFile::load(&newer).expect_err("newer");
-    assert!(
-        matches!(err, FileError::NewerVersion { found: 99, .. }),
-        "{err}"
-    );
+    assert!(matches!(err, FileError::NewerVersion { found: 99, .. }), "{err}");
     assert!(err.to_string().contains("newer editor"));
 
     let damaged = dir.join("damaged.scene.ron");
-    let good = SceneFile::from_world(&sample_world())
-        .to_ron()
-        .expect("ron");
+    let good = SceneFile::from_world(&sample_world()).to_ron().expect("ron");
     let cut = &good[..good.len() / 2];
     std::fs::write(&damaged, cut).expect("write");
     let err = SceneFile::load(&damaged).expect_err("damaged");
     assert!(matches!(err, FileError::Parse { .. }), "{err}");
-    assert!(
-        err.to_string().starts_with(&damaged.display().to_string()),
-        "{err}"
-    );
-    assert_eq!(
-        std::fs::read_to_string(&damaged).expect("still there"),
-        cut,
-        "never overwritten"
-    );
+    assert!(err.to_string().starts_with(&damaged.display().to_string()), "{err}");
+    assert_eq!(std::fs::read_to_string(&damaged).expect("still there"), cut, "never overwritten");
 
     let other = dir.join("other.scene.ron");
     std::fs::write(&other, "(format: \"something-else\", version: 1)").expect("write");
-    assert!(matches!(
-        SceneFile::load(&other),
-        Err(FileError::WrongFormat { .. })
-    ));
+    assert!(matches!(SceneFile::load(&other), Err(FileError::WrongFormat { .. })));
 }
 
 #[test]
@@ -312,12 +231,7 @@ fn lights_follow_their_entity() {
     let mut sync = SyncSystem::new();
     let mut spot = EntityRecord::named(0, "spot");
     spot.light = Some(LightRecord {
-        kind: LightKindDef::Spot {
-            intensity_cd: 100.0,
-            range_m: 10.0,
-            inner_cone_deg: 10.0,
-            outer_cone_deg: 20.0,
-        },
+        kind: LightKindDef::Spot { intensity_cd: 100.0, range_m: 10.0, inner_cone_deg: 10.0, outer_cone_deg: 20.0 },
         color: [1.0; 3],
         casts_shadows: false,
     });
@@ -325,12 +239,6 @@ fn lights_follow_their_entity() {
     sync.sync(&mut world, &mut r.scene, &mut assets);
     let light = world.get::<ecs_bridge::Light>(e).expect("light");
     assert!(matches!(light.kind, LightKind::Spot { .. }));
-    world
-        .set_transform(e, Transform::from_translation(Vec3::new(0.0, 3.0, 0.0)))
-        .expect("move");
-    assert_eq!(
-        sync.sync(&mut world, &mut r.scene, &mut assets)
-            .renderer_calls,
-        1
-    );
+    world.set_transform(e, Transform::from_translation(Vec3::new(0.0, 3.0, 0.0))).expect("move");
+    assert_eq!(sync.sync(&mut world, &mut r.scene, &mut assets).renderer_calls, 1);
 }

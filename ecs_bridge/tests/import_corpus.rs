@@ -13,10 +13,7 @@ use ecs_bridge::import::{ImportError, ImportLimits, ImportedScene, import_file};
 const PER_FILE_TIME: Duration = Duration::from_secs(5);
 
 fn testdata() -> Option<PathBuf> {
-    let dir = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/testdata"
-    ));
+    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/testdata"));
     if dir.is_dir() {
         Some(dir)
     } else {
@@ -58,10 +55,7 @@ enum Outcome {
 
 /// Imports on a worker thread, catching panics and giving up waiting after a time limit.
 fn guarded_import(path: &Path) -> (Outcome, Duration) {
-    let limits = ImportLimits {
-        time_limit: PER_FILE_TIME,
-        ..ImportLimits::default()
-    };
+    let limits = ImportLimits { time_limit: PER_FILE_TIME, ..ImportLimits::default() };
     let (send, receive) = mpsc::channel();
     let owned = path.to_owned();
     let started = Instant::now();
@@ -80,9 +74,7 @@ fn guarded_import(path: &Path) -> (Outcome, Duration) {
         };
         let _ = send.send(outcome);
     });
-    let outcome = receive
-        .recv_timeout(PER_FILE_TIME * 2)
-        .unwrap_or(Outcome::TimedOut);
+    let outcome = receive.recv_timeout(PER_FILE_TIME * 2).unwrap_or(Outcome::TimedOut);
     (outcome, started.elapsed())
 }
 
@@ -90,28 +82,16 @@ fn import_ok(path: &Path) -> ImportedScene {
     match guarded_import(path).0 {
         Outcome::Ok(scene) => {
             for mesh in &scene.meshes {
-                mesh.validate()
-                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                mesh.validate().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             }
             for texture in &scene.textures {
-                texture
-                    .validate()
-                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                texture.validate().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             }
             for (i, node) in scene.nodes.iter().enumerate() {
-                assert!(
-                    node.parent.is_none_or(|p| p < i),
-                    "{}: node {i} before its parent",
-                    path.display()
-                );
+                assert!(node.parent.is_none_or(|p| p < i), "{}: node {i} before its parent", path.display());
                 if let Some(mesh) = node.mesh {
                     let sections = scene.meshes.get(mesh).map(|m| m.sections.len());
-                    assert_eq!(
-                        sections,
-                        Some(node.materials.len()),
-                        "{}: node {i}",
-                        path.display()
-                    );
+                    assert_eq!(sections, Some(node.materials.len()), "{}: node {i}", path.display());
                 }
             }
             *scene
@@ -127,10 +107,7 @@ fn real_models_import_with_expected_content() {
     let Some(data) = testdata() else { return };
     let models = data.join("models");
     // The corpus lacks the .bin files these two refer to: a clear error naming it is right.
-    let broken = [
-        ("TestScene.gltf", "TestScene.bin"),
-        ("many-cubes.gltf", "many-cubes.bin"),
-    ];
+    let broken = [("TestScene.gltf", "TestScene.bin"), ("many-cubes.gltf", "many-cubes.bin")];
     for path in files_with(&models, &["gltf", "glb", "obj"]) {
         if let Some((_, missing)) = broken.iter().find(|(b, _)| path.ends_with(b)) {
             match guarded_import(&path).0 {
@@ -159,38 +136,19 @@ fn real_models_import_with_expected_content() {
     assert!(helmet.stats.bytes_read > 1_000_000, "{:?}", helmet.stats);
     let duck = import_ok(&models.join("gltf/Duck.glb"));
     assert_eq!(duck.meshes.len(), 1);
-    assert!(
-        duck.materials
-            .iter()
-            .any(|m| m.base_color_texture.is_some())
-    );
+    assert!(duck.materials.iter().any(|m| m.base_color_texture.is_some()));
     let textured = import_ok(&models.join("gltf/BoxTextured.glb"));
-    assert!(
-        textured
-            .materials
-            .iter()
-            .any(|m| m.base_color_texture.is_some())
-    );
+    assert!(textured.materials.iter().any(|m| m.base_color_texture.is_some()));
     let nested = import_ok(&models.join("gltf/nested.glb"));
-    assert!(
-        nested.nodes.iter().any(|n| n.parent.is_some()),
-        "nested.glb has a hierarchy"
-    );
+    assert!(nested.nodes.iter().any(|n| n.parent.is_some()), "nested.glb has a hierarchy");
     for name in ["negative_indices.obj", "polygonfaces.obj"] {
         let scene = import_ok(&models.join("obj").join(name));
-        assert!(
-            scene.meshes.iter().any(|m| m.indices.len() >= 3),
-            "{name} has no triangles"
-        );
+        assert!(scene.meshes.iter().any(|m| m.indices.len() >= 3), "{name} has no triangles");
     }
     // fuze.obj.mtl's map_Kd names 'fuze uv.jpg', which the corpus lacks: a warning, no texture.
     let fuze = import_ok(&models.join("obj/fuze.obj"));
     assert_eq!(fuze.materials.len(), 1);
-    assert!(
-        fuze.warnings.iter().any(|w| w.contains("fuze uv.jpg")),
-        "{:?}",
-        fuze.warnings
-    );
+    assert!(fuze.warnings.iter().any(|w| w.contains("fuze uv.jpg")), "{:?}", fuze.warnings);
 }
 
 /// Runs every file of a bad-input corpus; fails on any panic or hang, prints counts.
@@ -213,10 +171,7 @@ fn run_bad_input_corpus(dir: &Path, extensions: &[&str]) {
                 if std::env::var_os("IMPORT_CORPUS_VERBOSE").is_some() {
                     println!("  {message}");
                 }
-                assert!(
-                    message.contains(&path.display().to_string()),
-                    "error does not name the file: {message}"
-                );
+                assert!(message.contains(&path.display().to_string()), "error does not name the file: {message}");
                 *by_kind.entry(e.kind()).or_default() += 1;
             }
             Outcome::Panicked(m) => failures.push(format!("{}: panicked: {m}", path.display())),
@@ -234,12 +189,7 @@ fn run_bad_input_corpus(dir: &Path, extensions: &[&str]) {
         slowest.0,
         slowest.1.display()
     );
-    assert!(
-        failures.is_empty(),
-        "{} failures:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
+    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
 }
 
 #[test]
@@ -293,12 +243,7 @@ fn asset_generator_models_import() {
     for (folder, (ok, err)) in &table {
         println!("{folder:<32} {ok:>4} {err:>4}");
     }
-    assert!(
-        failures.is_empty(),
-        "{} failures:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
+    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
 }
 
 // ---- files made by the test ----
@@ -307,11 +252,8 @@ struct TempDir(PathBuf);
 
 impl TempDir {
     fn new(name: &str) -> Self {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos());
-        let dir =
-            std::env::temp_dir().join(format!("ecs_bridge_{name}_{}_{nanos}", std::process::id()));
+        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+        let dir = std::env::temp_dir().join(format!("ecs_bridge_{name}_{}_{nanos}", std::process::id()));
         std::fs::create_dir_all(dir.join("models")).expect("create temp dir");
         Self(dir)
     }
@@ -356,10 +298,7 @@ fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
 
 /// A triangle's positions (3 x vec3 f32) as a buffer.
 fn triangle_bytes() -> Vec<u8> {
-    [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
-        .iter()
-        .flat_map(|f| f.to_le_bytes())
-        .collect()
+    [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|f| f.to_le_bytes()).collect()
 }
 
 fn gltf_with_buffer(buffer_uri: Option<&str>, count: u64) -> String {
@@ -378,14 +317,8 @@ fn expect_err(path: &Path, needle: &str) -> ImportError {
     match guarded_import(path).0 {
         Outcome::Err(e) => {
             let message = e.to_string();
-            assert!(
-                message.contains(&path.display().to_string()),
-                "message does not name the file: {message}"
-            );
-            assert!(
-                message.contains(needle),
-                "message '{message}' does not mention '{needle}'"
-            );
+            assert!(message.contains(&path.display().to_string()), "message does not name the file: {message}");
+            assert!(message.contains(needle), "message '{message}' does not mention '{needle}'");
             println!("{message}");
             e
         }
@@ -406,35 +339,23 @@ fn crafted_bad_files_give_clear_errors() {
     assert!((node.translation - glam::Vec3::new(1.0, 2.0, 3.0)).length() < 1e-5);
     assert!((node.scale - glam::Vec3::splat(2.0)).length() < 1e-5);
 
-    let truncated = dir.write(
-        "truncated.glb",
-        good.get(..good.len() - 10).expect("long enough"),
-    );
+    let truncated = dir.write("truncated.glb", good.get(..good.len() - 10).expect("long enough"));
     expect_err(&truncated, "truncated");
     let mut wrong_magic = good.clone();
-    wrong_magic
-        .get_mut(..4)
-        .expect("header")
-        .copy_from_slice(b"glXF");
+    wrong_magic.get_mut(..4).expect("header").copy_from_slice(b"glXF");
     expect_err(&dir.write("magic.glb", &wrong_magic), "magic");
     let tiny = dir.write("tiny.glb", b"glTF\x02\0\0\0");
     expect_err(&tiny, "truncated");
 
     let huge = glb(&gltf_with_buffer(None, 4_000_000_000), &triangle_bytes());
     let e = expect_err(&dir.write("huge.glb", &huge), "4000000000");
-    assert!(matches!(
-        e,
-        ImportError::LimitExceeded { .. } | ImportError::Malformed { .. }
-    ));
+    assert!(matches!(e, ImportError::LimitExceeded { .. } | ImportError::Malformed { .. }));
     let big = glb(&gltf_with_buffer(None, 1_000_000), &triangle_bytes());
     expect_err(&dir.write("big.glb", &big), "buffer view");
 
     std::fs::write(dir.0.join("outside.bin"), triangle_bytes()).expect("write outside file");
     let escaping = gltf_with_buffer(Some("../outside.bin"), 3);
-    let e = expect_err(
-        &dir.write("escape.gltf", escaping.as_bytes()),
-        "outside.bin",
-    );
+    let e = expect_err(&dir.write("escape.gltf", escaping.as_bytes()), "outside.bin");
     assert!(matches!(e, ImportError::UriRefused { .. }), "{e}");
     let passwd = gltf_with_buffer(Some("../../etc/passwd"), 3);
     assert!(matches!(
@@ -447,34 +368,17 @@ fn crafted_bad_files_give_clear_errors() {
         ImportError::UriRefused { .. }
     ));
     let http = gltf_with_buffer(Some("http://example.com/x.bin"), 3);
-    assert!(matches!(
-        expect_err(&dir.write("http.gltf", http.as_bytes()), "http"),
-        ImportError::UriRefused { .. }
-    ));
+    assert!(matches!(expect_err(&dir.write("http.gltf", http.as_bytes()), "http"), ImportError::UriRefused { .. }));
     let file_scheme = gltf_with_buffer(Some("file:///etc/passwd"), 3);
     expect_err(&dir.write("file.gltf", file_scheme.as_bytes()), "scheme");
 
     expect_err(&dir.write("junk.gltf", b"{ not json"), "JSON");
     expect_err(&dir.write("model.fbx", b"x"), "unsupported file type");
-    let required =
-        r#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"]}"#;
-    let e = expect_err(
-        &dir.write("draco.gltf", required.as_bytes()),
-        "KHR_draco_mesh_compression",
-    );
+    let required = r#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"]}"#;
+    let e = expect_err(&dir.write("draco.gltf", required.as_bytes()), "KHR_draco_mesh_compression");
     assert!(matches!(e, ImportError::UnsupportedExtension { .. }));
     expect_err(&dir.write("bad.obj", b"v 1 2\nf 1 2 3\n"), "OBJ");
-    let mtl_escape = dir.write(
-        "escape.obj",
-        b"mtllib ../../../etc/passwd\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-    );
+    let mtl_escape = dir.write("escape.obj", b"mtllib ../../../etc/passwd\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     let scene = import_ok(&mtl_escape);
-    assert!(
-        scene
-            .warnings
-            .iter()
-            .any(|w| w.contains("leaves the model's folder")),
-        "{:?}",
-        scene.warnings
-    );
+    assert!(scene.warnings.iter().any(|w| w.contains("leaves the model's folder")), "{:?}", scene.warnings);
 }

@@ -6,11 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
-#[command(
-    name = "editor",
-    version,
-    about = "A real-time 3D scene editor with a GPU-driven renderer"
-)]
+#[command(name = "editor", version, about = "A real-time 3D scene editor with a GPU-driven renderer")]
 pub struct Cli {
     /// Project folder to open in the GUI (default: projects/demo).
     pub project: Option<PathBuf>,
@@ -42,20 +38,16 @@ impl std::str::FromStr for Size {
         let width: u32 = w.trim().parse().map_err(|_| bad())?;
         let height: u32 = h.trim().parse().map_err(|_| bad())?;
         if width == 0 || height == 0 || width > 16384 || height > 16384 {
-            return Err(format!(
-                "size {width}x{height} is out of range (1..=16384 per side)"
-            ));
+            return Err(format!("size {width}x{height} is out of range (1..=16384 per side)"));
         }
         Ok(Self { width, height })
     }
 }
 
 fn init_logging() {
-    env_logger::Builder::from_env(
-        env_logger::Env::default().default_filter_or("warn,renderer=info,editor=info"),
-    )
-    .format_timestamp(None)
-    .init();
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn,renderer=info,editor=info"))
+        .format_timestamp(None)
+        .init();
 }
 
 /// Runs the command line; every error is printed once as `error: ...`.
@@ -65,9 +57,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Render(args)) => crate::render_cmd::run(&args),
         Some(Command::Import(args)) => crate::import_cmd::run(&args),
-        None => Err(anyhow::anyhow!(
-            "the GUI is not built yet; try `editor render --out frame.png` (see `editor --help`)"
-        )),
+        None => crate::gui::run(cli.project),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -84,24 +74,8 @@ mod tests {
 
     #[test]
     fn sizes_parse_or_explain() {
-        assert_eq!(
-            "256x128".parse::<Size>(),
-            Ok(Size {
-                width: 256,
-                height: 128
-            })
-        );
-        assert!(
-            "0x5"
-                .parse::<Size>()
-                .expect_err("zero")
-                .contains("out of range")
-        );
-        assert!(
-            "big"
-                .parse::<Size>()
-                .expect_err("junk")
-                .contains("not a size")
-        );
+        assert_eq!("256x128".parse::<Size>(), Ok(Size { width: 256, height: 128 }));
+        assert!("0x5".parse::<Size>().expect_err("zero").contains("out of range"));
+        assert!("big".parse::<Size>().expect_err("junk").contains("not a size"));
     }
 }

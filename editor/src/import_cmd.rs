@@ -34,9 +34,7 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
     for file in &args.files {
         let start = Instant::now();
         let before = editor.world.len();
-        let big = std::fs::metadata(file)
-            .map(|m| m.len() > 32 << 20)
-            .unwrap_or(false);
+        let big = std::fs::metadata(file).map(|m| m.len() > 32 << 20).unwrap_or(false);
         if big {
             println!(
                 "importing {} ({} MB)...",
@@ -44,11 +42,7 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
                 std::fs::metadata(file).map(|m| m.len() >> 20).unwrap_or(0)
             );
         }
-        if let Err(e) = editor.execute(EditorCommand::Import {
-            file: file.clone(),
-            parent: None,
-            position: None,
-        }) {
+        if let Err(e) = editor.execute(EditorCommand::Import { file: file.clone(), parent: None, position: None }) {
             eprintln!("error: {e:#}");
             failures.push(file.display().to_string());
             continue;
@@ -79,11 +73,6 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
     if failures.is_empty() {
         Ok(())
     } else {
-        anyhow::bail!(
-            "{} of {} file(s) failed to import: {}",
-            failures.len(),
-            args.files.len(),
-            failures.join(", ")
-        )
+        anyhow::bail!("{} of {} file(s) failed to import: {}", failures.len(), args.files.len(), failures.join(", "))
     }
 }

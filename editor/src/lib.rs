@@ -6,5 +6,6 @@
 
 pub mod cli;
 pub mod core;
+pub mod gui;
 pub mod import_cmd;
 pub mod render_cmd;

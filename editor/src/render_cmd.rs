@@ -30,17 +30,14 @@ pub struct RenderArgs {
 
 /// A renderer on the best adapter (`RENDERER_ADAPTER` may say otherwise).
 pub fn headless_renderer() -> anyhow::Result<Renderer> {
-    let gpu = GpuContext::new_headless(AdapterPreference::from_env_or(
-        AdapterPreference::HighPerformance,
-    ))?;
+    let gpu = GpuContext::new_headless(AdapterPreference::from_env_or(AdapterPreference::HighPerformance))?;
     log::info!("rendering on {}", gpu.describe());
     Ok(Renderer::new(gpu)?)
 }
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     // Fail on an unwritable path before spending time on the GPU.
-    let file = std::fs::File::create(&args.out)
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let file = std::fs::File::create(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
     let size = (args.size.width, args.size.height);
     let (image, stats) = match &args.project {
         None => {
@@ -53,9 +50,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             let mut editor = Editor::new(headless_renderer()?);
             editor.open_project(dir, args.scene.as_deref())?;
             if let Some(name) = &args.camera {
-                editor
-                    .look_through(name)
-                    .ok_or_else(|| anyhow!("no camera named '{name}' in the scene"))?;
+                editor.look_through(name).ok_or_else(|| anyhow!("no camera named '{name}' in the scene"))?;
             }
             let image = editor.screenshot(size)?;
             (image, editor.renderer.stats())

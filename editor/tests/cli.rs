@@ -24,16 +24,8 @@ fn render_writes_a_png_of_the_requested_size() {
         return;
     }
     let out = std::env::temp_dir().join(format!("editor-cli-{}.png", std::process::id()));
-    let status = editor()
-        .args(["render", "--size", "96x64", "--out"])
-        .arg(&out)
-        .output()
-        .expect("run editor");
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    let status = editor().args(["render", "--size", "96x64", "--out"]).arg(&out).output().expect("run editor");
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
     let image = image::open(&out).expect("a PNG").to_rgba8();
     assert_eq!(image.dimensions(), (96, 64));
     let _ = std::fs::remove_file(out);
@@ -41,10 +33,7 @@ fn render_writes_a_png_of_the_requested_size() {
 
 #[test]
 fn bad_size_is_one_clear_line() {
-    let output = editor()
-        .args(["render", "--size", "12by7", "--out", "/tmp/x.png"])
-        .output()
-        .expect("run editor");
+    let output = editor().args(["render", "--size", "12by7", "--out", "/tmp/x.png"]).output().expect("run editor");
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("not a size like 1280x720"), "{stderr}");
@@ -53,15 +42,9 @@ fn bad_size_is_one_clear_line() {
 
 #[test]
 fn unwritable_path_is_one_clear_line() {
-    let output = editor()
-        .args(["render", "--out", "/nonexistent-dir/frame.png"])
-        .output()
-        .expect("run editor");
+    let output = editor().args(["render", "--out", "/nonexistent-dir/frame.png"]).output().expect("run editor");
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
-    assert!(
-        stderr.starts_with("error: cannot write /nonexistent-dir/frame.png"),
-        "{stderr}"
-    );
+    assert!(stderr.starts_with("error: cannot write /nonexistent-dir/frame.png"), "{stderr}");
 }

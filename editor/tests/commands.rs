@@ -92,7 +92,7 @@ fn multi_select_edits_and_drags_are_one_step() {
     assert_eq!(translation(&ed, a).x, 0.0);
     assert_eq!(translation(&ed, b).x, 0.0);
 
-    ed.execute(EditorCommand::SetField { id: a, field: "translation.1".into(), value: ron::from_str("3.5").expect("ron") })
+    ed.execute(EditorCommand::SetField { id: a, field: "translation.1".into(), value: "3.5".into() })
         .expect("set field");
     assert_eq!(translation(&ed, a).y, 3.5);
     ed.execute(EditorCommand::SetGroups { ids: vec![a, b], groups: 0b110 }).expect("groups");
@@ -113,8 +113,10 @@ fn reparent_keeps_world_transform_and_undoes() {
     let Some(mut ed) = editor() else { return };
     let parent = create(&mut ed, CreateKind::Empty);
     let child = create(&mut ed, CreateKind::Cube);
-    ed.execute(EditorCommand::SetField { id: parent, field: "translation.0".into(), value: ron::from_str("5.0").expect("ron") }).expect("move");
-    ed.execute(EditorCommand::SetField { id: child, field: "translation.2".into(), value: ron::from_str("2.0").expect("ron") }).expect("move");
+    ed.execute(EditorCommand::SetField { id: parent, field: "translation.0".into(), value: "5.0".into() })
+        .expect("move");
+    ed.execute(EditorCommand::SetField { id: child, field: "translation.2".into(), value: "2.0".into() })
+        .expect("move");
     ed.execute(EditorCommand::Reparent { id: child, parent: Some(parent), index: None }).expect("reparent");
     let c = ed.world.entity(child).expect("child");
     assert_eq!(ed.world.parent(c), ed.world.entity(parent));
@@ -142,7 +144,8 @@ fn import_save_and_reopen_restore_the_scene() {
     ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
     let duck = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/testdata/models/gltf/Duck.glb");
     if duck.exists() {
-        ed.execute(EditorCommand::Import { file: duck, parent: None, position: Some([1.0, 0.0, 0.0]) }).expect("import");
+        ed.execute(EditorCommand::Import { file: duck, parent: None, position: Some([1.0, 0.0, 0.0]) })
+            .expect("import");
         assert!(ed.world.len() >= 2);
         ed.execute(EditorCommand::Undo).expect("undo import");
         assert_eq!(ed.world.len(), 0);
@@ -153,7 +156,8 @@ fn import_save_and_reopen_restore_the_scene() {
         println!("skipping the import part: shared testdata is absent");
     }
     let cube = create(&mut ed, CreateKind::Cube);
-    ed.execute(EditorCommand::SetField { id: cube, field: "translation.1".into(), value: ron::from_str("1.25").expect("ron") }).expect("move");
+    ed.execute(EditorCommand::SetField { id: cube, field: "translation.1".into(), value: "1.25".into() })
+        .expect("move");
     assert!(ed.dirty);
     assert!(ed.title().starts_with('●'));
     ed.execute(EditorCommand::Save).expect("save");

@@ -10,11 +10,7 @@ use std::time::Duration;
 pub enum ImportError {
     // The io error is part of the message, not a `source`, so chains print it once.
     #[error("{}: cannot read {what}: {error}", path.display())]
-    Io {
-        path: PathBuf,
-        what: String,
-        error: std::io::Error,
-    },
+    Io { path: PathBuf, what: String, error: std::io::Error },
     #[error("{}: unsupported file type '{extension}' (expected .gltf, .glb or .obj)", path.display())]
     UnsupportedFileType { path: PathBuf, extension: String },
     #[error("{}: {message}", path.display())]
@@ -24,23 +20,11 @@ pub enum ImportError {
     #[error("{}: requires glTF extension {extension}, which is not supported", path.display())]
     UnsupportedExtension { path: PathBuf, extension: String },
     #[error("{}: refused URI '{uri}': {reason}", path.display())]
-    UriRefused {
-        path: PathBuf,
-        uri: String,
-        reason: String,
-    },
+    UriRefused { path: PathBuf, uri: String, reason: String },
     #[error("{}: image {image}: {message}", path.display())]
-    Image {
-        path: PathBuf,
-        image: String,
-        message: String,
-    },
+    Image { path: PathBuf, image: String, message: String },
     #[error("{}: import exceeded its time limit of {} s (during {step})", path.display(), limit.as_secs_f32())]
-    TimedOut {
-        path: PathBuf,
-        limit: Duration,
-        step: String,
-    },
+    TimedOut { path: PathBuf, limit: Duration, step: String },
 }
 
 impl ImportError {

@@ -77,10 +77,7 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
     check(raw.uv0.as_ref().map(Vec::len), "texture coordinates")?;
     check(raw.colors.as_ref().map(Vec::len), "colours")?;
     if !raw.indices.len().is_multiple_of(3) {
-        return Err(format!(
-            "{} indices is not a whole number of triangles",
-            raw.indices.len()
-        ));
+        return Err(format!("{} indices is not a whole number of triangles", raw.indices.len()));
     }
     if let Some(bad) = raw.indices.iter().find(|&&i| i as usize >= n) {
         return Err(format!("index {bad} is out of range ({n} vertices)"));
@@ -90,10 +87,7 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
     }
     let mut prim = match raw.normals {
         Some(normals) => Primitive {
-            normals: normals
-                .into_iter()
-                .map(|v| sanitize_direction(v, Vec3::Z))
-                .collect(),
+            normals: normals.into_iter().map(|v| sanitize_direction(v, Vec3::Z)).collect(),
             positions: raw.positions,
             tangents: raw.tangents.unwrap_or_default(),
             uv0: raw.uv0.unwrap_or_default(),
@@ -130,64 +124,33 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
 /// Un-indexes the triangles and gives each its face normal.
 fn flat_shaded(raw: RawPrimitive) -> Primitive {
     let pick = |i: u32| i as usize;
-    let positions: Vec<Vec3> = raw
-        .indices
-        .iter()
-        .map(|&i| raw.positions.get(pick(i)).copied().unwrap_or(Vec3::ZERO))
-        .collect();
+    let positions: Vec<Vec3> =
+        raw.indices.iter().map(|&i| raw.positions.get(pick(i)).copied().unwrap_or(Vec3::ZERO)).collect();
     let mut normals = Vec::with_capacity(positions.len());
     for tri in positions.chunks_exact(3) {
-        let normal = if let [a, b, c] = *tri {
-            (b - a).cross(c - a)
-        } else {
-            Vec3::Z
-        };
+        let normal = if let [a, b, c] = *tri { (b - a).cross(c - a) } else { Vec3::Z };
         let normal = sanitize_direction(normal, Vec3::Z);
         normals.extend([normal; 3]);
     }
-    let gather2 = |v: &Vec<Vec2>| {
-        raw.indices
-            .iter()
-            .map(|&i| v.get(pick(i)).copied().unwrap_or(Vec2::ZERO))
-            .collect()
-    };
-    let gather4 = |v: &Vec<Vec4>, d: Vec4| {
-        raw.indices
-            .iter()
-            .map(|&i| v.get(pick(i)).copied().unwrap_or(d))
-            .collect()
-    };
+    let gather2 = |v: &Vec<Vec2>| raw.indices.iter().map(|&i| v.get(pick(i)).copied().unwrap_or(Vec2::ZERO)).collect();
+    let gather4 = |v: &Vec<Vec4>, d: Vec4| raw.indices.iter().map(|&i| v.get(pick(i)).copied().unwrap_or(d)).collect();
     Primitive {
         uv0: raw.uv0.as_ref().map(gather2).unwrap_or_default(),
-        tangents: raw
-            .tangents
-            .as_ref()
-            .map(|t| gather4(t, Vec4::X))
-            .unwrap_or_default(),
+        tangents: raw.tangents.as_ref().map(|t| gather4(t, Vec4::X)).unwrap_or_default(),
         colors: raw.colors.as_ref().map(|c| gather4(c, Vec4::ONE)),
-        indices: (0..positions.len())
-            .map(|i| u32::try_from(i).unwrap_or(0))
-            .collect(),
+        indices: (0..positions.len()).map(|i| u32::try_from(i).unwrap_or(0)).collect(),
         normals,
         positions,
     }
 }
 
 fn sanitize_direction(v: Vec3, fallback: Vec3) -> Vec3 {
-    if v.is_finite() {
-        v.normalize_or(fallback)
-    } else {
-        fallback
-    }
+    if v.is_finite() { v.normalize_or(fallback) } else { fallback }
 }
 
 /// A unit tangent perpendicular to `normal`, for meshes without texture coordinates.
 fn any_tangent(normal: Vec3) -> Vec4 {
-    let helper = if normal.y.abs() < 0.99 {
-        Vec3::Y
-    } else {
-        Vec3::X
-    };
+    let helper = if normal.y.abs() < 0.99 { Vec3::Y } else { Vec3::X };
     helper.cross(normal).normalize_or(Vec3::X).extend(1.0)
 }
 
@@ -213,29 +176,14 @@ impl mikktspace::Geometry for MikkInput<'_> {
         3
     }
     fn position(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.prim
-            .positions
-            .get(self.vertex(face, vert))
-            .map_or([0.0; 3], Vec3::to_array)
+        self.prim.positions.get(self.vertex(face, vert)).map_or([0.0; 3], Vec3::to_array)
     }
     fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.prim
-            .normals
-            .get(self.vertex(face, vert))
-            .map_or([0.0, 0.0, 1.0], Vec3::to_array)
+        self.prim.normals.get(self.vertex(face, vert)).map_or([0.0, 0.0, 1.0], Vec3::to_array)
     }
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        let uv = self
-            .prim
-            .uv0
-            .get(self.vertex(face, vert))
-            .copied()
-            .unwrap_or(Vec2::ZERO);
-        if uv.is_finite() {
-            uv.to_array()
-        } else {
-            [0.0; 2]
-        }
+        let uv = self.prim.uv0.get(self.vertex(face, vert)).copied().unwrap_or(Vec2::ZERO);
+        if uv.is_finite() { uv.to_array() } else { [0.0; 2] }
     }
     fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
         let v = self.vertex(face, vert);
@@ -247,28 +195,20 @@ impl mikktspace::Geometry for MikkInput<'_> {
 
 /// MikkTSpace tangents; vertices it could not handle get a tangent perpendicular to the normal.
 fn mikktspace_tangents(prim: &Primitive) -> Vec<Vec4> {
-    let mut input = MikkInput {
-        prim,
-        tangents: vec![Vec4::ZERO; prim.positions.len()],
-    };
+    let mut input = MikkInput { prim, tangents: vec![Vec4::ZERO; prim.positions.len()] };
     // mikktspace 0.3 indexes out of bounds when the used vertices span no volume along their
     // widest axis (all equal) or an infinite one; such meshes get the fallback tangents.
     let (lo, hi) = prim
         .indices
         .iter()
         .filter_map(|&i| prim.positions.get(i as usize))
-        .fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
+        .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     let extent = hi - lo;
     let usable = !prim.indices.is_empty() && extent.is_finite() && extent.max_element() > 0.0;
     // Last line of defence: a panic inside the crate becomes the fallback, not a crash.
     let generated = usable
-        && std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            mikktspace::generate_tangents(&mut input)
-        }))
-        .unwrap_or(false);
+        && std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| mikktspace::generate_tangents(&mut input)))
+            .unwrap_or(false);
     if !generated {
         input.tangents.fill(Vec4::ZERO);
     }
@@ -293,9 +233,7 @@ pub(super) fn merge(label: String, prims: Vec<Primitive>) -> Result<Option<MeshD
     let vertex_count: usize = prims.iter().map(|p| p.positions.len()).sum();
     let index_count: usize = prims.iter().map(|p| p.indices.len()).sum();
     if u32::try_from(vertex_count).is_err() || u32::try_from(index_count).is_err() {
-        return Err(format!(
-            "mesh '{label}' has {vertex_count} vertices, more than 32-bit indices hold"
-        ));
+        return Err(format!("mesh '{label}' has {vertex_count} vertices, more than 32-bit indices hold"));
     }
     let any_colors = prims.iter().any(|p| p.colors.is_some());
     let mut mesh = MeshData {
@@ -324,12 +262,8 @@ pub(super) fn merge(label: String, prims: Vec<Primitive>) -> Result<Option<MeshD
         mesh.normals.extend(prim.normals);
         mesh.tangents.extend(prim.tangents);
         mesh.uv0.extend(prim.uv0);
-        mesh.indices
-            .extend(prim.indices.iter().map(|&i| i.saturating_add(base)));
-        mesh.sections.push(MeshSection {
-            first_index,
-            index_count,
-        });
+        mesh.indices.extend(prim.indices.iter().map(|&i| i.saturating_add(base)));
+        mesh.sections.push(MeshSection { first_index, index_count });
     }
     Ok(Some(mesh))
 }
@@ -361,14 +295,8 @@ mod tests {
         assert!(repairs.flat_normals && repairs.generated_tangents);
         assert_eq!(prim.positions.len(), 6);
         assert!((prim.normals[0] - Vec3::Z).length() < 1e-5);
-        assert!(
-            (prim.tangents[0].truncate() - Vec3::X).length() < 1e-3,
-            "{:?}",
-            prim.tangents[0]
-        );
-        let mesh = merge("m".into(), vec![prim])
-            .expect("fits")
-            .expect("one primitive");
+        assert!((prim.tangents[0].truncate() - Vec3::X).length() < 1e-3, "{:?}", prim.tangents[0]);
+        let mesh = merge("m".into(), vec![prim]).expect("fits").expect("one primitive");
         assert_eq!(mesh.validate(), Ok(()));
     }
 

@@ -16,12 +16,8 @@ use super::geometry::{self, RawPrimitive, Repairs};
 use super::{Ctx, ImportError, ImportStats, ImportedScene, glb, gltf_material, gltf_scene, uri};
 
 /// Extensions this importer implements (or, for quantization, reads without special handling).
-const SUPPORTED_EXTENSIONS: &[&str] = &[
-    "KHR_lights_punctual",
-    "KHR_materials_emissive_strength",
-    "KHR_texture_transform",
-    "KHR_mesh_quantization",
-];
+const SUPPORTED_EXTENSIONS: &[&str] =
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_mesh_quantization"];
 
 /// A parsed document with its buffers loaded.
 pub(super) struct Doc<'a> {
@@ -36,11 +32,7 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
     check_version_and_extensions(ctx, &root)?;
     ctx.check_time("parsing")?;
     let buffers = load_buffers(ctx, &root, blob)?;
-    let doc = Doc {
-        ctx,
-        root: &root,
-        buffers,
-    };
+    let doc = Doc { ctx, root: &root, buffers };
     ctx.check_time("loading buffers")?;
 
     let (meshes, mesh_map) = import_meshes(&doc)?;
@@ -64,9 +56,7 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
 fn parse_json(ctx: &Ctx, bytes: &[u8]) -> Result<json::Root, ImportError> {
     let bytes = match bytes.strip_prefix(b"\xEF\xBB\xBF") {
         Some(rest) => {
-            ctx.warn(
-                "the JSON starts with a byte order mark, which glTF does not allow; it is skipped",
-            );
+            ctx.warn("the JSON starts with a byte order mark, which glTF does not allow; it is skipped");
             rest
         }
         None => bytes,
@@ -77,17 +67,14 @@ fn parse_json(ctx: &Ctx, bytes: &[u8]) -> Result<json::Root, ImportError> {
     };
     // Animations and skins are not imported: if only they fail to parse, drop them and go on.
     let strict = |e: &json::Error| ctx.malformed(format!("invalid glTF JSON: {e}"));
-    let Ok(json::Value::Object(mut object)) = json::deserialize::from_slice::<json::Value>(bytes)
-    else {
+    let Ok(json::Value::Object(mut object)) = json::deserialize::from_slice::<json::Value>(bytes) else {
         return Err(strict(&first_error));
     };
     let animations = object.remove("animations");
     let skins = object.remove("skins");
     match json::deserialize::from_value::<json::Root>(json::Value::Object(object)) {
         Ok(root) if animations.is_some() || skins.is_some() => {
-            ctx.warn(format!(
-                "animations and skins could not be read and are ignored ({first_error})"
-            ));
+            ctx.warn(format!("animations and skins could not be read and are ignored ({first_error})"));
             Ok(root)
         }
         _ => Err(strict(&first_error)),
@@ -97,33 +84,17 @@ fn parse_json(ctx: &Ctx, bytes: &[u8]) -> Result<json::Root, ImportError> {
 fn check_version_and_extensions(ctx: &Ctx, root: &json::Root) -> Result<(), ImportError> {
     let version = &root.asset.version;
     if !version.starts_with("2.") {
-        return Err(ctx.malformed(format!(
-            "glTF version '{version}' is not supported (only 2.x)"
-        )));
+        return Err(ctx.malformed(format!("glTF version '{version}' is not supported (only 2.x)")));
     }
-    if let Some(min) = root
-        .asset
-        .min_version
-        .as_ref()
-        .filter(|m| !m.starts_with("2."))
-    {
+    if let Some(min) = root.asset.min_version.as_ref().filter(|m| !m.starts_with("2.")) {
         return Err(ctx.malformed(format!("glTF minVersion '{min}' is not supported")));
     }
-    if let Some(extension) = root
-        .extensions_required
-        .iter()
-        .find(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str()))
-    {
-        return Err(ImportError::UnsupportedExtension {
-            path: ctx.path.to_owned(),
-            extension: extension.clone(),
-        });
+    if let Some(extension) = root.extensions_required.iter().find(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str())) {
+        return Err(ImportError::UnsupportedExtension { path: ctx.path.to_owned(), extension: extension.clone() });
     }
     for extension in &root.extensions_used {
         if !SUPPORTED_EXTENSIONS.contains(&extension.as_str()) {
-            ctx.warn(format!(
-                "glTF extension {extension} is not supported; it is ignored"
-            ));
+            ctx.warn(format!("glTF extension {extension} is not supported; it is ignored"));
         }
     }
     Ok(())
@@ -138,18 +109,11 @@ fn used_buffers(root: &json::Root) -> Vec<bool> {
         for accessor in accessors.filter_map(|a| root.accessors.get(a.value())) {
             views.extend(accessor.buffer_view.map(|v| v.value()));
             if let Some(sparse) = &accessor.sparse {
-                views.extend([
-                    sparse.indices.buffer_view.value(),
-                    sparse.values.buffer_view.value(),
-                ]);
+                views.extend([sparse.indices.buffer_view.value(), sparse.values.buffer_view.value()]);
             }
         }
     }
-    views.extend(
-        root.images
-            .iter()
-            .filter_map(|i| i.buffer_view.map(|v| v.value())),
-    );
+    views.extend(root.images.iter().filter_map(|i| i.buffer_view.map(|v| v.value())));
     let mut used = vec![false; root.buffers.len()];
     for view in views.into_iter().filter_map(|v| root.buffer_views.get(v)) {
         if let Some(slot) = used.get_mut(view.buffer.value()) {
@@ -159,11 +123,7 @@ fn used_buffers(root: &json::Root) -> Vec<bool> {
     used
 }
 
-fn load_buffers<'a>(
-    ctx: &Ctx,
-    root: &json::Root,
-    blob: Option<&'a [u8]>,
-) -> Result<Vec<Cow<'a, [u8]>>, ImportError> {
+fn load_buffers<'a>(ctx: &Ctx, root: &json::Root, blob: Option<&'a [u8]>) -> Result<Vec<Cow<'a, [u8]>>, ImportError> {
     let used = used_buffers(root);
     let mut buffers = Vec::with_capacity(root.buffers.len());
     for (index, buffer) in root.buffers.iter().enumerate() {
@@ -174,20 +134,17 @@ fn load_buffers<'a>(
         let declared = buffer.byte_length.0;
         let mut data: Cow<[u8]> = match &buffer.uri {
             Some(uri) => Cow::Owned(uri::load_gltf_uri(ctx, uri, &format!("buffer {index}"))?),
-            None if index == 0 => Cow::Borrowed(blob.ok_or_else(|| {
-                ctx.malformed("buffer 0 has no uri and the file has no GLB binary chunk")
-            })?),
+            None if index == 0 => Cow::Borrowed(
+                blob.ok_or_else(|| ctx.malformed("buffer 0 has no uri and the file has no GLB binary chunk"))?,
+            ),
             None => {
-                return Err(ctx.malformed(format!(
-                    "buffer {index} has no uri (only buffer 0 may use the GLB chunk)"
-                )));
+                return Err(ctx.malformed(format!("buffer {index} has no uri (only buffer 0 may use the GLB chunk)")));
             }
         };
         if (data.len() as u64) < declared {
-            return Err(ctx.malformed(format!(
-                "buffer {index} declares {declared} bytes but its data holds {}",
-                data.len()
-            )));
+            return Err(
+                ctx.malformed(format!("buffer {index} declares {declared} bytes but its data holds {}", data.len()))
+            );
         }
         let declared = usize::try_from(declared).unwrap_or(usize::MAX);
         match &mut data {
@@ -210,8 +167,7 @@ fn import_meshes(doc: &Doc) -> Result<(Vec<renderer::MeshData>, MeshMap), Import
     for mesh in &doc.root.meshes {
         for prim in &mesh.primitives {
             if let Some(position) = prim.attributes.get(&Checked::Valid(Semantic::Positions)) {
-                total_vertices =
-                    total_vertices.saturating_add(doc.accessor_count(position.value())?);
+                total_vertices = total_vertices.saturating_add(doc.accessor_count(position.value())?);
             }
         }
     }
@@ -221,13 +177,8 @@ fn import_meshes(doc: &Doc) -> Result<(Vec<renderer::MeshData>, MeshMap), Import
             ctx.limits.max_total_vertices
         )));
     }
-    let results: Vec<_> = doc
-        .root
-        .meshes
-        .par_iter()
-        .enumerate()
-        .map(|(index, mesh)| import_mesh(doc, index, mesh))
-        .collect();
+    let results: Vec<_> =
+        doc.root.meshes.par_iter().enumerate().map(|(index, mesh)| import_mesh(doc, index, mesh)).collect();
     let mut meshes = Vec::new();
     let mut map = Vec::with_capacity(results.len());
     for result in results {
@@ -245,11 +196,7 @@ fn import_meshes(doc: &Doc) -> Result<(Vec<renderer::MeshData>, MeshMap), Import
 /// A mesh and the material of each of its sections.
 type MeshWithMaterials = (renderer::MeshData, Vec<Option<usize>>);
 
-fn import_mesh(
-    doc: &Doc,
-    index: usize,
-    mesh: &json::Mesh,
-) -> Result<Option<MeshWithMaterials>, ImportError> {
+fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<MeshWithMaterials>, ImportError> {
     let ctx = doc.ctx;
     let label = mesh.name.clone().unwrap_or_else(|| format!("mesh {index}"));
     let mut prims = Vec::new();
@@ -264,15 +211,11 @@ fn import_mesh(
         let material = match prim.material {
             Some(m) if m.value() < doc.root.materials.len() => Some(m.value()),
             Some(m) => {
-                return Err(ctx.malformed(format!(
-                    "{what} uses material {} which does not exist",
-                    m.value()
-                )));
+                return Err(ctx.malformed(format!("{what} uses material {} which does not exist", m.value())));
             }
             None => None,
         };
-        let done = geometry::complete(raw, &mut repairs)
-            .map_err(|e| ctx.malformed(format!("{what}: {e}")))?;
+        let done = geometry::complete(raw, &mut repairs).map_err(|e| ctx.malformed(format!("{what}: {e}")))?;
         prims.push(done);
         materials.push(material);
     }
@@ -280,53 +223,31 @@ fn import_mesh(
         ctx.warn("some primitives have no normals; flat normals were computed");
     }
     if repairs.tangents_without_uvs {
-        ctx.warn(
-            "some primitives have neither tangents nor texture coordinates; tangents were made up",
-        );
+        ctx.warn("some primitives have neither tangents nor texture coordinates; tangents were made up");
     }
-    if mesh
-        .primitives
-        .iter()
-        .any(|p| p.targets.as_ref().is_some_and(|t| !t.is_empty()))
-    {
+    if mesh.primitives.iter().any(|p| p.targets.as_ref().is_some_and(|t| !t.is_empty())) {
         ctx.warn("morph targets are not supported; the base shape is imported");
     }
     let merged = geometry::merge(label, prims).map_err(|e| ctx.malformed(e))?;
     Ok(merged.map(|m| (m, materials)))
 }
 
-fn read_primitive(
-    doc: &Doc,
-    prim: &json::mesh::Primitive,
-    what: &str,
-) -> Result<Option<RawPrimitive>, ImportError> {
+fn read_primitive(doc: &Doc, prim: &json::mesh::Primitive, what: &str) -> Result<Option<RawPrimitive>, ImportError> {
     let ctx = doc.ctx;
     let mode = match prim.mode {
         Checked::Valid(mode) => mode,
         Checked::Invalid => return Err(ctx.malformed(format!("{what} has an invalid mode"))),
     };
-    if matches!(
-        mode,
-        Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
-    ) {
+    if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
         ctx.warn("point and line primitives are not supported; they are skipped");
         return Ok(None);
     }
-    let attribute = |semantic: Semantic| {
-        prim.attributes
-            .get(&Checked::Valid(semantic))
-            .map(json::Index::value)
-    };
+    let attribute = |semantic: Semantic| prim.attributes.get(&Checked::Valid(semantic)).map(json::Index::value);
     let Some(position) = attribute(Semantic::Positions) else {
         ctx.warn("primitives without POSITION are skipped");
         return Ok(None);
     };
-    if prim.attributes.keys().any(|k| {
-        matches!(
-            k,
-            Checked::Valid(Semantic::Joints(_) | Semantic::Weights(_))
-        )
-    }) {
+    if prim.attributes.keys().any(|k| matches!(k, Checked::Valid(Semantic::Joints(_) | Semantic::Weights(_)))) {
         ctx.warn("skinning is not supported; skinned meshes are imported in their bind pose");
     }
     if attribute(Semantic::TexCoords(1)).is_some() {
@@ -334,16 +255,8 @@ fn read_primitive(
     }
     // Every attribute read must match POSITION's count: checked before any data is read.
     let vertex_count = doc.accessor_count(position)?;
-    let semantics = [
-        Semantic::Normals,
-        Semantic::Tangents,
-        Semantic::TexCoords(0),
-        Semantic::Colors(0),
-    ];
-    for (semantic, accessor) in semantics
-        .into_iter()
-        .filter_map(|s| Some((s.clone(), attribute(s)?)))
-    {
+    let semantics = [Semantic::Normals, Semantic::Tangents, Semantic::TexCoords(0), Semantic::Colors(0)];
+    for (semantic, accessor) in semantics.into_iter().filter_map(|s| Some((s.clone(), attribute(s)?))) {
         let count = doc.accessor_count(accessor)?;
         if count != vertex_count {
             return Err(ctx.malformed(format!(
@@ -351,45 +264,30 @@ fn read_primitive(
             )));
         }
     }
-    let positions = vec3s(
-        doc.read_floats(position, &format!("{what} POSITION"), &[Type::Vec3])?
-            .1,
-    );
+    let positions = vec3s(doc.read_floats(position, &format!("{what} POSITION"), &[Type::Vec3])?.1);
     let normals = match attribute(Semantic::Normals) {
-        Some(a) => Some(vec3s(
-            doc.read_floats(a, &format!("{what} NORMAL"), &[Type::Vec3])?
-                .1,
-        )),
+        Some(a) => Some(vec3s(doc.read_floats(a, &format!("{what} NORMAL"), &[Type::Vec3])?.1)),
         None => None,
     };
     let tangents = match attribute(Semantic::Tangents) {
-        Some(a) => Some(vec4s(
-            doc.read_floats(a, &format!("{what} TANGENT"), &[Type::Vec4])?
-                .1,
-        )),
+        Some(a) => Some(vec4s(doc.read_floats(a, &format!("{what} TANGENT"), &[Type::Vec4])?.1)),
         None => None,
     };
     let uv0 = match attribute(Semantic::TexCoords(0)) {
-        Some(a) => Some(vec2s(
-            doc.read_floats(a, &format!("{what} TEXCOORD_0"), &[Type::Vec2])?
-                .1,
-        )),
+        Some(a) => Some(vec2s(doc.read_floats(a, &format!("{what} TEXCOORD_0"), &[Type::Vec2])?.1)),
         None => None,
     };
     let colors = match attribute(Semantic::Colors(0)) {
-        Some(a) => {
-            match doc.read_floats(a, &format!("{what} COLOR_0"), &[Type::Vec3, Type::Vec4])? {
-                (3, v) => Some(vec3s(v).into_iter().map(|c| c.extend(1.0)).collect()),
-                (_, v) => Some(vec4s(v)),
-            }
-        }
+        Some(a) => match doc.read_floats(a, &format!("{what} COLOR_0"), &[Type::Vec3, Type::Vec4])? {
+            (3, v) => Some(vec3s(v).into_iter().map(|c| c.extend(1.0)).collect()),
+            (_, v) => Some(vec4s(v)),
+        },
         None => None,
     };
     let indices = match prim.indices {
         Some(a) => doc.read_indices(a.value(), &format!("{what} indices"))?,
         None => {
-            let n = u32::try_from(positions.len())
-                .map_err(|_| ctx.limit(format!("{what} has too many vertices")))?;
+            let n = u32::try_from(positions.len()).map_err(|_| ctx.limit(format!("{what} has too many vertices")))?;
             (0..n).collect()
         }
     };
@@ -406,14 +304,7 @@ fn read_primitive(
         ctx.warn("primitives without triangles are skipped");
         return Ok(None);
     }
-    Ok(Some(RawPrimitive {
-        positions,
-        normals,
-        tangents,
-        uv0,
-        colors,
-        indices,
-    }))
+    Ok(Some(RawPrimitive { positions, normals, tangents, uv0, colors, indices }))
 }
 
 fn vec2s(flat: Vec<f32>) -> Vec<Vec2> {

@@ -20,18 +20,15 @@ impl Doc<'_> {
             .get(index)
             .ok_or_else(|| ctx.malformed(format!("buffer view {index} does not exist")))?;
         let buffer_index = view.buffer.value();
-        let buffer = self.buffers.get(buffer_index).ok_or_else(|| {
-            ctx.malformed(format!(
-                "buffer view {index} refers to missing buffer {buffer_index}"
-            ))
-        })?;
+        let buffer = self
+            .buffers
+            .get(buffer_index)
+            .ok_or_else(|| ctx.malformed(format!("buffer view {index} refers to missing buffer {buffer_index}")))?;
         let offset = view.byte_offset.map_or(0, |o| o.0);
         let length = view.byte_length.0;
         let end = offset.saturating_add(length);
-        let slice = usize::try_from(offset)
-            .ok()
-            .zip(usize::try_from(end).ok())
-            .and_then(|(start, end)| buffer.get(start..end));
+        let slice =
+            usize::try_from(offset).ok().zip(usize::try_from(end).ok()).and_then(|(start, end)| buffer.get(start..end));
         let slice = slice.ok_or_else(|| {
             ctx.malformed(format!(
                 "buffer view {index} spans bytes {offset}..{end} but buffer {buffer_index} holds {} bytes",
@@ -55,8 +52,7 @@ impl Doc<'_> {
     /// Reads a scalar index accessor (unsigned byte, short or int).
     pub(super) fn read_indices(&self, index: usize, what: &str) -> Result<Vec<u32>, ImportError> {
         use ComponentType::{U8, U16, U32};
-        self.read_accessor(index, what, &[Type::Scalar], Some(&[U8, U16, U32]), to_u32)
-            .map(|(_, v)| v)
+        self.read_accessor(index, what, &[Type::Scalar], Some(&[U8, U16, U32]), to_u32).map(|(_, v)| v)
     }
 
     /// Number of elements accessor `index` declares (no data is read).
@@ -65,10 +61,7 @@ impl Doc<'_> {
             .accessors
             .get(index)
             .map(|a| a.count.0)
-            .ok_or_else(|| {
-                self.ctx
-                    .malformed(format!("accessor {index} does not exist"))
-            })
+            .ok_or_else(|| self.ctx.malformed(format!("accessor {index} does not exist")))
     }
 
     fn read_accessor<T: Copy + Default>(
@@ -96,9 +89,7 @@ impl Doc<'_> {
             return Err(bad("has an invalid componentType".into()));
         };
         if components.is_some_and(|allowed| !allowed.contains(&component)) {
-            return Err(bad(format!(
-                "has component type {component:?}, which is not allowed here"
-            )));
+            return Err(bad(format!("has component type {component:?}, which is not allowed here")));
         }
         let normalized = accessor.normalized;
         let count = accessor.count.0;
@@ -112,18 +103,14 @@ impl Doc<'_> {
         let comp_size = component.size();
         let elem_size = comps * comp_size;
         let count = usize::try_from(count).map_err(|_| bad("is too large".into()))?;
-        let total = count
-            .checked_mul(comps)
-            .ok_or_else(|| bad("is too large".into()))?;
+        let total = count.checked_mul(comps).ok_or_else(|| bad("is too large".into()))?;
 
         let mut out = match accessor.buffer_view {
             Some(view) => {
                 let (bytes, stride) = self.view_bytes(view.value())?;
                 let stride = stride.unwrap_or(elem_size);
                 if stride < elem_size {
-                    return Err(bad(format!(
-                        "has {elem_size}-byte elements but its buffer view's stride is {stride}"
-                    )));
+                    return Err(bad(format!("has {elem_size}-byte elements but its buffer view's stride is {stride}")));
                 }
                 let offset = accessor.byte_offset.map_or(0, |o| o.0);
                 let needed = span(offset, count, stride, elem_size);
@@ -135,16 +122,13 @@ impl Doc<'_> {
                         bytes.len()
                     )));
                 }
-                let offset =
-                    usize::try_from(offset).map_err(|_| bad("offset is too large".into()))?;
+                let offset = usize::try_from(offset).map_err(|_| bad("offset is too large".into()))?;
                 let mut out = Vec::with_capacity(total);
                 for element in 0..count {
                     let base = offset + element * stride;
                     for c in 0..comps {
                         let at = base + c * comp_size;
-                        let raw = bytes
-                            .get(at..at + comp_size)
-                            .ok_or_else(|| bad("reads past its data".into()))?;
+                        let raw = bytes.get(at..at + comp_size).ok_or_else(|| bad("reads past its data".into()))?;
                         out.push(convert(raw, component, normalized));
                     }
                 }
@@ -159,14 +143,10 @@ impl Doc<'_> {
                 return Err(bad(format!("has {n} sparse values for {count} elements")));
             }
             let n = usize::try_from(n).map_err(|_| bad("sparse count is too large".into()))?;
-            let Checked::Valid(IndexComponentType(index_type)) = sparse.indices.component_type
-            else {
+            let Checked::Valid(IndexComponentType(index_type)) = sparse.indices.component_type else {
                 return Err(bad("has an invalid sparse index component type".into()));
             };
-            if !matches!(
-                index_type,
-                ComponentType::U8 | ComponentType::U16 | ComponentType::U32
-            ) {
+            if !matches!(index_type, ComponentType::U8 | ComponentType::U16 | ComponentType::U32) {
                 return Err(bad(format!("has sparse indices of type {index_type:?}")));
             }
             let (index_bytes, _) = self.view_bytes(sparse.indices.buffer_view.value())?;
@@ -174,36 +154,24 @@ impl Doc<'_> {
             let index_offset = sparse.indices.byte_offset.0;
             let value_offset = sparse.values.byte_offset.0;
             let index_size = index_type.size();
-            let fits = |offset: u64, size: usize, len: usize| {
-                span(offset, n, size, size).is_some_and(|e| e <= len as u64)
-            };
-            if !fits(index_offset, index_size, index_bytes.len())
-                || !fits(value_offset, elem_size, value_bytes.len())
-            {
-                return Err(bad(format!(
-                    "has {n} sparse values that do not fit their buffer views"
-                )));
+            let fits =
+                |offset: u64, size: usize, len: usize| span(offset, n, size, size).is_some_and(|e| e <= len as u64);
+            if !fits(index_offset, index_size, index_bytes.len()) || !fits(value_offset, elem_size, value_bytes.len()) {
+                return Err(bad(format!("has {n} sparse values that do not fit their buffer views")));
             }
-            let (index_offset, value_offset) = (
-                usize::try_from(index_offset).unwrap_or(0),
-                usize::try_from(value_offset).unwrap_or(0),
-            );
+            let (index_offset, value_offset) =
+                (usize::try_from(index_offset).unwrap_or(0), usize::try_from(value_offset).unwrap_or(0));
             for k in 0..n {
                 let at = index_offset + k * index_size;
-                let raw = index_bytes
-                    .get(at..at + index_size)
-                    .ok_or_else(|| bad("sparse index out of data".into()))?;
+                let raw = index_bytes.get(at..at + index_size).ok_or_else(|| bad("sparse index out of data".into()))?;
                 let target = to_u32(raw, index_type, false) as usize;
                 if target >= count {
-                    return Err(bad(format!(
-                        "has sparse index {target} for {count} elements"
-                    )));
+                    return Err(bad(format!("has sparse index {target} for {count} elements")));
                 }
                 for c in 0..comps {
                     let at = value_offset + k * elem_size + c * comp_size;
-                    let raw = value_bytes
-                        .get(at..at + comp_size)
-                        .ok_or_else(|| bad("sparse value out of data".into()))?;
+                    let raw =
+                        value_bytes.get(at..at + comp_size).ok_or_else(|| bad("sparse value out of data".into()))?;
                     if let Some(slot) = out.get_mut(target * comps + c) {
                         *slot = convert(raw, component, normalized);
                     }
@@ -238,17 +206,10 @@ fn to_f32(raw: &[u8], component: ComponentType, normalized: bool) -> f32 {
         ComponentType::U8 => (f32::from(u8::from_le_bytes(le(raw))), 255.0),
         ComponentType::I16 => (f32::from(i16::from_le_bytes(le(raw))), 32767.0),
         ComponentType::U16 => (f32::from(u16::from_le_bytes(le(raw))), 65535.0),
-        #[allow(
-            clippy::cast_precision_loss,
-            reason = "u32 vertex data is rare and approximate"
-        )]
+        #[allow(clippy::cast_precision_loss, reason = "u32 vertex data is rare and approximate")]
         ComponentType::U32 => (u32::from_le_bytes(le(raw)) as f32, u32::MAX as f32),
     };
-    if normalized {
-        (value / scale).max(-1.0)
-    } else {
-        value
-    }
+    if normalized { (value / scale).max(-1.0) } else { value }
 }
 
 fn to_u32(raw: &[u8], component: ComponentType, _normalized: bool) -> u32 {

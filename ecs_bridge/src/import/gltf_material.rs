@@ -9,9 +9,7 @@ use std::collections::HashMap;
 use glam::{Vec2, Vec3, Vec4};
 use gltf::json;
 use json::validation::Checked;
-use renderer::{
-    AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, UvTransform, WrapMode,
-};
+use renderer::{AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, UvTransform, WrapMode};
 
 use super::gltf::Doc;
 use super::images::{self, Encoded};
@@ -47,9 +45,9 @@ fn import_material(
     let pbr = &m.pbr_metallic_roughness;
     let alpha_mode = match m.alpha_mode {
         Checked::Valid(json::material::AlphaMode::Opaque) => AlphaMode::Opaque,
-        Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask {
-            cutoff: finite_or(m.alpha_cutoff.map_or(0.5, |c| c.0), 0.5),
-        },
+        Checked::Valid(json::material::AlphaMode::Mask) => {
+            AlphaMode::Mask { cutoff: finite_or(m.alpha_cutoff.map_or(0.5, |c| c.0), 0.5) }
+        }
         Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
         Checked::Invalid => {
             ctx.warn("a material has an invalid alphaMode; OPAQUE is used");
@@ -62,21 +60,12 @@ fn import_material(
         .and_then(|e| e.emissive_strength.as_ref())
         .map_or(1.0, |s| finite_or(s.emissive_strength.0, 1.0).max(0.0));
     let desc = MaterialDesc {
-        label: m
-            .name
-            .clone()
-            .unwrap_or_else(|| format!("material {index}")),
+        label: m.name.clone().unwrap_or_else(|| format!("material {index}")),
         base_color: finite_vec4(Vec4::from_array(pbr.base_color_factor.0), Vec4::ONE),
         metallic: finite_or(pbr.metallic_factor.0, 1.0).clamp(0.0, 1.0),
         roughness: finite_or(pbr.roughness_factor.0, 1.0).clamp(0.0, 1.0),
-        normal_scale: m
-            .normal_texture
-            .as_ref()
-            .map_or(1.0, |t| finite_or(t.scale, 1.0)),
-        occlusion_strength: m
-            .occlusion_texture
-            .as_ref()
-            .map_or(1.0, |t| finite_or(t.strength.0, 1.0)),
+        normal_scale: m.normal_texture.as_ref().map_or(1.0, |t| finite_or(t.scale, 1.0)),
+        occlusion_strength: m.occlusion_texture.as_ref().map_or(1.0, |t| finite_or(t.strength.0, 1.0)),
         emissive: finite_vec3(Vec3::from_array(m.emissive_factor.0), Vec3::ZERO),
         emissive_strength,
         alpha_mode,
@@ -85,28 +74,17 @@ fn import_material(
     };
     let mut out = ImportedMaterial::from_desc(desc);
     let info = |info: &json::texture::Info, space, uses: &mut TextureUses| {
-        let transform = info
-            .extensions
-            .as_ref()
-            .and_then(|e| e.texture_transform.as_ref())
-            .map(|t| {
-                (
-                    UvTransform {
-                        offset: Vec2::from_array(t.offset.0),
-                        rotation_rad: t.rotation.0,
-                        scale: Vec2::from_array(t.scale.0),
-                    },
-                    t.tex_coord,
-                )
-            });
-        texture_ref(
-            doc,
-            uses,
-            info.index.value(),
-            info.tex_coord,
-            transform,
-            space,
-        )
+        let transform = info.extensions.as_ref().and_then(|e| e.texture_transform.as_ref()).map(|t| {
+            (
+                UvTransform {
+                    offset: Vec2::from_array(t.offset.0),
+                    rotation_rad: t.rotation.0,
+                    scale: Vec2::from_array(t.scale.0),
+                },
+                t.tex_coord,
+            )
+        });
+        texture_ref(doc, uses, info.index.value(), info.tex_coord, transform, space)
     };
     if let Some(t) = &pbr.base_color_texture {
         out.base_color_texture = info(t, ColorSpace::Srgb, uses)?;
@@ -118,32 +96,12 @@ fn import_material(
         out.emissive_texture = info(t, ColorSpace::Srgb, uses)?;
     }
     if let Some(t) = &m.normal_texture {
-        let transform = t
-            .extensions
-            .as_ref()
-            .and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
-        out.normal_texture = texture_ref(
-            doc,
-            uses,
-            t.index.value(),
-            t.tex_coord,
-            transform,
-            ColorSpace::Linear,
-        )?;
+        let transform = t.extensions.as_ref().and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
+        out.normal_texture = texture_ref(doc, uses, t.index.value(), t.tex_coord, transform, ColorSpace::Linear)?;
     }
     if let Some(t) = &m.occlusion_texture {
-        let transform = t
-            .extensions
-            .as_ref()
-            .and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
-        out.occlusion_texture = texture_ref(
-            doc,
-            uses,
-            t.index.value(),
-            t.tex_coord,
-            transform,
-            ColorSpace::Linear,
-        )?;
+        let transform = t.extensions.as_ref().and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
+        out.occlusion_texture = texture_ref(doc, uses, t.index.value(), t.tex_coord, transform, ColorSpace::Linear)?;
     }
     Ok(out)
 }
@@ -155,26 +113,15 @@ fn transform_from_value(value: Option<&json::Value>) -> Option<(UvTransform, Opt
         object
             .get(key)
             .and_then(|v| v.as_array())
-            .and_then(|a| {
-                Some(Vec2::new(
-                    a.first()?.as_f64()? as f32,
-                    a.get(1)?.as_f64()? as f32,
-                ))
-            })
+            .and_then(|a| Some(Vec2::new(a.first()?.as_f64()? as f32, a.get(1)?.as_f64()? as f32)))
             .unwrap_or(default)
     };
     let transform = UvTransform {
         offset: pair("offset", Vec2::ZERO),
-        rotation_rad: object
-            .get("rotation")
-            .and_then(json::Value::as_f64)
-            .map_or(0.0, |r| r as f32),
+        rotation_rad: object.get("rotation").and_then(json::Value::as_f64).map_or(0.0, |r| r as f32),
         scale: pair("scale", Vec2::ONE),
     };
-    let tex_coord = object
-        .get("texCoord")
-        .and_then(json::Value::as_u64)
-        .and_then(|t| u32::try_from(t).ok());
+    let tex_coord = object.get("texCoord").and_then(json::Value::as_u64).and_then(|t| u32::try_from(t).ok());
     Some((transform, tex_coord))
 }
 
@@ -187,32 +134,22 @@ fn texture_ref(
     space: ColorSpace,
 ) -> Result<Option<ImportedTextureRef>, ImportError> {
     let ctx = doc.ctx;
-    let json_texture = doc.root.textures.get(texture).ok_or_else(|| {
-        ctx.malformed(format!(
-            "a material uses texture {texture}, which does not exist"
-        ))
-    })?;
+    let json_texture = doc
+        .root
+        .textures
+        .get(texture)
+        .ok_or_else(|| ctx.malformed(format!("a material uses texture {texture}, which does not exist")))?;
     let image = json_texture.source.value();
     if image == u32::MAX as usize {
         // `source` may be absent when an extension (KTX2, WebP...) provides the image.
-        ctx.warn(format!(
-            "texture {texture} has no PNG/JPEG source; materials do without it"
-        ));
+        ctx.warn(format!("texture {texture} has no PNG/JPEG source; materials do without it"));
         return Ok(None);
     }
     if image >= doc.root.images.len() {
-        return Err(ctx.malformed(format!(
-            "texture {texture} uses image {image}, which does not exist"
-        )));
+        return Err(ctx.malformed(format!("texture {texture} uses image {image}, which does not exist")));
     }
-    if let Some(sampler) = json_texture
-        .sampler
-        .filter(|s| s.value() >= doc.root.samplers.len())
-    {
-        return Err(ctx.malformed(format!(
-            "texture {texture} uses sampler {}, which does not exist",
-            sampler.value()
-        )));
+    if let Some(sampler) = json_texture.sampler.filter(|s| s.value() >= doc.root.samplers.len()) {
+        return Err(ctx.malformed(format!("texture {texture} uses sampler {}, which does not exist", sampler.value())));
     }
     let (transform, tex_coord_override) = transform.unwrap_or_default();
     let tex_coord = tex_coord_override.unwrap_or(tex_coord);
@@ -231,29 +168,17 @@ fn texture_ref(
     if index == next {
         uses.keys.push(key);
     }
-    Ok(Some(ImportedTextureRef {
-        texture: index,
-        tex_coord,
-        transform,
-    }))
+    Ok(Some(ImportedTextureRef { texture: index, tex_coord, transform }))
 }
 
-fn load_textures(
-    doc: &Doc,
-    uses: &TextureUses,
-    stats: &mut ImportStats,
-) -> Result<Vec<TextureData>, ImportError> {
+fn load_textures(doc: &Doc, uses: &TextureUses, stats: &mut ImportStats) -> Result<Vec<TextureData>, ImportError> {
     let ctx = doc.ctx;
     // Each image is read and decoded once, however many textures use it.
     let mut image_slot: HashMap<usize, usize> = HashMap::new();
     let mut encoded = Vec::new();
     let mut texture_image = Vec::with_capacity(uses.keys.len());
     for &(texture, _) in &uses.keys {
-        let image_index = doc
-            .root
-            .textures
-            .get(texture)
-            .map_or(0, |t| t.source.value());
+        let image_index = doc.root.textures.get(texture).map_or(0, |t| t.source.value());
         if let Some(&slot) = image_slot.get(&image_index) {
             texture_image.push(slot);
             continue;
@@ -274,13 +199,7 @@ fn load_textures(
         let label = image
             .name
             .clone()
-            .or_else(|| {
-                image
-                    .uri
-                    .as_deref()
-                    .filter(|u| !u.starts_with("data:"))
-                    .map(uri::shorten)
-            })
+            .or_else(|| image.uri.as_deref().filter(|u| !u.starts_with("data:")).map(uri::shorten))
             .unwrap_or(what);
         image_slot.insert(image_index, encoded.len());
         texture_image.push(encoded.len());
@@ -305,11 +224,7 @@ fn load_textures(
             continue;
         };
         *left = left.saturating_sub(1);
-        let image = if *left == 0 {
-            entry.take()
-        } else {
-            entry.clone()
-        };
+        let image = if *left == 0 { entry.take() } else { entry.clone() };
         let Some(image) = image else { continue };
         let label = json_texture
             .and_then(|t| t.name.clone())
@@ -342,9 +257,7 @@ fn sampler_desc(sampler: &json::texture::Sampler) -> SamplerDesc {
     let (min_linear, mipmaps) = match sampler.min_filter {
         Some(Checked::Valid(MinFilter::Nearest)) => (false, false),
         Some(Checked::Valid(MinFilter::Linear)) => (true, false),
-        Some(Checked::Valid(MinFilter::NearestMipmapNearest | MinFilter::NearestMipmapLinear)) => {
-            (false, true)
-        }
+        Some(Checked::Valid(MinFilter::NearestMipmapNearest | MinFilter::NearestMipmapLinear)) => (false, true),
         _ => (true, true),
     };
     SamplerDesc {

@@ -20,10 +20,7 @@ const MIN_ILLUMINANCE_LUX: f32 = 0.01;
 /// Bounds of that computed range, in metres.
 const COMPUTED_RANGE_M: (f32, f32) = (0.1, 100_000.0);
 
-pub(super) fn import_nodes(
-    doc: &Doc,
-    mesh_map: &MeshMap,
-) -> Result<Vec<ImportedNode>, ImportError> {
+pub(super) fn import_nodes(doc: &Doc, mesh_map: &MeshMap) -> Result<Vec<ImportedNode>, ImportError> {
     let ctx = doc.ctx;
     let nodes = &doc.root.nodes;
     let mut parent_of: Vec<Option<usize>> = vec![None; nodes.len()];
@@ -31,13 +28,13 @@ pub(super) fn import_nodes(
         for child in node.children.iter().flatten() {
             let child = child.value();
             if child >= nodes.len() {
-                return Err(ctx.malformed(format!(
-                    "node {index} has child {child}, which does not exist"
-                )));
+                return Err(ctx.malformed(format!("node {index} has child {child}, which does not exist")));
             }
             match parent_of.get_mut(child) {
                 Some(slot @ None) if child != index => *slot = Some(index),
-                _ => ctx.warn(format!("node {child} has more than one parent or is its own child; extra links are ignored")),
+                _ => ctx.warn(format!(
+                    "node {child} has more than one parent or is its own child; extra links are ignored"
+                )),
             }
         }
     }
@@ -48,17 +45,14 @@ pub(super) fn import_nodes(
 
     // Breadth-first from the roots; `imported[i]` is glTF node i's output index.
     let mut imported: Vec<Option<usize>> = vec![None; nodes.len()];
-    let mut queue: VecDeque<(usize, Option<usize>)> =
-        roots.into_iter().map(|r| (r, None)).collect();
+    let mut queue: VecDeque<(usize, Option<usize>)> = roots.into_iter().map(|r| (r, None)).collect();
     let mut out = Vec::new();
     while let Some((index, parent)) = queue.pop_front() {
         let (Some(node), Some(slot)) = (nodes.get(index), imported.get_mut(index)) else {
             continue;
         };
         if slot.is_some() {
-            ctx.warn(format!(
-                "node {index} is reachable more than once; only its first place is kept"
-            ));
+            ctx.warn(format!("node {index} is reachable more than once; only its first place is kept"));
             continue;
         }
         let out_index = out.len();
@@ -80,16 +74,15 @@ fn scene_roots(doc: &Doc, parent_of: &[Option<usize>]) -> Result<Vec<usize>, Imp
     let ctx = doc.ctx;
     let scenes = &doc.root.scenes;
     let chosen = match doc.root.scene {
-        Some(s) => Some(scenes.get(s.value()).ok_or_else(|| {
-            ctx.malformed(format!("the default scene {} does not exist", s.value()))
-        })?),
+        Some(s) => Some(
+            scenes
+                .get(s.value())
+                .ok_or_else(|| ctx.malformed(format!("the default scene {} does not exist", s.value())))?,
+        ),
         None => scenes.first(),
     };
     if scenes.len() > 1 {
-        ctx.warn(format!(
-            "the file has {} scenes; only the default one is imported",
-            scenes.len()
-        ));
+        ctx.warn(format!("the file has {} scenes; only the default one is imported", scenes.len()));
     }
     match chosen {
         Some(scene) => {
@@ -98,65 +91,46 @@ fn scene_roots(doc: &Doc, parent_of: &[Option<usize>]) -> Result<Vec<usize>, Imp
                 let index = node.value();
                 match parent_of.get(index) {
                     None => {
-                        return Err(ctx.malformed(format!(
-                            "the scene refers to node {index}, which does not exist"
-                        )));
+                        return Err(ctx.malformed(format!("the scene refers to node {index}, which does not exist")));
                     }
-                    Some(Some(_)) => ctx.warn(format!(
-                        "scene root node {index} is also a child; it is imported once, as a child"
-                    )),
+                    Some(Some(_)) => {
+                        ctx.warn(format!("scene root node {index} is also a child; it is imported once, as a child"));
+                    }
                     Some(None) => roots.push(index),
                 }
             }
             Ok(roots)
         }
-        None => Ok(parent_of
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.is_none())
-            .map(|(i, _)| i)
-            .collect()),
+        None => Ok(parent_of.iter().enumerate().filter(|(_, p)| p.is_none()).map(|(i, _)| i).collect()),
     }
 }
 
-fn import_node(
-    doc: &Doc,
-    index: usize,
-    node: &json::Node,
-    mesh_map: &MeshMap,
-) -> Result<ImportedNode, ImportError> {
+fn import_node(doc: &Doc, index: usize, node: &json::Node, mesh_map: &MeshMap) -> Result<ImportedNode, ImportError> {
     let ctx = doc.ctx;
     let mut out = ImportedNode::named(node.name.clone().unwrap_or_else(|| format!("node {index}")));
     let (scale, rotation, translation) = match node.matrix {
         Some(m) => Mat4::from_cols_array(&m).to_scale_rotation_translation(),
         None => (
             node.scale.map_or(Vec3::ONE, Vec3::from_array),
-            node.rotation
-                .map_or(Quat::IDENTITY, |r| Quat::from_array(r.0)),
+            node.rotation.map_or(Quat::IDENTITY, |r| Quat::from_array(r.0)),
             node.translation.map_or(Vec3::ZERO, Vec3::from_array),
         ),
     };
     let rotation = if rotation.is_finite() && rotation.length_squared() > 1e-12 {
         rotation.normalize()
     } else {
-        ctx.warn(format!(
-            "node {index} has an invalid rotation; identity is used"
-        ));
+        ctx.warn(format!("node {index} has an invalid rotation; identity is used"));
         Quat::IDENTITY
     };
     if translation.is_finite() && scale.is_finite() {
         (out.translation, out.rotation, out.scale) = (translation, rotation, scale);
     } else {
-        ctx.warn(format!(
-            "node {index} has a non-finite transform; identity is used"
-        ));
+        ctx.warn(format!("node {index} has a non-finite transform; identity is used"));
     }
     if let Some(mesh) = node.mesh {
         let mesh = mesh.value();
         if mesh >= doc.root.meshes.len() {
-            return Err(ctx.malformed(format!(
-                "node {index} uses mesh {mesh}, which does not exist"
-            )));
+            return Err(ctx.malformed(format!("node {index} uses mesh {mesh}, which does not exist")));
         }
         if let Some(Some((imported, materials))) = mesh_map.get(mesh) {
             out.mesh = Some(*imported);
@@ -168,29 +142,16 @@ fn import_node(
     }
     if let Some(camera) = node.camera {
         let camera = doc.root.cameras.get(camera.value()).ok_or_else(|| {
-            ctx.malformed(format!(
-                "node {index} uses camera {}, which does not exist",
-                camera.value()
-            ))
+            ctx.malformed(format!("node {index} uses camera {}, which does not exist", camera.value()))
         })?;
         out.camera = import_camera(doc, camera);
     }
-    let light = node
-        .extensions
-        .as_ref()
-        .and_then(|e| e.khr_lights_punctual.as_ref())
-        .map(|l| l.light.value());
+    let light = node.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map(|l| l.light.value());
     if let Some(light) = light {
-        let lights = doc
-            .root
-            .extensions
-            .as_ref()
-            .and_then(|e| e.khr_lights_punctual.as_ref());
-        let light = lights.and_then(|l| l.lights.get(light)).ok_or_else(|| {
-            ctx.malformed(format!(
-                "node {index} uses light {light}, which does not exist"
-            ))
-        })?;
+        let lights = doc.root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref());
+        let light = lights
+            .and_then(|l| l.lights.get(light))
+            .ok_or_else(|| ctx.malformed(format!("node {index} uses light {light}, which does not exist")))?;
         out.light = import_light(doc, light);
     }
     Ok(out)
@@ -208,14 +169,11 @@ fn import_camera(doc: &Doc, camera: &json::Camera) -> Option<ImportedCamera> {
             })
         }
         (Checked::Valid(CameraType::Orthographic), _) => {
-            doc.ctx.warn(
-                "orthographic cameras are not supported; their nodes are kept without a camera",
-            );
+            doc.ctx.warn("orthographic cameras are not supported; their nodes are kept without a camera");
             None
         }
         _ => {
-            doc.ctx
-                .warn("a camera is invalid; its node is kept without a camera");
+            doc.ctx.warn("a camera is invalid; its node is kept without a camera");
             None
         }
     }
@@ -223,63 +181,30 @@ fn import_camera(doc: &Doc, camera: &json::Camera) -> Option<ImportedCamera> {
 
 fn import_light(doc: &Doc, light: &Light) -> Option<ImportedLight> {
     let color = Vec3::from_array(light.color);
-    let color = if color.is_finite() {
-        color.max(Vec3::ZERO)
-    } else {
-        Vec3::ONE
-    };
-    let intensity = if light.intensity.is_finite() {
-        light.intensity.max(0.0)
-    } else {
-        1.0
-    };
+    let color = if color.is_finite() { color.max(Vec3::ZERO) } else { Vec3::ONE };
+    let intensity = if light.intensity.is_finite() { light.intensity.max(0.0) } else { 1.0 };
     let range_m = match light.range {
         Some(r) if r.is_finite() && r > 0.0 => r,
-        _ => (intensity * color.max_element() / MIN_ILLUMINANCE_LUX)
-            .sqrt()
-            .clamp(COMPUTED_RANGE_M.0, COMPUTED_RANGE_M.1),
+        _ => {
+            (intensity * color.max_element() / MIN_ILLUMINANCE_LUX).sqrt().clamp(COMPUTED_RANGE_M.0, COMPUTED_RANGE_M.1)
+        }
     };
     let kind = match light.type_ {
-        Checked::Valid(LightType::Directional) => LightKind::Directional {
-            illuminance_lux: intensity,
-        },
-        Checked::Valid(LightType::Point) => LightKind::Point {
-            intensity_cd: intensity,
-            range_m,
-        },
+        Checked::Valid(LightType::Directional) => LightKind::Directional { illuminance_lux: intensity },
+        Checked::Valid(LightType::Point) => LightKind::Point { intensity_cd: intensity, range_m },
         Checked::Valid(LightType::Spot) => {
             let quarter = std::f32::consts::FRAC_PI_4;
-            let (inner, outer) = light
-                .spot
-                .as_ref()
-                .map_or((0.0, quarter), |s| (s.inner_cone_angle, s.outer_cone_angle));
-            let outer = if outer.is_finite() {
-                outer.clamp(0.0, std::f32::consts::FRAC_PI_2)
-            } else {
-                quarter
-            };
-            let inner = if inner.is_finite() {
-                inner.clamp(0.0, outer)
-            } else {
-                0.0
-            };
-            LightKind::Spot {
-                intensity_cd: intensity,
-                range_m,
-                inner_cone_rad: inner,
-                outer_cone_rad: outer,
-            }
+            let (inner, outer) =
+                light.spot.as_ref().map_or((0.0, quarter), |s| (s.inner_cone_angle, s.outer_cone_angle));
+            let outer = if outer.is_finite() { outer.clamp(0.0, std::f32::consts::FRAC_PI_2) } else { quarter };
+            let inner = if inner.is_finite() { inner.clamp(0.0, outer) } else { 0.0 };
+            LightKind::Spot { intensity_cd: intensity, range_m, inner_cone_rad: inner, outer_cone_rad: outer }
         }
         Checked::Invalid => {
-            doc.ctx
-                .warn("a light has an unknown type; its node is kept without a light");
+            doc.ctx.warn("a light has an unknown type; its node is kept without a light");
             return None;
         }
     };
     let casts_shadows = matches!(kind, LightKind::Directional { .. });
-    Some(ImportedLight {
-        kind,
-        color,
-        casts_shadows,
-    })
+    Some(ImportedLight { kind, color, casts_shadows })
 }

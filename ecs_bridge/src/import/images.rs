@@ -25,11 +25,7 @@ pub(super) struct Decoded {
 }
 
 /// Decodes all images in parallel, one result per input, in order.
-pub(super) fn decode_all(
-    ctx: &Ctx,
-    images: &[Encoded],
-    stats: &mut ImportStats,
-) -> Vec<Result<Decoded, ImportError>> {
+pub(super) fn decode_all(ctx: &Ctx, images: &[Encoded], stats: &mut ImportStats) -> Vec<Result<Decoded, ImportError>> {
     let started = Instant::now();
     let results: Vec<_> = images.par_iter().map(|image| decode(ctx, image)).collect();
     stats.image_decode_time += started.elapsed();
@@ -38,11 +34,7 @@ pub(super) fn decode_all(
 }
 
 fn decode(ctx: &Ctx, image: &Encoded) -> Result<Decoded, ImportError> {
-    let fail = |message: String| ImportError::Image {
-        path: ctx.path.to_owned(),
-        image: image.label.clone(),
-        message,
-    };
+    let fail = |message: String| ImportError::Image { path: ctx.path.to_owned(), image: image.label.clone(), message };
     let reader = || {
         image::ImageReader::new(Cursor::new(&image.bytes[..]))
             .with_guessed_format()
@@ -50,18 +42,12 @@ fn decode(ctx: &Ctx, image: &Encoded) -> Result<Decoded, ImportError> {
     };
     let probe = reader()?;
     let Some(format) = probe.format() else {
-        return Err(fail(
-            "unknown image format (PNG and JPEG are supported)".into(),
-        ));
+        return Err(fail("unknown image format (PNG and JPEG are supported)".into()));
     };
     if !matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg) {
-        return Err(fail(format!(
-            "{format:?} images are not supported (PNG and JPEG are)"
-        )));
+        return Err(fail(format!("{format:?} images are not supported (PNG and JPEG are)")));
     }
-    let (width, height) = probe
-        .into_dimensions()
-        .map_err(|e| fail(format!("invalid {format:?} header: {e}")))?;
+    let (width, height) = probe.into_dimensions().map_err(|e| fail(format!("invalid {format:?} header: {e}")))?;
     let pixels = u64::from(width) * u64::from(height);
     if pixels == 0 {
         return Err(fail(format!("image is empty ({width}x{height})")));
@@ -79,13 +65,7 @@ fn decode(ctx: &Ctx, image: &Encoded) -> Result<Decoded, ImportError> {
     limits.max_alloc = Some(pixels.saturating_mul(12).saturating_add(1 << 20));
     let mut decoder = reader()?;
     decoder.limits(limits);
-    let decoded = decoder
-        .decode()
-        .map_err(|e| fail(format!("cannot decode {format:?}: {e}")))?;
+    let decoded = decoder.decode().map_err(|e| fail(format!("cannot decode {format:?}: {e}")))?;
     let rgba = decoded.into_rgba8();
-    Ok(Decoded {
-        width: rgba.width(),
-        height: rgba.height(),
-        rgba8: rgba.into_raw(),
-    })
+    Ok(Decoded { width: rgba.width(), height: rgba.height(), rgba8: rgba.into_raw() })
 }

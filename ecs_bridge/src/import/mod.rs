@@ -22,9 +22,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use glam::{Quat, Vec3};
-use renderer::{
-    LightKind, MaterialDesc, MeshData, TextureData, TextureId, TextureRef, UvTransform,
-};
+use renderer::{LightKind, MaterialDesc, MeshData, TextureData, TextureId, TextureRef, UvTransform};
 
 pub use error::ImportError;
 
@@ -194,19 +192,12 @@ pub struct ImportedCamera {
 
 /// Imports a `.gltf`, `.glb` or `.obj` file (extension compared case-insensitively).
 pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, ImportError> {
-    let extension = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .unwrap_or_default();
+    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     let format = match extension.as_str() {
         "gltf" | "glb" => Format::Gltf,
         "obj" => Format::Obj,
         _ => {
-            return Err(ImportError::UnsupportedFileType {
-                path: path.to_owned(),
-                extension,
-            });
+            return Err(ImportError::UnsupportedFileType { path: path.to_owned(), extension });
         }
     };
     let ctx = Ctx::new(path, limits)?;
@@ -216,12 +207,7 @@ pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, 
         Format::Obj => obj::import(&ctx, &bytes)?,
     };
     scene.warnings = ctx.take_warnings();
-    scene.files_read = std::mem::take(
-        &mut *ctx
-            .files
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner),
-    );
+    scene.files_read = std::mem::take(&mut *ctx.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
     scene.stats.bytes_read = ctx.bytes_read.load(Ordering::Relaxed);
     scene.stats.total_time = ctx.start.elapsed();
     Ok(scene)
@@ -269,22 +255,14 @@ impl<'a> Ctx<'a> {
     /// Adds a warning unless the same text was already added.
     pub fn warn(&self, message: impl Into<String>) {
         let message = message.into();
-        let mut warnings = self
-            .warnings
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut warnings = self.warnings.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         if !warnings.contains(&message) {
             warnings.push(message);
         }
     }
 
     fn take_warnings(&self) -> Vec<String> {
-        std::mem::take(
-            &mut *self
-                .warnings
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner),
-        )
+        std::mem::take(&mut *self.warnings.lock().unwrap_or_else(std::sync::PoisonError::into_inner))
     }
 
     pub fn count_bytes(&self, n: usize) {
@@ -304,26 +282,17 @@ impl<'a> Ctx<'a> {
     }
 
     pub fn malformed(&self, message: impl Into<String>) -> ImportError {
-        ImportError::Malformed {
-            path: self.path.to_owned(),
-            message: message.into(),
-        }
+        ImportError::Malformed { path: self.path.to_owned(), message: message.into() }
     }
 
     pub fn limit(&self, message: impl Into<String>) -> ImportError {
-        ImportError::LimitExceeded {
-            path: self.path.to_owned(),
-            message: message.into(),
-        }
+        ImportError::LimitExceeded { path: self.path.to_owned(), message: message.into() }
     }
 
     /// Reads a whole file after checking its size against `max_file_bytes`.
     pub fn read_file(&self, file: &Path, what: &str) -> Result<Vec<u8>, ImportError> {
         let bytes = uri::read_bounded(self, file, what)?;
-        let mut files = self
-            .files
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut files = self.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         if !files.iter().any(|f| f == file) {
             files.push(file.to_owned());
         }

@@ -11,57 +11,34 @@ use renderer::{AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, Uv
 
 use super::geometry::{self, RawPrimitive, Repairs};
 use super::images::{self, Encoded};
-use super::{
-    Ctx, ImportError, ImportStats, ImportedMaterial, ImportedNode, ImportedScene,
-    ImportedTextureRef, uri,
-};
+use super::{Ctx, ImportError, ImportStats, ImportedMaterial, ImportedNode, ImportedScene, ImportedTextureRef, uri};
 
 pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportError> {
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    let (models, materials) =
-        tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |p| load_mtl(ctx, p))
-            .map_err(|e| ctx.malformed(format!("invalid OBJ: {e}")))?;
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
+    let (models, materials) = tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |p| load_mtl(ctx, p))
+        .map_err(|e| ctx.malformed(format!("invalid OBJ: {e}")))?;
     ctx.check_time("parsing OBJ")?;
     // A failed library was already reported by `load_mtl`.
     let materials = materials.unwrap_or_default();
 
-    let total_vertices: u64 = models
-        .iter()
-        .map(|m| m.mesh.positions.len() as u64 / 3)
-        .sum();
+    let total_vertices: u64 = models.iter().map(|m| m.mesh.positions.len() as u64 / 3).sum();
     if total_vertices > ctx.limits.max_total_vertices {
-        return Err(ctx.limit(format!(
-            "the file has {total_vertices} vertices, the limit is {}",
-            ctx.limits.max_total_vertices
-        )));
+        return Err(ctx
+            .limit(format!("the file has {total_vertices} vertices, the limit is {}", ctx.limits.max_total_vertices)));
     }
 
-    let stem = ctx
-        .path
-        .file_stem()
-        .map_or_else(|| "obj".to_owned(), |s| s.to_string_lossy().into_owned());
+    let stem = ctx.path.file_stem().map_or_else(|| "obj".to_owned(), |s| s.to_string_lossy().into_owned());
     let mut nodes = vec![ImportedNode::named(stem)];
     let mut meshes = Vec::new();
     let mut repairs = Repairs::default();
     for (index, model) in models.iter().enumerate() {
         ctx.check_time("building OBJ meshes")?;
-        let name = if model.name.is_empty() {
-            format!("object {index}")
-        } else {
-            model.name.clone()
-        };
+        let name = if model.name.is_empty() { format!("object {index}") } else { model.name.clone() };
         let Some(raw) = raw_primitive(&model.mesh) else {
             continue;
         };
-        let prim = geometry::complete(raw, &mut repairs)
-            .map_err(|e| ctx.malformed(format!("object '{name}': {e}")))?;
-        let Some(mesh) = geometry::merge(name.clone(), vec![prim]).map_err(|e| ctx.malformed(e))?
-        else {
+        let prim = geometry::complete(raw, &mut repairs).map_err(|e| ctx.malformed(format!("object '{name}': {e}")))?;
+        let Some(mesh) = geometry::merge(name.clone(), vec![prim]).map_err(|e| ctx.malformed(e))? else {
             continue;
         };
         let material = model.mesh.material_id.filter(|&m| m < materials.len());
@@ -103,8 +80,8 @@ fn load_mtl(ctx: &Ctx, reference: &Path) -> tobj::MTLLoadResult {
     let mut materials = Vec::new();
     let mut names = std::collections::HashMap::new();
     for file in files {
-        let loaded = uri::resolve_local(ctx, &file)
-            .and_then(|path| ctx.read_file(&path, &format!("material library '{file}'")));
+        let loaded =
+            uri::resolve_local(ctx, &file).and_then(|path| ctx.read_file(&path, &format!("material library '{file}'")));
         let bytes = match loaded {
             Ok(bytes) => bytes,
             Err(e) => {
@@ -119,9 +96,7 @@ fn load_mtl(ctx: &Ctx, reference: &Path) -> tobj::MTLLoadResult {
                     materials.push(material);
                 }
             }
-            Err(e) => ctx.warn(format!(
-                "material library '{file}' is invalid ({e}); it is ignored"
-            )),
+            Err(e) => ctx.warn(format!("material library '{file}' is invalid ({e}); it is ignored")),
         }
     }
     if materials.is_empty() {
@@ -133,38 +108,18 @@ fn load_mtl(ctx: &Ctx, reference: &Path) -> tobj::MTLLoadResult {
 
 fn raw_primitive(mesh: &tobj::Mesh) -> Option<RawPrimitive> {
     let n = mesh.positions.len() / 3;
-    let positions: Vec<Vec3> = mesh
-        .positions
-        .chunks_exact(3)
-        .map(Vec3::from_slice)
-        .collect();
+    let positions: Vec<Vec3> = mesh.positions.chunks_exact(3).map(Vec3::from_slice).collect();
     if positions.is_empty() || mesh.indices.len() < 3 {
         return None;
     }
-    let normals = (mesh.normals.len() == n * 3)
-        .then(|| mesh.normals.chunks_exact(3).map(Vec3::from_slice).collect());
-    let uv0 = (mesh.texcoords.len() == n * 2).then(|| {
-        mesh.texcoords
-            .chunks_exact(2)
-            .map(|t| Vec2::new(t[0], 1.0 - t[1]))
-            .collect()
-    });
-    let colors = (mesh.vertex_color.len() == n * 3).then(|| {
-        mesh.vertex_color
-            .chunks_exact(3)
-            .map(|c| Vec3::from_slice(c).extend(1.0))
-            .collect::<Vec<Vec4>>()
-    });
+    let normals = (mesh.normals.len() == n * 3).then(|| mesh.normals.chunks_exact(3).map(Vec3::from_slice).collect());
+    let uv0 = (mesh.texcoords.len() == n * 2)
+        .then(|| mesh.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])).collect());
+    let colors = (mesh.vertex_color.len() == n * 3)
+        .then(|| mesh.vertex_color.chunks_exact(3).map(|c| Vec3::from_slice(c).extend(1.0)).collect::<Vec<Vec4>>());
     let mut indices = mesh.indices.clone();
     indices.truncate(indices.len() - indices.len() % 3);
-    Some(RawPrimitive {
-        positions,
-        normals,
-        tangents: None,
-        uv0,
-        colors,
-        indices,
-    })
+    Some(RawPrimitive { positions, normals, tangents: None, uv0, colors, indices })
 }
 
 fn import_materials(
@@ -176,89 +131,35 @@ fn import_materials(
     let mut pending = Vec::new(); // (material, slot, color space, transform)
     let mut out = Vec::with_capacity(materials.len());
     for (index, m) in materials.iter().enumerate() {
-        let param = |key: &str| {
-            m.unknown_param
-                .get(key)
-                .and_then(|v| v.split_whitespace().next()?.parse::<f32>().ok())
-        };
+        let param = |key: &str| m.unknown_param.get(key).and_then(|v| v.split_whitespace().next()?.parse::<f32>().ok());
         let diffuse = m.diffuse.map_or(Vec3::splat(0.8), Vec3::from_array);
-        let alpha = m
-            .dissolve
-            .or_else(|| param("Tr").map(|tr| 1.0 - tr))
-            .unwrap_or(1.0);
-        let alpha = if alpha.is_finite() {
-            alpha.clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
-        let roughness = param("Pr").unwrap_or_else(|| {
-            m.shininess
-                .map_or(0.5, |ns| (2.0 / (ns.max(0.0) + 2.0)).sqrt())
-        });
+        let alpha = m.dissolve.or_else(|| param("Tr").map(|tr| 1.0 - tr)).unwrap_or(1.0);
+        let alpha = if alpha.is_finite() { alpha.clamp(0.0, 1.0) } else { 1.0 };
+        let roughness = param("Pr").unwrap_or_else(|| m.shininess.map_or(0.5, |ns| (2.0 / (ns.max(0.0) + 2.0)).sqrt()));
         let emissive = m.emissive.map_or(Vec3::ZERO, Vec3::from_array);
         let desc = MaterialDesc {
-            label: if m.name.is_empty() {
-                format!("material {index}")
-            } else {
-                m.name.clone()
-            },
-            base_color: if diffuse.is_finite() {
-                diffuse.extend(alpha)
-            } else {
-                Vec4::ONE
-            },
-            metallic: param("Pm")
-                .filter(|v| v.is_finite())
-                .unwrap_or(0.0)
-                .clamp(0.0, 1.0),
-            roughness: if roughness.is_finite() {
-                roughness.clamp(0.0, 1.0)
-            } else {
-                0.5
-            },
-            emissive: if emissive.is_finite() {
-                emissive.max(Vec3::ZERO)
-            } else {
-                Vec3::ZERO
-            },
-            alpha_mode: if alpha < 1.0 {
-                AlphaMode::Blend
-            } else {
-                AlphaMode::Opaque
-            },
+            label: if m.name.is_empty() { format!("material {index}") } else { m.name.clone() },
+            base_color: if diffuse.is_finite() { diffuse.extend(alpha) } else { Vec4::ONE },
+            metallic: param("Pm").filter(|v| v.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0),
+            roughness: if roughness.is_finite() { roughness.clamp(0.0, 1.0) } else { 0.5 },
+            emissive: if emissive.is_finite() { emissive.max(Vec3::ZERO) } else { Vec3::ZERO },
+            alpha_mode: if alpha < 1.0 { AlphaMode::Blend } else { AlphaMode::Opaque },
             ..MaterialDesc::default()
         };
         out.push(ImportedMaterial::from_desc(desc));
         let maps = [
-            (
-                m.diffuse_texture.as_deref(),
-                ColorSpace::Srgb,
-                Slot::BaseColor,
-            ),
-            (
-                m.unknown_param.get("map_Ke").map(String::as_str),
-                ColorSpace::Srgb,
-                Slot::Emissive,
-            ),
-            (
-                m.unknown_param.get("norm").map(String::as_str),
-                ColorSpace::Linear,
-                Slot::Normal,
-            ),
+            (m.diffuse_texture.as_deref(), ColorSpace::Srgb, Slot::BaseColor),
+            (m.unknown_param.get("map_Ke").map(String::as_str), ColorSpace::Srgb, Slot::Emissive),
+            (m.unknown_param.get("norm").map(String::as_str), ColorSpace::Linear, Slot::Normal),
         ];
         for (map, space, slot) in maps {
             let Some((file, transform)) = map.and_then(parse_map) else {
                 continue;
             };
-            match uri::resolve_local(ctx, &file)
-                .and_then(|p| ctx.read_file(&p, &format!("texture '{file}'")))
-            {
+            match uri::resolve_local(ctx, &file).and_then(|p| ctx.read_file(&p, &format!("texture '{file}'"))) {
                 Ok(bytes) => {
                     pending.push((index, slot, space, transform, encoded.len()));
-                    encoded.push(Encoded {
-                        label: file,
-                        bytes: bytes.into(),
-                    });
+                    encoded.push(Encoded { label: file, bytes: bytes.into() });
                 }
                 Err(e) => ctx.warn(format!("{e}; the material has no such texture")),
             }
@@ -281,14 +182,8 @@ fn import_materials(
                 continue;
             }
         };
-        let label = encoded
-            .get(image_slot)
-            .map_or_else(String::new, |e| e.label.clone());
-        let reference = ImportedTextureRef {
-            texture: textures.len(),
-            tex_coord: 0,
-            transform,
-        };
+        let label = encoded.get(image_slot).map_or_else(String::new, |e| e.label.clone());
+        let reference = ImportedTextureRef { texture: textures.len(), tex_coord: 0, transform };
         textures.push(TextureData {
             label,
             width: image.width,
@@ -322,16 +217,8 @@ fn parse_map(value: &str) -> Option<(String, UvTransform)> {
     while let Some(&token) = tokens.get(i) {
         let args = match token {
             "-o" | "-s" | "-t" => {
-                let numbers: Vec<f32> = tokens
-                    .iter()
-                    .skip(i + 1)
-                    .take(3)
-                    .map_while(|t| t.parse().ok())
-                    .collect();
-                let uv = Vec2::new(
-                    numbers.first().copied().unwrap_or(0.0),
-                    numbers.get(1).copied().unwrap_or(0.0),
-                );
+                let numbers: Vec<f32> = tokens.iter().skip(i + 1).take(3).map_while(|t| t.parse().ok()).collect();
+                let uv = Vec2::new(numbers.first().copied().unwrap_or(0.0), numbers.get(1).copied().unwrap_or(0.0));
                 match token {
                     "-o" if uv.is_finite() => transform.offset = uv,
                     "-s" if uv.is_finite() => {
@@ -342,16 +229,12 @@ fn parse_map(value: &str) -> Option<(String, UvTransform)> {
                 numbers.len()
             }
             "-mm" => 2,
-            "-blendu" | "-blendv" | "-bm" | "-boost" | "-cc" | "-clamp" | "-imfchan"
-            | "-texres" | "-type" => 1,
+            "-blendu" | "-blendv" | "-bm" | "-boost" | "-cc" | "-clamp" | "-imfchan" | "-texres" | "-type" => 1,
             _ => break,
         };
         i += 1 + args;
     }
-    let file = tokens
-        .get(i..)
-        .map(|rest| rest.join(" "))
-        .filter(|f| !f.is_empty())?;
+    let file = tokens.get(i..).map(|rest| rest.join(" ")).filter(|f| !f.is_empty())?;
     Some((file, transform))
 }
 

@@ -12,11 +12,7 @@ use super::{Ctx, ImportError};
 
 /// Reads `file` (any path; callers resolve it first) if it is no larger than the limit.
 pub(super) fn read_bounded(ctx: &Ctx, file: &Path, what: &str) -> Result<Vec<u8>, ImportError> {
-    let io_error = |error| ImportError::Io {
-        path: ctx.path.to_owned(),
-        what: what.to_owned(),
-        error,
-    };
+    let io_error = |error| ImportError::Io { path: ctx.path.to_owned(), what: what.to_owned(), error };
     let handle = std::fs::File::open(file).map_err(io_error)?;
     let meta = handle.metadata().map_err(io_error)?;
     if !meta.is_file() {
@@ -24,23 +20,14 @@ pub(super) fn read_bounded(ctx: &Ctx, file: &Path, what: &str) -> Result<Vec<u8>
     }
     let limit = ctx.limits.max_file_bytes;
     if meta.len() > limit {
-        return Err(ctx.limit(format!(
-            "{what} is {} bytes, the limit is {limit}",
-            meta.len()
-        )));
+        return Err(ctx.limit(format!("{what} is {} bytes, the limit is {limit}", meta.len())));
     }
-    let capacity =
-        usize::try_from(meta.len()).map_err(|_| ctx.limit(format!("{what} is too large")))?;
+    let capacity = usize::try_from(meta.len()).map_err(|_| ctx.limit(format!("{what} is too large")))?;
     let mut bytes = Vec::with_capacity(capacity);
     // `take` guards against a file that grows while it is read.
-    handle
-        .take(limit.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(io_error)?;
+    handle.take(limit.saturating_add(1)).read_to_end(&mut bytes).map_err(io_error)?;
     if bytes.len() as u64 > limit {
-        return Err(ctx.limit(format!(
-            "{what} grew past the limit of {limit} bytes while read"
-        )));
+        return Err(ctx.limit(format!("{what} grew past the limit of {limit} bytes while read")));
     }
     ctx.count_bytes(bytes.len());
     Ok(bytes)
@@ -48,11 +35,7 @@ pub(super) fn read_bounded(ctx: &Ctx, file: &Path, what: &str) -> Result<Vec<u8>
 
 /// Loads the bytes a glTF `uri` names: a `data:` URI or a percent-encoded relative path.
 pub(super) fn load_gltf_uri(ctx: &Ctx, uri: &str, what: &str) -> Result<Vec<u8>, ImportError> {
-    if uri.len() >= 5
-        && uri
-            .get(..5)
-            .is_some_and(|s| s.eq_ignore_ascii_case("data:"))
-    {
+    if uri.len() >= 5 && uri.get(..5).is_some_and(|s| s.eq_ignore_ascii_case("data:")) {
         return decode_data_uri(ctx, uri, what);
     }
     if let Some(scheme) = uri_scheme(uri) {
@@ -93,9 +76,7 @@ fn resolve_inside(ctx: &Ctx, uri: &str, relative: &str) -> Result<PathBuf, Impor
             }
             Component::CurDir => {}
             Component::ParentDir => {
-                depth = depth
-                    .checked_sub(1)
-                    .ok_or_else(|| refused(ctx, uri, "the path leaves the model's folder"))?;
+                depth = depth.checked_sub(1).ok_or_else(|| refused(ctx, uri, "the path leaves the model's folder"))?;
             }
             Component::Normal(_) => depth += 1,
         }
@@ -107,33 +88,20 @@ fn resolve_inside(ctx: &Ctx, uri: &str, relative: &str) -> Result<PathBuf, Impor
         error,
     })?;
     if !canonical.starts_with(&ctx.base_dir) {
-        return Err(refused(
-            ctx,
-            uri,
-            "the path resolves (through a link) outside the model's folder",
-        ));
+        return Err(refused(ctx, uri, "the path resolves (through a link) outside the model's folder"));
     }
     Ok(canonical)
 }
 
 fn decode_data_uri(ctx: &Ctx, uri: &str, what: &str) -> Result<Vec<u8>, ImportError> {
     let Some((header, payload)) = uri.split_once(',') else {
-        return Err(refused(
-            ctx,
-            uri,
-            "data: URI without a ',' before its payload",
-        ));
+        return Err(refused(ctx, uri, "data: URI without a ',' before its payload"));
     };
     let limit = ctx.limits.max_file_bytes;
     let bytes = if header.to_ascii_lowercase().ends_with(";base64") {
-        let compact: Vec<u8> = payload
-            .bytes()
-            .filter(|b| !b.is_ascii_whitespace())
-            .collect();
+        let compact: Vec<u8> = payload.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
         if (compact.len() as u64 / 4).saturating_mul(3) > limit {
-            return Err(ctx.limit(format!(
-                "{what} data: URI decodes to more than {limit} bytes"
-            )));
+            return Err(ctx.limit(format!("{what} data: URI decodes to more than {limit} bytes")));
         }
         lenient_base64()
             .decode(&compact)
@@ -157,8 +125,7 @@ fn uri_scheme(uri: &str) -> Option<&str> {
     let (scheme, _) = uri.split_once(':')?;
     let mut chars = scheme.chars();
     let first = chars.next()?;
-    let valid = first.is_ascii_alphabetic()
-        && chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.'));
+    let valid = first.is_ascii_alphabetic() && chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.'));
     valid.then_some(scheme)
 }
 
@@ -167,9 +134,7 @@ fn percent_decode(input: &[u8]) -> Vec<u8> {
     let mut i = 0;
     while let Some(&b) = input.get(i) {
         if b == b'%' {
-            let hex = input
-                .get(i + 1..i + 3)
-                .and_then(|h| std::str::from_utf8(h).ok());
+            let hex = input.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok());
             if let Some(value) = hex.and_then(|h| u8::from_str_radix(h, 16).ok()) {
                 out.push(value);
                 i += 3;
@@ -183,11 +148,7 @@ fn percent_decode(input: &[u8]) -> Vec<u8> {
 }
 
 fn refused(ctx: &Ctx, uri: &str, reason: &str) -> ImportError {
-    ImportError::UriRefused {
-        path: ctx.path.to_owned(),
-        uri: shorten(uri),
-        reason: reason.to_owned(),
-    }
+    ImportError::UriRefused { path: ctx.path.to_owned(), uri: shorten(uri), reason: reason.to_owned() }
 }
 
 /// A URI cut to a readable length for messages (data: URIs can be megabytes long).

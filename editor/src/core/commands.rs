@@ -30,15 +30,8 @@ pub enum CreateKind {
 }
 
 impl CreateKind {
-    pub const ALL: [Self; 7] = [
-        Self::Empty,
-        Self::Cube,
-        Self::Sphere,
-        Self::Plane,
-        Self::PointLight,
-        Self::SpotLight,
-        Self::DirectionalLight,
-    ];
+    pub const ALL: [Self; 7] =
+        [Self::Empty, Self::Cube, Self::Sphere, Self::Plane, Self::PointLight, Self::SpotLight, Self::DirectionalLight];
 
     pub fn label(self) -> &'static str {
         match self {
@@ -55,13 +48,7 @@ impl CreateKind {
     /// The record of a new entity of this kind (id 0: assigned on spawn).
     pub fn record(self) -> EntityRecord {
         let mut r = EntityRecord::named(0, self.label());
-        let light = |kind| {
-            Some(LightRecord {
-                kind,
-                color: [1.0, 1.0, 1.0],
-                casts_shadows: true,
-            })
-        };
+        let light = |kind| Some(LightRecord { kind, color: [1.0, 1.0, 1.0], casts_shadows: true });
         match self {
             Self::Empty => {}
             Self::Cube | Self::Sphere | Self::Plane => {
@@ -74,10 +61,7 @@ impl CreateKind {
                 r.materials = vec![super::DEFAULT_MATERIAL.to_owned()];
             }
             Self::PointLight => {
-                r.light = light(LightKindDef::Point {
-                    intensity_cd: 20.0,
-                    range_m: 10.0,
-                });
+                r.light = light(LightKindDef::Point { intensity_cd: 20.0, range_m: 10.0 });
                 r.translation = [0.0, 2.0, 0.0];
             }
             Self::SpotLight => {
@@ -92,12 +76,9 @@ impl CreateKind {
                 r.rotation = glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2).to_array();
             }
             Self::DirectionalLight => {
-                r.light = light(LightKindDef::Directional {
-                    illuminance_lux: 5.0,
-                });
+                r.light = light(LightKindDef::Directional { illuminance_lux: 5.0 });
                 r.translation = [0.0, 5.0, 0.0];
-                r.rotation = (glam::Quat::from_rotation_y(0.6) * glam::Quat::from_rotation_x(-0.9))
-                    .to_array();
+                r.rotation = (glam::Quat::from_rotation_y(0.6) * glam::Quat::from_rotation_x(-0.9)).to_array();
             }
         }
         r
@@ -158,11 +139,12 @@ pub enum EditorCommand {
         label: String,
         merge: Option<String>,
     },
-    /// Set one field of an entity by path, e.g. `translation.1` or `light.kind.Point.intensity_cd`.
+    /// Set one field of an entity by path, e.g. `translation.1` or `light.kind.Point.intensity_cd`,
+    /// to a value written in RON (`3.5`, `(1.0, 0.5, 0.2)`, `Static`, `Point(intensity_cd: 5.0, range_m: 3.0)`).
     SetField {
         id: u64,
         field: String,
-        value: ron::Value,
+        value: String,
     },
     SetMaterial {
         key: String,
@@ -180,6 +162,11 @@ pub enum EditorCommand {
     SetHiddenGroups {
         mask: u64,
     },
+    /// Name, recolour or lock a visibility group (bit 0..64); `None` forgets its name.
+    SetGroupDef {
+        bit: u8,
+        def: Option<ecs_bridge::GroupDef>,
+    },
     Undo,
     Redo,
 }
@@ -189,27 +176,42 @@ impl EditorCommand {
     pub fn edits_scene(&self) -> bool {
         !matches!(
             self,
-            Self::NewProject { .. }
-                | Self::OpenProject { .. }
-                | Self::Save
-                | Self::SaveAs { .. }
-                | Self::Select { .. }
+            Self::NewProject { .. } | Self::OpenProject { .. } | Self::Save | Self::SaveAs { .. } | Self::Select { .. }
         )
     }
 }
 
 /// Sets `field` (a dot path into the record: struct fields, sequence indices and enum
 /// variant names, e.g. `light.kind.Point.intensity_cd`) to `value`.
-pub fn set_record_field(
-    record: &EntityRecord,
-    field: &str,
-    value: ron::Value,
-) -> Result<EntityRecord, String> {
+pub fn set_record_field(record: &EntityRecord, field: &str, value: &str) -> Result<EntityRecord, String> {
     // serde_json keeps enum variants as `{"Variant": ...}`, so the tree round-trips exactly.
     let mut tree = serde_json::to_value(record).map_err(|e| e.to_string())?;
     let slot = walk(&mut tree, field)?;
-    *slot = serde_json::to_value(&value).map_err(|e| e.to_string())?;
+    *slot = ron_to_json(value)?;
     serde_json::from_value(tree).map_err(|e| format!("'{field}': {e}"))
+}
+
+/// RON text to a JSON tree with serde's external enum tagging. Self-describing RON drops
+/// enum names, so a leading `Variant` or `Variant(...)` is turned into `"Variant"` or
+/// `{"Variant": ...}` here.
+pub fn ron_to_json(text: &str) -> Result<serde_json::Value, String> {
+    let t = text.trim();
+    if t == "None" {
+        return Ok(serde_json::Value::Null);
+    }
+    let ident_len = t.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').count();
+    let starts_upper = t.chars().next().is_some_and(|c| c.is_ascii_uppercase());
+    if starts_upper && !t.starts_with("Some(") {
+        let (name, rest) = t.split_at(ident_len);
+        if rest.is_empty() {
+            return Ok(serde_json::Value::String(name.to_owned()));
+        }
+        if rest.starts_with('(') && rest.ends_with(')') {
+            let inner = ron_to_json(rest)?;
+            return Ok(serde_json::json!({ name: inner }));
+        }
+    }
+    ron::from_str::<serde_json::Value>(t).map_err(|e| format!("'{t}' is not a RON value: {e}"))
 }
 
 /// Reads `field` of a record (same paths as [`set_record_field`]).
@@ -218,18 +220,12 @@ pub fn get_record_field(record: &EntityRecord, field: &str) -> Result<serde_json
     walk(&mut tree, field).map(|v| v.clone())
 }
 
-fn walk<'a>(
-    tree: &'a mut serde_json::Value,
-    field: &str,
-) -> Result<&'a mut serde_json::Value, String> {
+fn walk<'a>(tree: &'a mut serde_json::Value, field: &str) -> Result<&'a mut serde_json::Value, String> {
     let mut cursor = tree;
     for part in field.split('.') {
         cursor = match cursor {
             serde_json::Value::Object(map) => map.get_mut(part),
-            serde_json::Value::Array(items) => part
-                .parse::<usize>()
-                .ok()
-                .and_then(move |i| items.get_mut(i)),
+            serde_json::Value::Array(items) => part.parse::<usize>().ok().and_then(move |i| items.get_mut(i)),
             _ => None,
         }
         .ok_or_else(|| format!("no field '{part}' in '{field}'"))?;
@@ -244,25 +240,21 @@ mod tests {
     #[test]
     fn fields_are_set_by_path() {
         let r = CreateKind::PointLight.record();
-        let moved = set_record_field(
-            &r,
-            "translation.1",
-            ron::Value::Number(ron::Number::F32(7.5.into())),
-        )
-        .expect("set");
+        let moved = set_record_field(&r, "translation.1", "7.5").expect("set");
         assert_eq!(moved.translation[1], 7.5);
-        assert!(set_record_field(&r, "nope", ron::Value::Unit).is_err());
+        assert!(set_record_field(&r, "nope", "1").is_err());
+        let fixed = set_record_field(&r, "movability", "Static").expect("unit variant");
+        assert_eq!(fixed.movability, ecs_bridge::MovabilityDef::Static);
+        let spot = set_record_field(
+            &r,
+            "light.kind",
+            "Spot(intensity_cd: 5.0, range_m: 2.0, inner_cone_deg: 10.0, outer_cone_deg: 20.0)",
+        )
+        .expect("variant with fields");
+        assert!(matches!(spot.light.map(|l| l.kind), Some(ecs_bridge::LightKindDef::Spot { .. })));
         let v = get_record_field(&moved, "name").expect("name");
         assert_eq!(v, serde_json::json!("Point Light"));
-        let brighter = set_record_field(
-            &moved,
-            "light.kind.Point.intensity_cd",
-            ron::Value::Number(ron::Number::F32(50.0.into())),
-        )
-        .expect("enum field");
-        assert_eq!(
-            get_record_field(&brighter, "light.kind.Point.intensity_cd").expect("get"),
-            serde_json::json!(50.0)
-        );
+        let brighter = set_record_field(&moved, "light.kind.Point.intensity_cd", "50.0").expect("enum field");
+        assert_eq!(get_record_field(&brighter, "light.kind.Point.intensity_cd").expect("get"), serde_json::json!(50.0));
     }
 }

@@ -11,10 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use ecs_bridge::import::ImportLimits;
 use ecs_bridge::instantiate::import_into_project;
-use ecs_bridge::{
-    AssetLibrary, EntityRecord, MaterialDef, Project, SceneFile, SyncReport, SyncSystem,
-    TrackedWorld,
-};
+use ecs_bridge::{AssetLibrary, EntityRecord, MaterialDef, Project, SceneFile, SyncReport, SyncSystem, TrackedWorld};
 use glam::Vec3;
 use renderer::{FrameStats, Renderer};
 
@@ -53,11 +50,7 @@ fn fresh_world() -> TrackedWorld {
     let mut world = TrackedWorld::new();
     world.set_material(
         DEFAULT_MATERIAL,
-        MaterialDef {
-            label: "default".into(),
-            base_color: [0.8, 0.8, 0.8, 1.0],
-            ..MaterialDef::default()
-        },
+        MaterialDef { label: "default".into(), base_color: [0.8, 0.8, 0.8, 1.0], ..MaterialDef::default() },
     );
     world
 }
@@ -86,15 +79,8 @@ impl Editor {
 
     /// Title for the window: project, scene and an unsaved marker.
     pub fn title(&self) -> String {
-        let project = self
-            .project
-            .as_ref()
-            .map_or("untitled", |p| p.file.name.as_str());
-        format!(
-            "{}{project} — {} — Scene Editor",
-            if self.dirty { "● " } else { "" },
-            self.scene_name
-        )
+        let project = self.project.as_ref().map_or("untitled", |p| p.file.name.as_str());
+        format!("{}{project} — {} — Scene Editor", if self.dirty { "● " } else { "" }, self.scene_name)
     }
 
     /// Empties the renderer's scene so the current world syncs into it afresh (after a load).
@@ -107,8 +93,7 @@ impl Editor {
 
     /// Opens a project and one of its scenes (default: the project's default scene).
     pub fn open_project(&mut self, root: &Path, scene: Option<&str>) -> Result<()> {
-        let project = Project::open(root)
-            .with_context(|| format!("cannot open project {}", root.display()))?;
+        let project = Project::open(root).with_context(|| format!("cannot open project {}", root.display()))?;
         let scene = scene.map_or_else(|| project.file.default_scene.clone(), str::to_owned);
         let path = project.scene_path(&scene);
         let world = if path.exists() {
@@ -119,8 +104,7 @@ impl Editor {
         };
         self.world = world;
         if self.world.material(DEFAULT_MATERIAL).is_none() {
-            self.world
-                .set_material(DEFAULT_MATERIAL, MaterialDef::default());
+            self.world.set_material(DEFAULT_MATERIAL, MaterialDef::default());
         }
         self.assets = AssetLibrary::new(&project.root);
         self.project = Some(project);
@@ -131,17 +115,18 @@ impl Editor {
         self.reset_renderer_scene()?;
         self.sync_now();
         self.assets.release_cpu_data();
-        self.frame_all();
+        match self.world.viewpoint {
+            Some(v) => self.camera.set_viewpoint(&v),
+            None => self.frame_all(),
+        }
         Ok(())
     }
 
     /// Writes the current scene into the open project.
     pub fn save(&mut self) -> Result<PathBuf> {
-        let project = self
-            .project
-            .as_ref()
-            .ok_or_else(|| anyhow!("no project is open; use Save As"))?;
+        let project = self.project.as_ref().ok_or_else(|| anyhow!("no project is open; use Save As"))?;
         let path = project.scene_path(&self.scene_name);
+        self.world.viewpoint = Some(self.camera.viewpoint());
         SceneFile::from_world(&self.world).save(&path)?;
         self.dirty = false;
         Ok(path)
@@ -149,31 +134,19 @@ impl Editor {
 
     /// The scene path the next save writes.
     pub fn scene_path(&self) -> Option<PathBuf> {
-        self.project
-            .as_ref()
-            .map(|p| p.scene_path(&self.scene_name))
+        self.project.as_ref().map(|p| p.scene_path(&self.scene_name))
     }
 
     /// Applies pending world changes to the renderer.
     pub fn sync_now(&mut self) -> &SyncReport {
-        self.last_sync =
-            self.sync
-                .sync(&mut self.world, &mut self.renderer.scene, &mut self.assets);
+        self.last_sync = self.sync.sync(&mut self.world, &mut self.renderer.scene, &mut self.assets);
         // Keep a scene without lights readable: a default sun, removed once the scene has one.
-        let own_lights =
-            self.renderer.scene.light_count() - u32::from(self.default_light.is_some());
+        let own_lights = self.renderer.scene.light_count() - u32::from(self.default_light.is_some());
         match (own_lights, self.default_light) {
             (0, None) => {
-                let sun = renderer::LightDesc::directional(
-                    Vec3::new(-0.4, -1.0, -0.6),
-                    Vec3::new(1.0, 0.97, 0.92),
-                    4.0,
-                );
-                self.default_light = Some(
-                    self.renderer
-                        .scene
-                        .insert_light(sun, renderer::Movability::Static),
-                );
+                let sun =
+                    renderer::LightDesc::directional(Vec3::new(-0.4, -1.0, -0.6), Vec3::new(1.0, 0.97, 0.92), 4.0);
+                self.default_light = Some(self.renderer.scene.insert_light(sun, renderer::Movability::Static));
             }
             (n, Some(id)) if n > 0 => {
                 let _ = self.renderer.scene.remove_light(id);
@@ -204,11 +177,9 @@ impl Editor {
         let mut hi = Vec3::splat(f32::MIN);
         let mut any = false;
         let entities: Vec<hecs::Entity> = match ids {
-            Some(ids) => ids
-                .iter()
-                .filter_map(|id| self.world.entity(*id))
-                .flat_map(|e| self.world.subtree(e))
-                .collect(),
+            Some(ids) => {
+                ids.iter().filter_map(|id| self.world.entity(*id)).flat_map(|e| self.world.subtree(e)).collect()
+            }
             None => self.world.hierarchy_order(),
         };
         for e in entities {
@@ -229,10 +200,11 @@ impl Editor {
 
     /// Puts the viewport camera where the camera entity named `name` is; `None` if there is none.
     pub fn look_through(&mut self, name: &str) -> Option<()> {
-        let e = self.world.hierarchy_order().into_iter().find(|e| {
-            self.world.name(*e) == name
-                && self.world.get::<ecs_bridge::CameraComponent>(*e).is_some()
-        })?;
+        let e = self
+            .world
+            .hierarchy_order()
+            .into_iter()
+            .find(|e| self.world.name(*e) == name && self.world.get::<ecs_bridge::CameraComponent>(*e).is_some())?;
         let camera = self.world.get::<ecs_bridge::CameraComponent>(e)?;
         let m = self.world.compute_world_transform(e);
         let eye = m.transform_point3(Vec3::ZERO);
@@ -270,12 +242,7 @@ impl Editor {
         for change in &redo {
             change.apply(&mut self.world)?;
         }
-        self.undo.push(UndoEntry {
-            label: label.into(),
-            undo,
-            redo,
-            merge_key,
-        });
+        self.undo.push(UndoEntry { label: label.into(), undo, redo, merge_key });
         self.dirty = true;
         Ok(())
     }
@@ -283,14 +250,8 @@ impl Editor {
     fn records(&self, ids: &[u64]) -> Result<Vec<(EntityRecord, Option<usize>)>> {
         ids.iter()
             .map(|id| {
-                let e = self
-                    .world
-                    .entity(*id)
-                    .ok_or_else(|| anyhow!("no entity with id {id}"))?;
-                let r = self
-                    .world
-                    .record_of(e)
-                    .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                let e = self.world.entity(*id).ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                let r = self.world.record_of(e).ok_or_else(|| anyhow!("no entity with id {id}"))?;
                 Ok((r, self.world.sibling_index(e)))
             })
             .collect()
@@ -322,9 +283,7 @@ impl Editor {
             EditorCommand::NewProject { path } => {
                 Project::create(
                     &path,
-                    &path
-                        .file_name()
-                        .map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned()),
+                    &path.file_name().map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned()),
                 )?;
                 self.open_project(&path, None)?;
                 self.save()?;
@@ -336,16 +295,9 @@ impl Editor {
                 self.save()?;
             }
             EditorCommand::SaveAs { path } => self.save_as(&path)?,
-            EditorCommand::Import {
-                file,
-                parent,
-                position,
-            } => self.import(&file, parent, position)?,
+            EditorCommand::Import { file, parent, position } => self.import(&file, parent, position)?,
             EditorCommand::Select { ids, mode } => {
-                let known: Vec<u64> = ids
-                    .into_iter()
-                    .filter(|id| self.world.entity(*id).is_some())
-                    .collect();
+                let known: Vec<u64> = ids.into_iter().filter(|id| self.world.entity(*id).is_some()).collect();
                 match mode {
                     SelectMode::Replace => self.selection = known,
                     SelectMode::Add => {
@@ -366,11 +318,7 @@ impl Editor {
                     }
                 }
             }
-            EditorCommand::Create {
-                kind,
-                parent,
-                position,
-            } => {
+            EditorCommand::Create { kind, parent, position } => {
                 let mut record = kind.record();
                 record.id = self.world.allocate_id();
                 record.parent = parent.filter(|p| self.world.entity(*p).is_some());
@@ -394,15 +342,10 @@ impl Editor {
                 let mut records = Vec::new();
                 let mut restore_order = Vec::new();
                 for id in &top {
-                    let e = self
-                        .world
-                        .entity(*id)
-                        .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                    let e = self.world.entity(*id).ok_or_else(|| anyhow!("no entity with id {id}"))?;
                     records.extend(self.world.subtree_records(e));
                     restore_order.push((
-                        self.world
-                            .record_of(e)
-                            .ok_or_else(|| anyhow!("entity {id} vanished"))?,
+                        self.world.record_of(e).ok_or_else(|| anyhow!("entity {id} vanished"))?,
                         self.world.sibling_index(e),
                     ));
                 }
@@ -424,10 +367,7 @@ impl Editor {
                 let mut spawned = Vec::new();
                 let mut new_roots = Vec::new();
                 for id in top {
-                    let e = self
-                        .world
-                        .entity(id)
-                        .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                    let e = self.world.entity(id).ok_or_else(|| anyhow!("no entity with id {id}"))?;
                     let originals = self.world.subtree_records(e);
                     let mut remap = std::collections::HashMap::new();
                     for r in &originals {
@@ -447,25 +387,13 @@ impl Editor {
                 if spawned.is_empty() {
                     return Ok(());
                 }
-                self.push(
-                    "Duplicate",
-                    vec![Change::Despawn(new_roots.clone())],
-                    vec![Change::Spawn(spawned)],
-                    None,
-                )?;
+                self.push("Duplicate", vec![Change::Despawn(new_roots.clone())], vec![Change::Spawn(spawned)], None)?;
                 self.selection = new_roots;
             }
             EditorCommand::Reparent { id, parent, index } => {
-                let e = self
-                    .world
-                    .entity(id)
-                    .ok_or_else(|| anyhow!("no entity with id {id}"))?;
+                let e = self.world.entity(id).ok_or_else(|| anyhow!("no entity with id {id}"))?;
                 let parent_e = match parent {
-                    Some(p) => Some(
-                        self.world
-                            .entity(p)
-                            .ok_or_else(|| anyhow!("no entity with id {p}"))?,
-                    ),
+                    Some(p) => Some(self.world.entity(p).ok_or_else(|| anyhow!("no entity with id {p}"))?),
                     None => None,
                 };
                 let before = self.records(&[id])?;
@@ -491,29 +419,16 @@ impl Editor {
                     None,
                 )?;
             }
-            EditorCommand::Edit {
-                records,
-                label,
-                merge,
-            } => {
+            EditorCommand::Edit { records, label, merge } => {
                 let ids: Vec<u64> = records.iter().map(|r| r.id).collect();
                 let before = self.records(&ids)?;
-                let after: Vec<(EntityRecord, Option<usize>)> = records
-                    .into_iter()
-                    .zip(&before)
-                    .map(|(r, (_, i))| (r, *i))
-                    .collect();
-                self.push(
-                    label,
-                    vec![Change::Restore(before)],
-                    vec![Change::Restore(after)],
-                    merge,
-                )?;
+                let after: Vec<(EntityRecord, Option<usize>)> =
+                    records.into_iter().zip(&before).map(|(r, (_, i))| (r, *i)).collect();
+                self.push(label, vec![Change::Restore(before)], vec![Change::Restore(after)], merge)?;
             }
             EditorCommand::SetField { id, field, value } => {
                 let before = self.records(&[id])?;
-                let updated = commands::set_record_field(&before[0].0, &field, value)
-                    .map_err(|e| anyhow!("{e}"))?;
+                let updated = commands::set_record_field(&before[0].0, &field, &value).map_err(|e| anyhow!("{e}"))?;
                 self.push(
                     format!("Set {field}"),
                     vec![Change::Restore(before.clone())],
@@ -550,21 +465,19 @@ impl Editor {
                     (r, i)
                 });
                 let label = if visible { "Show" } else { "Hide" };
-                self.push(
-                    label,
-                    vec![Change::Restore(before.clone())],
-                    vec![Change::Restore(after.collect())],
-                    None,
-                )?;
+                self.push(label, vec![Change::Restore(before.clone())], vec![Change::Restore(after.collect())], None)?;
             }
             EditorCommand::SetHiddenGroups { mask } => {
                 let old = self.world.hidden_groups();
-                self.push(
-                    "Group visibility",
-                    vec![Change::HiddenGroups(old)],
-                    vec![Change::HiddenGroups(mask)],
-                    None,
-                )?;
+                self.push("Group visibility", vec![Change::HiddenGroups(old)], vec![Change::HiddenGroups(mask)], None)?;
+            }
+            EditorCommand::SetGroupDef { bit, def } => {
+                if bit >= 64 {
+                    bail!("group {bit} does not exist (groups are 0..64)");
+                }
+                let old = self.world.group_defs().get(&bit).cloned();
+                let label = def.as_ref().map_or_else(|| format!("Forget group {bit}"), |d| format!("Group {}", d.name));
+                self.push(label, vec![Change::GroupDef(bit, old)], vec![Change::GroupDef(bit, def)], None)?;
             }
             EditorCommand::Undo => {
                 if let Some(entry) = self.undo.pop_undo() {
@@ -588,41 +501,20 @@ impl Editor {
         Ok(())
     }
 
-    fn import(
-        &mut self,
-        file: &Path,
-        parent: Option<u64>,
-        position: Option<[f32; 3]>,
-    ) -> Result<()> {
-        let project = self
-            .project
-            .clone()
-            .ok_or_else(|| anyhow!("open or create a project before importing"))?;
+    fn import(&mut self, file: &Path, parent: Option<u64>, position: Option<[f32; 3]>) -> Result<()> {
+        let project = self.project.clone().ok_or_else(|| anyhow!("open or create a project before importing"))?;
         let parent_e = parent.and_then(|p| self.world.entity(p));
-        let summary = import_into_project(
-            &project,
-            &mut self.world,
-            &mut self.assets,
-            file,
-            parent_e,
-            &self.limits,
-        )?;
+        let summary = import_into_project(&project, &mut self.world, &mut self.assets, file, parent_e, &self.limits)?;
         for w in &summary.warnings {
             log::warn!("{}: {w}", file.display());
         }
         let root = summary.root;
         if let Some(p) = position {
-            let mut t = self
-                .world
-                .get::<ecs_bridge::Transform>(root)
-                .unwrap_or_default();
+            let mut t = self.world.get::<ecs_bridge::Transform>(root).unwrap_or_default();
             t.translation = Vec3::from(p);
             self.world.set_transform(root, t)?;
         }
-        let root_id = self
-            .world
-            .id_of(root)
-            .ok_or_else(|| anyhow!("import produced no root"))?;
+        let root_id = self.world.id_of(root).ok_or_else(|| anyhow!("import produced no root"))?;
         let records = self.world.subtree_records(root);
         let materials: Vec<(String, MaterialDef)> = self
             .world
@@ -638,16 +530,13 @@ impl Editor {
             })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect();
-        let mut redo: Vec<Change> = materials
-            .iter()
-            .map(|(k, v)| Change::Material(k.clone(), Some(Box::new(v.clone()))))
-            .collect();
+        let mut redo: Vec<Change> =
+            materials.iter().map(|(k, v)| Change::Material(k.clone(), Some(Box::new(v.clone())))).collect();
         redo.push(Change::Spawn(records));
         self.undo.push(UndoEntry {
             label: format!(
                 "Import {}",
-                file.file_name()
-                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+                file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
             ),
             undo: vec![Change::Despawn(vec![root_id])],
             redo,
@@ -671,14 +560,9 @@ impl Editor {
     /// Copies the project to `path` (project file, scenes, assets) and continues there.
     fn save_as(&mut self, path: &Path) -> Result<()> {
         if path.join(ecs_bridge::project::PROJECT_FILE).exists() {
-            bail!(
-                "{} already holds a project; choose an empty folder",
-                path.display()
-            );
+            bail!("{} already holds a project; choose an empty folder", path.display());
         }
-        let name = path
-            .file_name()
-            .map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned());
+        let name = path.file_name().map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned());
         let new_project = Project::create(path, &name)?;
         if let Some(old) = &self.project {
             copy_dir(&old.root.join("assets"), &path.join("assets"))?;
@@ -701,8 +585,7 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
         if entry.file_type()?.is_dir() {
             copy_dir(&entry.path(), &target)?;
         } else {
-            std::fs::copy(entry.path(), &target)
-                .with_context(|| format!("copying {}", entry.path().display()))?;
+            std::fs::copy(entry.path(), &target).with_context(|| format!("copying {}", entry.path().display()))?;
         }
     }
     Ok(())

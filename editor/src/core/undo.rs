@@ -2,7 +2,7 @@
 //! command. Consecutive entries with the same merge key (one gizmo or slider drag) fold into
 //! one, so a drag is one undo step however many frames it lasted.
 
-use ecs_bridge::{EntityRecord, MaterialDef, TrackedWorld, WorldError};
+use ecs_bridge::{EntityRecord, GroupDef, MaterialDef, TrackedWorld, WorldError};
 use serde::{Deserialize, Serialize};
 
 /// A reversible, low-level edit of the world.
@@ -17,6 +17,8 @@ pub enum Change {
     /// Set or remove a material of the table.
     Material(String, Option<Box<MaterialDef>>),
     HiddenGroups(u64),
+    /// Set or forget a named group.
+    GroupDef(u8, Option<GroupDef>),
 }
 
 impl Change {
@@ -44,6 +46,7 @@ impl Change {
                 world.remove_material(key);
             }
             Self::HiddenGroups(mask) => world.set_hidden_groups(*mask),
+            Self::GroupDef(bit, def) => world.set_group_def(*bit, def.clone()),
         }
         Ok(())
     }

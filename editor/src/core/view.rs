@@ -96,6 +96,27 @@ impl OrbitCamera {
         self.target = eye + self.forward() * self.distance_m;
     }
 
+    /// The view to save with a scene.
+    pub fn viewpoint(&self) -> ecs_bridge::Viewpoint {
+        ecs_bridge::Viewpoint {
+            eye: self.eye().into(),
+            target: self.target.into(),
+            fov_y_deg: self.fov_y_rad.to_degrees(),
+        }
+    }
+
+    /// Looks from `v.eye` at `v.target`.
+    pub fn set_viewpoint(&mut self, v: &ecs_bridge::Viewpoint) {
+        let (eye, target) = (Vec3::from(v.eye), Vec3::from(v.target));
+        let offset = target - eye;
+        self.distance_m = offset.length().max(0.01);
+        let forward = offset / self.distance_m;
+        self.target = target;
+        self.yaw_rad = (-forward.x).atan2(-forward.z);
+        self.pitch_rad = (-forward.y).clamp(-1.0, 1.0).asin();
+        self.fov_y_rad = v.fov_y_deg.clamp(5.0, 150.0).to_radians();
+    }
+
     /// Frames an axis-aligned box so it fills most of the view.
     pub fn frame_bounds(&mut self, lo: Vec3, hi: Vec3) {
         let centre = (lo + hi) * 0.5;
@@ -122,5 +143,9 @@ mod tests {
         assert!(before.dot(after) > 0.9999, "focus stays under the cursor");
         c.frame_bounds(Vec3::splat(-1.0), Vec3::splat(1.0));
         assert_eq!(c.target, Vec3::ZERO);
+        let saved = c.viewpoint();
+        let mut d = OrbitCamera::default();
+        d.set_viewpoint(&saved);
+        assert!(d.eye().distance(c.eye()) < 1e-3, "a saved viewpoint restores the eye");
     }
 }

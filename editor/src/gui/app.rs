@@ -1,0 +1,336 @@
+//! The window and its event loop: winit window, wgpu surface on an adapter the renderer's
+//! `GpuContext` takes over, egui-winit input, egui-wgpu painting, and the viewport texture.
+//! The loop waits for events (idle costs nothing) and renders the 3D view only when it changed.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use renderer::{GpuContext, Renderer};
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::window::{Window, WindowId};
+
+use super::files::CloseState;
+use super::{GuiState, console};
+use crate::core::{Editor, EditorCommand};
+
+/// Opens the editor window on `project` (default: `projects/demo`); returns when it closes.
+pub fn run(project: Option<PathBuf>) -> Result<()> {
+    console::install_logger();
+    let project = project.unwrap_or_else(default_project);
+    let event_loop = EventLoop::new().context("cannot open a window (is there a display?)")?;
+    event_loop.set_control_flow(ControlFlow::Wait);
+    let mut app = App { project, shell: None, error: None };
+    event_loop.run_app(&mut app)?;
+    app.error.map_or(Ok(()), Err)
+}
+
+/// `projects/demo` under the current folder, else under the workspace the editor was built in.
+fn default_project() -> PathBuf {
+    let here = PathBuf::from("projects/demo");
+    if here.exists() {
+        return here;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("projects").join("demo")
+}
+
+struct App {
+    project: PathBuf,
+    shell: Option<Shell>,
+    error: Option<anyhow::Error>,
+}
+
+/// Everything that lives as long as the window.
+struct Shell {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+    editor: Editor,
+    gui: GuiState,
+    /// The renderer output registered with egui, and the texture it views.
+    viewport_texture: Option<(egui::TextureId, wgpu::Texture)>,
+    rendered_size: (u32, u32),
+    next_repaint: Option<Instant>,
+    title: String,
+    render_errors: u32,
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.shell.is_some() {
+            return;
+        }
+        match Shell::new(event_loop, &self.project) {
+            Ok(shell) => self.shell = Some(shell),
+            Err(e) => {
+                self.error = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(shell) = &mut self.shell else { return };
+        let response = shell.egui_state.on_window_event(&shell.window, &event);
+        match event {
+            WindowEvent::CloseRequested => {
+                if shell.editor.dirty {
+                    shell.gui.panels.files.close = CloseState::Asking;
+                } else {
+                    shell.gui.panels.files.close = CloseState::Quit;
+                }
+                shell.window.request_redraw();
+            }
+            WindowEvent::Resized(size) => {
+                shell.resize(size.width, size.height);
+                shell.window.request_redraw();
+            }
+            WindowEvent::RedrawRequested => shell.redraw(),
+            _ => {}
+        }
+        if response.repaint {
+            shell.window.request_redraw();
+        }
+        if shell.gui.panels.files.close == CloseState::Quit {
+            super::save_layout(&shell.editor, &shell.gui);
+            event_loop.exit();
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(shell) = &mut self.shell else { return };
+        let mut wake = shell.next_repaint;
+        if shell.editor.dirty {
+            let autosave = shell.gui.panels.files.last_autosave + super::files::AUTOSAVE_EVERY;
+            wake = Some(wake.map_or(autosave, |w| w.min(autosave)));
+        }
+        match wake {
+            Some(at) if at <= Instant::now() => {
+                shell.next_repaint = None;
+                shell.window.request_redraw();
+                event_loop.set_control_flow(ControlFlow::Wait);
+            }
+            Some(at) => event_loop.set_control_flow(ControlFlow::WaitUntil(at)),
+            None => event_loop.set_control_flow(ControlFlow::Wait),
+        }
+    }
+}
+
+impl Shell {
+    fn new(event_loop: &ActiveEventLoop, project: &Path) -> Result<Self> {
+        let attributes = Window::default_attributes()
+            .with_title("Scene Editor")
+            .with_inner_size(winit::dpi::LogicalSize::new(1600.0, 900.0));
+        let window = Arc::new(event_loop.create_window(attributes)?);
+        let display = Box::new(event_loop.owned_display_handle());
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(display));
+        let surface = instance.create_surface(window.clone())?;
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            compatible_surface: Some(&surface),
+            force_fallback_adapter: false,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| anyhow!("no GPU adapter can draw to this window: {e}"))?;
+        let gpu = GpuContext::from_adapter(instance, adapter, false)?;
+        log::info!("{}", gpu.describe());
+        let caps = surface.get_capabilities(&gpu.adapter);
+        let format = egui_wgpu::preferred_framebuffer_format(&caps.formats)
+            .map_err(|e| anyhow!("the window surface offers no usable format: {e:?}"))?;
+        let size = window.inner_size();
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            color_space: wgpu::SurfaceColorSpace::Auto,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::Fifo,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: vec![],
+        };
+        surface.configure(&gpu.device, &config);
+        let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        let max_side = gpu.device.limits().max_texture_dimension_2d as usize;
+        let ctx = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            ctx,
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(max_side),
+        );
+        let mut editor = Editor::new(Renderer::new(gpu)?);
+        let mut gui = GuiState::new(super::files::user_config_dir());
+        open_or_create(&mut editor, &mut gui, project);
+        Ok(Self {
+            window,
+            surface,
+            config,
+            egui_state,
+            egui_renderer,
+            editor,
+            gui,
+            viewport_texture: None,
+            rendered_size: (0, 0),
+            next_repaint: None,
+            title: String::new(),
+            render_errors: 0,
+        })
+    }
+
+    fn resize(&mut self, width: u32, height: u32) {
+        if width == 0 || height == 0 {
+            return;
+        }
+        self.config.width = width;
+        self.config.height = height;
+        self.surface.configure(&self.editor.renderer.gpu.device, &self.config);
+    }
+
+    /// Renders the 3D view when the camera, the size or the world changed.
+    fn render_viewport(&mut self) {
+        let vp = &mut self.gui.panels.viewport;
+        if vp.rect.is_none() {
+            return;
+        }
+        let size = vp.pixel_size;
+        let changed = vp.rendered_camera != Some(self.editor.camera)
+            || size != self.rendered_size
+            || !self.editor.world.journal().is_empty();
+        if !changed {
+            return;
+        }
+        vp.rendered_camera = Some(self.editor.camera);
+        self.rendered_size = size;
+        if let Err(e) = self.editor.frame(size) {
+            self.render_errors += 1;
+            if self.render_errors <= 3 {
+                console::report(log::Level::Error, &format!("viewport render failed: {e:#}"));
+            }
+            return;
+        }
+        let Some(texture) = self.editor.renderer.output_texture() else {
+            return;
+        };
+        if self.viewport_texture.as_ref().is_some_and(|(_, t)| t == texture) {
+            return;
+        }
+        let device = &self.editor.renderer.gpu.device;
+        // The output is Rgba8UnormSrgb; egui-wgpu expects sRGB-encoded values, so view it as
+        // plain Rgba8Unorm (the texture was created with that view format).
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("viewport for egui"),
+            format: Some(wgpu::TextureFormat::Rgba8Unorm),
+            ..Default::default()
+        });
+        let id = match &self.viewport_texture {
+            Some((id, _)) => {
+                self.egui_renderer.update_egui_texture_from_wgpu_texture(device, &view, wgpu::FilterMode::Linear, *id);
+                *id
+            }
+            None => self.egui_renderer.register_native_texture(device, &view, wgpu::FilterMode::Linear),
+        };
+        self.viewport_texture = Some((id, texture.clone()));
+        self.gui.panels.viewport.texture = Some(id);
+        // egui drew this frame with the old texture (or none): draw once more.
+        self.next_repaint = Some(Instant::now());
+    }
+
+    fn redraw(&mut self) {
+        let raw_input = self.egui_state.take_egui_input(&self.window);
+        let ctx = self.egui_state.egui_ctx().clone();
+        self.gui.panels.viewport.rect = None;
+        let (editor, gui) = (&mut self.editor, &mut self.gui);
+        let full_output = ctx.run_ui(raw_input, |ui| super::shell_ui(ui, editor, gui));
+        self.egui_state.handle_platform_output(&self.window, full_output.platform_output);
+        self.render_viewport();
+
+        let title = self.editor.title();
+        if title != self.title {
+            self.window.set_title(&title);
+            self.title = title;
+        }
+        let delay = full_output.viewport_output.get(&egui::ViewportId::ROOT).map_or(Duration::MAX, |v| v.repaint_delay);
+        if delay < Duration::from_secs(3600) {
+            let at = Instant::now() + delay;
+            self.next_repaint = Some(self.next_repaint.map_or(at, |n| n.min(at)));
+        }
+
+        let device = &self.editor.renderer.gpu.device;
+        let queue = &self.editor.renderer.gpu.queue;
+        let mut textures_delta = full_output.textures_delta;
+        for (id, deltas) in textures_delta.set.drain() {
+            for delta in deltas {
+                self.egui_renderer.update_texture(device, queue, id, &delta);
+            }
+        }
+        let jobs = ctx.tessellate(full_output.shapes, full_output.pixels_per_point);
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(device, &self.config);
+                self.window.request_redraw();
+                textures_delta.clear();
+                return;
+            }
+            _ => {
+                textures_delta.clear();
+                return;
+            }
+        };
+        let target = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [self.config.width, self.config.height],
+            pixels_per_point: full_output.pixels_per_point,
+        };
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("egui") });
+        let mut commands = self.egui_renderer.update_buffers(device, queue, &mut encoder, &jobs, &screen);
+        {
+            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.1, g: 0.1, b: 0.1, a: 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.egui_renderer.render(&mut pass.forget_lifetime(), &jobs, &screen);
+        }
+        commands.push(encoder.finish());
+        queue.submit(commands);
+        self.window.pre_present_notify();
+        queue.present(frame);
+        for id in textures_delta.free.drain() {
+            self.egui_renderer.free_texture(&id);
+        }
+    }
+}
+
+/// Opens `project`; a missing or empty folder becomes a new project there.
+fn open_or_create(editor: &mut Editor, gui: &mut GuiState, project: &Path) {
+    let is_project = project.join(ecs_bridge::project::PROJECT_FILE).exists();
+    let empty = std::fs::read_dir(project).map_or(true, |mut d| d.next().is_none());
+    if !is_project && empty {
+        match editor.execute(EditorCommand::NewProject { path: project.to_path_buf() }) {
+            Ok(()) => super::after_open(editor, gui),
+            Err(e) => console::report(log::Level::Error, &format!("{e:#}")),
+        }
+    } else {
+        super::open_project(editor, gui, project);
+    }
+}

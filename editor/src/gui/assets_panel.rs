@@ -1,0 +1,58 @@
+//! The Assets panel: the files under the project's `assets/` folder as a tree; model files
+//! (glTF, GLB, OBJ) have an Import button that brings them into the scene.
+
+use std::path::{Path, PathBuf};
+
+use crate::core::Editor;
+
+/// Model files the editor imports.
+pub fn is_model(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| ["gltf", "glb", "obj"].contains(&e.to_ascii_lowercase().as_str()))
+}
+
+fn dir_ui(ui: &mut egui::Ui, dir: &Path, depth: usize, import: &mut Option<PathBuf>) {
+    let Ok(read) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<_> = read.filter_map(Result::ok).map(|e| e.path()).collect();
+    entries.sort();
+    for path in entries.into_iter().take(2000) {
+        let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        if path.is_dir() {
+            if depth < 8 {
+                egui::CollapsingHeader::new(format!("📁 {name}"))
+                    .id_salt(&path)
+                    .show(ui, |ui| dir_ui(ui, &path, depth + 1, import));
+            }
+        } else {
+            ui.horizontal(|ui| {
+                ui.label(format!("🗋 {name}"));
+                if is_model(&path) && ui.small_button("Import").clicked() {
+                    *import = Some(path.clone());
+                }
+            });
+        }
+    }
+}
+
+/// The Assets panel; returns a model file the user asked to import.
+pub fn assets_ui(ui: &mut egui::Ui, editor: &Editor) -> Option<PathBuf> {
+    let Some(project) = &editor.project else {
+        ui.weak("No project is open.");
+        return None;
+    };
+    let root = project.root.join("assets");
+    ui.weak(root.display().to_string());
+    ui.separator();
+    let mut import = None;
+    egui::ScrollArea::vertical().auto_shrink(false).show(ui, |ui| {
+        if root.is_dir() {
+            dir_ui(ui, &root, 0, &mut import);
+        } else {
+            ui.weak("The project has no assets yet; File > Import adds some.");
+        }
+    });
+    import
+}

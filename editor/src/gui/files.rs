@@ -1,0 +1,196 @@
+//! Projects and files: the recent-projects list (in the user's config folder), the path dialog
+//! used when the native one is unavailable, queued imports, autosave to a recovery file every
+//! minute and the offer to restore it, and the unsaved-changes question on close.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant, SystemTime};
+
+use crate::core::Editor;
+
+/// How often unsaved changes go to the recovery file.
+pub const AUTOSAVE_EVERY: Duration = Duration::from_secs(60);
+const MAX_RECENT: usize = 10;
+
+/// What a path dialog is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PathAction {
+    NewProject,
+    OpenProject,
+    SaveAs,
+    Import,
+}
+
+impl PathAction {
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::NewProject => "New project (an empty folder)",
+            Self::OpenProject => "Open project (a folder with project.ron)",
+            Self::SaveAs => "Save project as (an empty folder)",
+            Self::Import => "Import a model (.gltf, .glb, .obj)",
+        }
+    }
+}
+
+/// A text-field path dialog with a Browse button for the native one.
+#[derive(Clone, Debug)]
+pub struct PathDialog {
+    pub action: PathAction,
+    pub text: String,
+}
+
+/// What the close question answered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CloseState {
+    Open,
+    Asking,
+    Quit,
+}
+
+/// Files, projects and their dialogs.
+#[derive(Debug)]
+pub struct FilesState {
+    pub recent: Vec<PathBuf>,
+    /// Where `recent.ron` lives (None: do not store).
+    pub config_dir: Option<PathBuf>,
+    pub dialog: Option<PathDialog>,
+    /// Imports waiting to run: (file, position); the first runs a frame after it is shown.
+    pub imports: VecDeque<(PathBuf, Option<[f32; 3]>)>,
+    pub import_shown: bool,
+    pub last_autosave: Instant,
+    /// A recovery file newer than the scene, offered for restore.
+    pub recovery_offer: Option<PathBuf>,
+    pub close: CloseState,
+}
+
+impl Default for FilesState {
+    fn default() -> Self {
+        Self {
+            recent: Vec::new(),
+            config_dir: None,
+            dialog: None,
+            imports: VecDeque::new(),
+            import_shown: false,
+            last_autosave: Instant::now(),
+            recovery_offer: None,
+            close: CloseState::Open,
+        }
+    }
+}
+
+/// The user's config folder for the editor (`$XDG_CONFIG_HOME/scene-editor`).
+pub fn user_config_dir() -> Option<PathBuf> {
+    let base = std::env::var_os("XDG_CONFIG_HOME")
+        .map(PathBuf::from)
+        .filter(|p| p.is_absolute())
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))
+        .or_else(|| std::env::var_os("APPDATA").map(PathBuf::from))?;
+    Some(base.join("scene-editor"))
+}
+
+/// The recovery file of a project.
+pub fn recovery_path(project_root: &Path) -> PathBuf {
+    project_root.join(".editor").join("recovery.scene.ron")
+}
+
+fn modified(path: &Path) -> Option<SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+impl FilesState {
+    /// Loads the recent list from `config_dir`.
+    pub fn with_config_dir(config_dir: Option<PathBuf>) -> Self {
+        let recent = config_dir
+            .as_ref()
+            .and_then(|d| std::fs::read_to_string(d.join("recent.ron")).ok())
+            .and_then(|t| ron::from_str::<Vec<PathBuf>>(&t).ok())
+            .unwrap_or_default();
+        Self { recent, config_dir, ..Self::default() }
+    }
+
+    /// Puts a project at the top of the recent list and stores the list.
+    pub fn add_recent(&mut self, root: &Path) {
+        let root = root.canonicalize().unwrap_or_else(|_| root.to_path_buf());
+        self.recent.retain(|p| *p != root);
+        self.recent.insert(0, root);
+        self.recent.truncate(MAX_RECENT);
+        if let Some(dir) = &self.config_dir {
+            let text = ron::ser::to_string_pretty(&self.recent, ron::ser::PrettyConfig::default());
+            let written = std::fs::create_dir_all(dir)
+                .map_err(anyhow::Error::from)
+                .and_then(|()| Ok(std::fs::write(dir.join("recent.ron"), text?)?));
+            if let Err(e) = written {
+                log::warn!("cannot store the recent projects in {}: {e}", dir.display());
+            }
+        }
+    }
+
+    /// Queues an import; it runs after one frame has shown "Importing…".
+    pub fn request_import(&mut self, file: PathBuf, position: Option<[f32; 3]>) {
+        self.imports.push_back((file, position));
+    }
+
+    /// Writes the recovery file when there are unsaved changes and a minute has passed.
+    pub fn autosave_tick(&mut self, editor: &Editor) {
+        if !editor.dirty || self.last_autosave.elapsed() < AUTOSAVE_EVERY {
+            return;
+        }
+        self.last_autosave = Instant::now();
+        if let Err(e) = write_recovery(editor) {
+            log::warn!("autosave failed: {e:#}");
+        }
+    }
+
+    /// After opening a project: offers its recovery file when it is newer than the scene.
+    pub fn check_recovery(&mut self, editor: &Editor) {
+        self.recovery_offer = None;
+        let (Some(project), Some(scene)) = (&editor.project, editor.scene_path()) else {
+            return;
+        };
+        let recovery = recovery_path(&project.root);
+        let Some(rec_time) = modified(&recovery) else {
+            return;
+        };
+        if modified(&scene).is_none_or(|s| rec_time > s) {
+            self.recovery_offer = Some(recovery);
+        }
+    }
+}
+
+/// Writes the world to the project's recovery file.
+pub fn write_recovery(editor: &Editor) -> anyhow::Result<PathBuf> {
+    let project = editor.project.as_ref().ok_or_else(|| anyhow::anyhow!("no project is open"))?;
+    let path = recovery_path(&project.root);
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    ecs_bridge::SceneFile::from_world(&editor.world).save(&path)?;
+    Ok(path)
+}
+
+/// Removes the recovery file (after a save or a deliberate discard).
+pub fn remove_recovery(editor: &Editor) {
+    if let Some(project) = &editor.project {
+        let _ = std::fs::remove_file(recovery_path(&project.root));
+    }
+}
+
+/// Loads the recovery file in place of the scene, keeping the scene's name (unsaved).
+pub fn restore_recovery(editor: &mut Editor) -> anyhow::Result<()> {
+    let project = editor.project.clone().ok_or_else(|| anyhow::anyhow!("no project is open"))?;
+    let scene = editor.scene_name.clone();
+    // Project::scene_path is `scenes/<name>.scene.ron`; the recovery file sits in `.editor/`.
+    editor.open_project(&project.root, Some("../.editor/recovery"))?;
+    editor.scene_name = scene;
+    editor.dirty = true;
+    Ok(())
+}
+
+/// Opens the native folder / file picker for a dialog; `None` when cancelled or unavailable.
+pub fn browse(action: PathAction) -> Option<PathBuf> {
+    let dialog = rfd::FileDialog::new();
+    match action {
+        PathAction::Import => dialog.add_filter("Models", &["gltf", "glb", "obj"]).pick_file(),
+        _ => dialog.pick_folder(),
+    }
+}

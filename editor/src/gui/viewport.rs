@@ -1,0 +1,263 @@
+//! The Viewport panel: the renderer's output as an egui image, orbit / pan / zoom-to-cursor /
+//! fly camera controls, click selection (CPU picking), grid, axis gizmo, selection outlines,
+//! the transform gizmo, and file drops that import under the cursor.
+
+use std::path::PathBuf;
+
+use egui::{Color32, Pos2, Rect, Sense, Stroke, pos2, vec2};
+use glam::Vec3;
+
+use super::gizmo::{GizmoMode, GizmoState};
+use super::picking::{self, ViewProjection};
+use crate::core::{Editor, EditorCommand, OrbitCamera, SelectMode};
+
+/// State of the Viewport panel.
+#[derive(Debug, Default)]
+pub struct ViewportState {
+    /// The egui texture showing the renderer's output (set by the window loop).
+    pub texture: Option<egui::TextureId>,
+    /// Pixel size the panel wants the renderer to draw at.
+    pub pixel_size: (u32, u32),
+    /// Screen rect of the image last frame.
+    pub rect: Option<Rect>,
+    pub gizmo: GizmoState,
+    pub show_grid: bool,
+    /// Files dropped on the viewport: (file, ground point under the cursor).
+    pub dropped: Vec<(PathBuf, Option<[f32; 3]>)>,
+    /// Camera as last rendered (the loop compares it to decide whether to render).
+    pub rendered_camera: Option<OrbitCamera>,
+    flying: bool,
+}
+
+impl ViewportState {
+    pub fn new() -> Self {
+        Self { show_grid: true, ..Self::default() }
+    }
+}
+
+/// Draws a world-space segment, clipped to the space in front of the camera.
+fn line_3d(painter: &egui::Painter, vp: &ViewProjection, a: Vec3, b: Vec3, stroke: Stroke) {
+    let near = 0.01;
+    let za = (a - vp.eye).dot(vp.forward) - near;
+    let zb = (b - vp.eye).dot(vp.forward) - near;
+    if za < 0.0 && zb < 0.0 {
+        return;
+    }
+    let (a, b) = if za < 0.0 {
+        (a + (b - a) * (za / (za - zb)), b)
+    } else if zb < 0.0 {
+        (a, a + (b - a) * (za / (za - zb)))
+    } else {
+        (a, b)
+    };
+    if let (Some(pa), Some(pb)) = (vp.project(a), vp.project(b)) {
+        painter.line_segment([pa, pb], stroke);
+    }
+}
+
+fn grid_ui(painter: &egui::Painter, vp: &ViewProjection, camera: &OrbitCamera) {
+    let height = camera.eye().y.abs().max(camera.distance_m * 0.3);
+    let step = 10f32.powf((height / 4.0).log10().floor()).max(0.01);
+    let n = 40;
+    let half = step * n as f32;
+    let cx = (camera.target.x / step).round() * step;
+    let cz = (camera.target.z / step).round() * step;
+    for i in -n..=n {
+        let major = (i + (cx / step).round() as i32) % 10 == 0;
+        let off = i as f32 * step;
+        let alpha = if major { 70 } else { 30 };
+        let stroke = Stroke::new(1.0, Color32::from_white_alpha(alpha));
+        let x = cx + off;
+        let z = cz + off;
+        let x_stroke = if x.abs() < step * 0.5 { Stroke::new(1.5, Color32::from_rgb(70, 120, 240)) } else { stroke };
+        let z_stroke = if z.abs() < step * 0.5 { Stroke::new(1.5, Color32::from_rgb(230, 70, 70)) } else { stroke };
+        line_3d(painter, vp, Vec3::new(x, 0.0, cz - half), Vec3::new(x, 0.0, cz + half), x_stroke);
+        line_3d(painter, vp, Vec3::new(cx - half, 0.0, z), Vec3::new(cx + half, 0.0, z), z_stroke);
+    }
+}
+
+fn axis_gizmo_ui(painter: &egui::Painter, vp: &ViewProjection) {
+    let origin = vp.rect.left_bottom() + vec2(44.0, -44.0);
+    painter.circle_filled(origin, 36.0, Color32::from_black_alpha(90));
+    let mut axes = [
+        (Vec3::X, "X", Color32::from_rgb(230, 70, 70)),
+        (Vec3::Y, "Y", Color32::from_rgb(90, 200, 80)),
+        (Vec3::Z, "Z", Color32::from_rgb(70, 120, 240)),
+    ];
+    // Draw the axis pointing away first.
+    axes.sort_by(|a, b| b.0.dot(vp.forward).total_cmp(&a.0.dot(vp.forward)));
+    for (axis, label, color) in axes {
+        let tip = origin + vec2(axis.dot(vp.right), -axis.dot(vp.up)) * 28.0;
+        painter.line_segment([origin, tip], Stroke::new(2.0, color));
+        painter.text(tip, egui::Align2::CENTER_CENTER, label, egui::FontId::proportional(12.0), color);
+    }
+}
+
+fn outline_ui(painter: &egui::Painter, vp: &ViewProjection, editor: &Editor) {
+    for (i, id) in editor.selection.iter().enumerate() {
+        let Some(e) = editor.world.entity(*id) else {
+            continue;
+        };
+        let (lo, hi) = picking::local_box(editor, e);
+        let m = editor.world.global_transform(e);
+        let c = picking::corners(lo, hi).map(|p| m.transform_point3(p));
+        let color = if i == 0 { Color32::from_rgb(255, 160, 40) } else { Color32::from_rgb(230, 130, 60) };
+        let stroke = Stroke::new(1.5, color);
+        for (a, b) in [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)] {
+            line_3d(painter, vp, c[a], c[b], stroke);
+        }
+    }
+}
+
+/// The point under the cursor: the nearest hit, else the ground plane.
+fn focus_point(editor: &Editor, vp: &ViewProjection, pos: Pos2) -> Option<Vec3> {
+    let (o, d) = vp.ray(pos);
+    picking::pick(editor, o, d).map(|(_, t)| o + d * t).or_else(|| vp.ground_point(pos))
+}
+
+fn camera_input(
+    ui: &egui::Ui,
+    response: &egui::Response,
+    editor: &mut Editor,
+    vp: &ViewProjection,
+    state: &mut ViewportState,
+) {
+    let (delta, modifiers, dt) = ui.input(|i| (i.pointer.delta(), i.modifiers, i.stable_dt.min(0.1)));
+    let h = vp.rect.height().max(1.0);
+    let middle = response.dragged_by(egui::PointerButton::Middle);
+    let alt_left = modifiers.alt && response.dragged_by(egui::PointerButton::Primary);
+    if middle && modifiers.shift {
+        editor.camera.pan(delta.x / h, delta.y / h);
+    } else if middle || alt_left {
+        editor.camera.orbit(delta.x * 0.008, delta.y * 0.008);
+    }
+    if response.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll.abs() > 0.0 {
+            let focus = response.hover_pos().and_then(|p| focus_point(editor, vp, p));
+            editor.camera.zoom_towards((-scroll * 0.0025).exp(), focus);
+        }
+    }
+    state.flying = response.dragged_by(egui::PointerButton::Secondary);
+    if state.flying {
+        editor.camera.look(-delta.x * 0.005, delta.y * 0.005);
+        let speed = editor.camera.distance_m.max(1.0) * 0.8 * if modifiers.shift { 3.0 } else { 1.0 };
+        let key = |k| ui.input(|i| i.key_down(k));
+        let axis = |pos, neg| f32::from(u8::from(key(pos))) - f32::from(u8::from(key(neg)));
+        let forward = axis(egui::Key::W, egui::Key::S);
+        let right = axis(egui::Key::D, egui::Key::A);
+        let up = axis(egui::Key::E, egui::Key::Q);
+        if forward != 0.0 || right != 0.0 || up != 0.0 {
+            editor.camera.fly(forward * speed * dt, right * speed * dt, up * speed * dt);
+        }
+        ui.ctx().request_repaint();
+    }
+}
+
+fn shortcuts(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
+    if state.flying || ui.ctx().egui_wants_keyboard_input() {
+        return;
+    }
+    ui.input(|i| {
+        if i.modifiers.command || i.modifiers.alt {
+            return;
+        }
+        if i.key_pressed(egui::Key::W) {
+            state.gizmo.mode = GizmoMode::Translate;
+        }
+        if i.key_pressed(egui::Key::E) {
+            state.gizmo.mode = GizmoMode::Rotate;
+        }
+        if i.key_pressed(egui::Key::R) {
+            state.gizmo.mode = GizmoMode::Scale;
+        }
+        if i.key_pressed(egui::Key::F) {
+            editor.frame_selection();
+        }
+    });
+}
+
+fn toolbar_ui(ui: &mut egui::Ui, editor: &Editor, state: &mut ViewportState) {
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut state.gizmo.mode, GizmoMode::Translate, "Move (W)");
+        ui.selectable_value(&mut state.gizmo.mode, GizmoMode::Rotate, "Rotate (E)");
+        ui.selectable_value(&mut state.gizmo.mode, GizmoMode::Scale, "Scale (R)");
+        ui.separator();
+        let space = if state.gizmo.local { "Local" } else { "World" };
+        if ui.button(space).on_hover_text("Gizmo space").clicked() {
+            state.gizmo.local = !state.gizmo.local;
+        }
+        ui.checkbox(&mut state.show_grid, "Grid");
+        ui.separator();
+        let stats = editor.renderer.stats();
+        ui.weak(format!(
+            "{} objects · {} visible · {} draws",
+            stats.instances, stats.visible_instances, stats.draw_calls
+        ));
+    });
+}
+
+/// The Viewport panel.
+pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
+    toolbar_ui(ui, editor, state);
+    let avail = ui.available_size().max(vec2(16.0, 16.0));
+    let (rect, response) = ui.allocate_exact_size(avail, Sense::click_and_drag());
+    let ppp = ui.ctx().pixels_per_point();
+    state.pixel_size = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
+    state.rect = Some(rect);
+    let painter = ui.painter_at(rect);
+    match state.texture {
+        Some(tex) => {
+            painter.image(tex, rect, Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0)), Color32::WHITE);
+        }
+        None => {
+            painter.rect_filled(rect, 0.0, Color32::from_gray(30));
+        }
+    }
+    let vp = ViewProjection::new(&editor.camera, rect);
+    if state.show_grid {
+        grid_ui(&painter, &vp, &editor.camera);
+    }
+    outline_ui(&painter, &vp, editor);
+    let gizmo_owns = state.gizmo.gizmo_ui(ui, &response, editor, &vp);
+    if !gizmo_owns {
+        camera_input(ui, &response, editor, &vp, state);
+    }
+    axis_gizmo_ui(&painter, &vp);
+    if response.hovered() {
+        shortcuts(ui, editor, state);
+    }
+    if response.clicked()
+        && !gizmo_owns
+        && let Some(p) = response.interact_pointer_pos()
+    {
+        let (o, d) = vp.ray(p);
+        let modifiers = ui.input(|i| i.modifiers);
+        let hit = picking::pick(editor, o, d).map(|(id, _)| id);
+        let mode = if modifiers.shift || modifiers.command || modifiers.ctrl {
+            SelectMode::Toggle
+        } else {
+            SelectMode::Replace
+        };
+        let ids = hit.into_iter().collect::<Vec<_>>();
+        if !(ids.is_empty() && mode == SelectMode::Toggle) {
+            let _ = editor.execute(EditorCommand::Select { ids, mode });
+        }
+    }
+    // Files dropped on the window import under the cursor's ground point.
+    let dropped: Vec<PathBuf> = ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+    if !dropped.is_empty() {
+        let at = ui.input(|i| i.pointer.latest_pos()).filter(|p| rect.contains(*p)).and_then(|p| vp.ground_point(p));
+        for file in dropped {
+            state.dropped.push((file, at.map(Into::into)));
+        }
+    }
+    if ui.input(|i| !i.raw.hovered_files.is_empty()) {
+        painter.rect_stroke(
+            rect.shrink(2.0),
+            4.0,
+            Stroke::new(3.0, Color32::from_rgb(90, 160, 250)),
+            egui::StrokeKind::Inside,
+        );
+    }
+}

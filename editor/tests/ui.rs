@@ -1,0 +1,114 @@
+//! UI tests of the egui shell in an egui_kittest harness over a headless `Editor` on the CPU
+//! adapter: outliner selection, inspector edits with undo, context-menu delete, File > Save.
+
+use editor::core::{CreateKind, Editor, EditorCommand, SelectMode};
+use editor::gui::inspector::{InspectorState, inspector_ui};
+use editor::gui::outliner::{OutlinerState, outliner_ui};
+use editor::gui::{GuiState, shell_ui};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use renderer::{AdapterPreference, GpuContext, Renderer};
+
+fn editor() -> Option<Editor> {
+    match GpuContext::new_headless(AdapterPreference::Cpu) {
+        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping: {e}");
+            None
+        }
+        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
+    }
+}
+
+fn create(ed: &mut Editor, kind: CreateKind) -> u64 {
+    ed.execute(EditorCommand::Create { kind, parent: None, position: None }).expect("create");
+    ed.selection[0]
+}
+
+fn x_of(ed: &Editor, id: u64) -> f32 {
+    let e = ed.world.entity(id).expect("alive");
+    ed.world.get::<ecs_bridge::Transform>(e).expect("transform").translation.x
+}
+
+#[test]
+fn selecting_a_row_in_the_outliner_selects_the_entity() {
+    let Some(mut ed) = editor() else { return };
+    let cube = create(&mut ed, CreateKind::Cube);
+    let light = create(&mut ed, CreateKind::PointLight);
+    ed.execute(EditorCommand::Reparent { id: light, parent: Some(cube), index: None }).expect("reparent");
+    ed.execute(EditorCommand::Select { ids: vec![], mode: SelectMode::Replace }).expect("clear");
+    let mut h = Harness::new_ui_state(
+        |ui, s: &mut (Editor, OutlinerState)| outliner_ui(ui, &mut s.0, &mut s.1),
+        (ed, OutlinerState::default()),
+    );
+    h.run();
+    h.get_by_label("Cube").click();
+    h.run();
+    assert_eq!(h.state().0.selection, vec![cube]);
+}
+
+#[test]
+fn editing_a_transform_field_moves_the_object_and_undoes() {
+    let Some(mut ed) = editor() else { return };
+    let cube = create(&mut ed, CreateKind::Cube);
+    let mut h = Harness::new_ui_state(
+        |ui, s: &mut (Editor, InspectorState)| inspector_ui(ui, &mut s.0, &mut s.1),
+        (ed, InspectorState::default()),
+    );
+    h.run();
+    h.get_by_label("Position X").set_value_accesskit(2.5);
+    h.run();
+    assert_eq!(x_of(&h.state().0, cube), 2.5, "the field moved the cube");
+    assert_eq!(h.state().0.undo.undo_label(), Some("Edit Cube"));
+    h.state_mut().0.execute(EditorCommand::Undo).expect("undo");
+    h.run();
+    assert_eq!(x_of(&h.state().0, cube), 0.0, "undo puts it back");
+}
+
+#[test]
+fn deleting_from_the_context_menu_and_undoing_restores_it() {
+    let Some(mut ed) = editor() else { return };
+    let cube = create(&mut ed, CreateKind::Cube);
+    let mut h = Harness::new_ui_state(
+        |ui, s: &mut (Editor, OutlinerState)| outliner_ui(ui, &mut s.0, &mut s.1),
+        (ed, OutlinerState::default()),
+    );
+    h.run();
+    h.get_by_label("Cube").click_secondary();
+    h.run();
+    h.get_by_label("Delete  (Del)").click();
+    h.run();
+    assert!(h.state().0.world.entity(cube).is_none(), "deleted");
+    h.state_mut().0.execute(EditorCommand::Undo).expect("undo");
+    h.run();
+    assert!(h.state().0.world.entity(cube).is_some(), "undo restores it");
+    h.get_by_label("Cube");
+}
+
+#[test]
+fn file_save_writes_the_scene() {
+    let Some(mut ed) = editor() else { return };
+    let dir = std::env::temp_dir().join(format!("editor-ui-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    create(&mut ed, CreateKind::Sphere);
+    assert!(ed.dirty);
+    let gui = GuiState::new(None);
+    let mut h = Harness::builder()
+        .with_size([1280.0, 720.0])
+        .with_accessibility_check(false)
+        .build_ui_state(|ui, s: &mut (Editor, GuiState)| shell_ui(ui, &mut s.0, &mut s.1), (ed, gui));
+    h.run_steps(2);
+    h.get_by_label("File").click();
+    h.run_steps(2);
+    // The button's label carries its shortcut ("Save  Ctrl+S"); "Save As…" comes after it.
+    let save = h.get_all_by_label_contains("Save").next().expect("a Save item");
+    save.click();
+    h.run_steps(2);
+    let (ed, _) = h.state();
+    assert!(!ed.dirty, "saved");
+    let path = ed.scene_path().expect("scene path");
+    let text = std::fs::read_to_string(&path).expect("scene file");
+    assert!(text.contains("Sphere"), "the scene file holds the new sphere");
+    let _ = std::fs::remove_dir_all(&dir);
+}
