@@ -1,12 +1,14 @@
 // Deferred lighting: reconstructs world position from reverse-Z depth, applies every light with
 // the Cook-Torrance BRDF (lux for directional, candela for point and spot with a windowed range
-// falloff), cascaded shadows for the shadowed directional light, plus a hemisphere ambient, and
-// writes linear HDR radiance. Also renders debug views.
+// falloff), cascaded shadows for the shadowed directional light, the sun attenuated by the
+// atmosphere, plus a hemisphere ambient, and writes linear HDR radiance with the physically based
+// sky (or the hemisphere colours) behind geometry. Also renders debug views.
 #import "common/camera.inc.wgsl"
 #import "common/scene.inc.wgsl"
 #import "common/brdf.inc.wgsl"
 #import "common/fullscreen.inc.wgsl"
 #import "common/shadow.inc.wgsl"
+#import "common/atmosphere.inc.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -16,6 +18,34 @@
 @group(1) @binding(2) var normal_tex: texture_2d<f32>;
 @group(1) @binding(3) var orm_tex: texture_2d<f32>;
 @group(1) @binding(4) var emissive_tex: texture_2d<f32>;
+@group(3) @binding(0) var<uniform> atmosphere: Atmosphere;
+@group(3) @binding(1) var lut_sampler: sampler;
+@group(3) @binding(2) var transmittance_lut: texture_2d<f32>;
+@group(3) @binding(3) var multi_scattering_lut: texture_2d<f32>;
+@group(3) @binding(4) var sky_view_lut: texture_2d<f32>;
+
+// The sky LUTs side by side, times the sun's illuminance (debug view 12).
+fn sky_luts_debug(uv: vec2<f32>) -> vec3<f32> {
+    let sun = atmosphere.sun_illuminance.rgb;
+    if (uv.y < 0.6) {
+        return textureSampleLevel(sky_view_lut, lut_sampler, vec2<f32>(uv.x, uv.y / 0.6), 0.0).rgb * sun;
+    }
+    let v = (uv.y - 0.6) / 0.4;
+    if (uv.x < 0.5) {
+        return textureSampleLevel(transmittance_lut, lut_sampler, vec2<f32>(uv.x * 2.0, v), 0.0).rgb;
+    }
+    return textureSampleLevel(multi_scattering_lut, lut_sampler, vec2<f32>(uv.x * 2.0 - 1.0, v), 0.0).rgb * sun * 10.0;
+}
+
+fn background(dir: vec3<f32>) -> vec3<f32> {
+    if (atmosphere.config.x != 0u) {
+        // Below the horizon the background keeps the horizon's colour: the virtual planet's
+        // ground would draw a hard dark edge behind every object seen from eye level.
+        let above = normalize(vec3<f32>(dir.x, max(dir.y, 0.0), dir.z) + vec3<f32>(0.0, 1e-4, 0.0));
+        return sky_radiance(atmosphere, sky_view_lut, transmittance_lut, lut_sampler, above, true);
+    }
+    return sky_color(dir);
+}
 
 fn sky_color(dir: vec3<f32>) -> vec3<f32> {
     let t = clamp(dir.y * 0.5 + 0.5, 0.0, 1.0);
@@ -34,11 +64,14 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let depth = textureLoad(depth_tex, pixel, 0).r;
     let world = world_from_screen(frame, in.uv, max(depth, 1e-7));
     let v = normalize(frame.camera_position.xyz - world);
+    if (frame.debug.x == 12u) {
+        return vec4<f32>(sky_luts_debug(in.uv), 1.0);
+    }
     if (depth <= 0.0) {
         if (frame.debug.x != 0u && frame.debug.x != 6u) {
             return vec4<f32>(0.0, 0.0, 0.0, 1.0);
         }
-        return vec4<f32>(sky_color(-v), 1.0);
+        return vec4<f32>(background(-v), 1.0);
     }
     let albedo = textureLoad(albedo_tex, pixel, 0).rgb;
     let normal_f0 = textureLoad(normal_tex, pixel, 0);
@@ -90,7 +123,12 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
         if (attenuation <= 0.0) {
             continue;
         }
-        radiance = radiance + brdf(n, v, l, albedo, metallic, roughness, normal_f0.w) * light.color_intensity.rgb * attenuation;
+        var light_color = light.color_intensity.rgb;
+        if (atmosphere.config.x != 0u && i == atmosphere.config.y) {
+            // The sun's illuminance is above the atmosphere: attenuate it toward the sun.
+            light_color = light_color * sample_transmittance(atmosphere, transmittance_lut, lut_sampler, atmosphere.radii.z, l.y);
+        }
+        radiance = radiance + brdf(n, v, l, albedo, metallic, roughness, normal_f0.w) * light_color * attenuation;
     }
 
     // Hemisphere ambient: diffuse from the sky/ground blend along the normal, a rough specular

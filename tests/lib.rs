@@ -24,11 +24,7 @@ pub struct Tolerance {
 
 impl Default for Tolerance {
     fn default() -> Self {
-        Self {
-            pixel_delta_e: 8.0,
-            max_differing: 0.01,
-            max_mean_delta_e: 1.5,
-        }
+        Self { pixel_delta_e: 8.0, max_differing: 0.01, max_mean_delta_e: 1.5 }
     }
 }
 
@@ -48,29 +44,17 @@ impl Comparison {
 
 fn srgb_to_linear(c: u8) -> f32 {
     let c = f32::from(c) / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
 /// sRGB (D65) to CIELAB.
 pub fn lab(p: Rgba<u8>) -> [f32; 3] {
-    let [r, g, b] = [
-        srgb_to_linear(p[0]),
-        srgb_to_linear(p[1]),
-        srgb_to_linear(p[2]),
-    ];
+    let [r, g, b] = [srgb_to_linear(p[0]), srgb_to_linear(p[1]), srgb_to_linear(p[2])];
     let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.950_47;
     let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
     let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.088_83;
     let f = |t: f32| {
-        if t > 0.008_856 {
-            t.cbrt()
-        } else {
-            7.787 * t + 16.0 / 116.0
-        }
+        if t > 0.008_856 { t.cbrt() } else { 7.787 * t + 16.0 / 116.0 }
     };
     let (fx, fy, fz) = (f(x), f(y), f(z));
     [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
@@ -78,22 +62,16 @@ pub fn lab(p: Rgba<u8>) -> [f32; 3] {
 
 /// Compares two equally sized images; also returns a difference image (red = differs).
 pub fn compare(actual: &RgbaImage, expected: &RgbaImage, t: &Tolerance) -> (Comparison, RgbaImage) {
-    assert_eq!(
-        actual.dimensions(),
-        expected.dimensions(),
-        "image sizes differ"
-    );
+    assert_eq!(actual.dimensions(), expected.dimensions(), "image sizes differ");
     let mut diff = RgbaImage::new(actual.width(), actual.height());
     let (mut differing, mut sum, mut max) = (0usize, 0f64, 0f32);
     for (x, y, a) in actual.enumerate_pixels() {
         let e = expected.get_pixel(x, y);
         let (la, le) = (lab(*a), lab(*e));
-        let de =
-            ((la[0] - le[0]).powi(2) + (la[1] - le[1]).powi(2) + (la[2] - le[2]).powi(2)).sqrt();
+        let de = ((la[0] - le[0]).powi(2) + (la[1] - le[1]).powi(2) + (la[2] - le[2]).powi(2)).sqrt();
         sum += f64::from(de);
         max = max.max(de);
-        let grey =
-            (f32::from(e[0]) * 0.3 + f32::from(e[1]) * 0.59 + f32::from(e[2]) * 0.11) as u8 / 3;
+        let grey = (f32::from(e[0]) * 0.3 + f32::from(e[1]) * 0.59 + f32::from(e[2]) * 0.11) as u8 / 3;
         if de > t.pixel_delta_e {
             differing += 1;
             diff.put_pixel(x, y, Rgba([255, grey, grey, 255]));
@@ -102,14 +80,7 @@ pub fn compare(actual: &RgbaImage, expected: &RgbaImage, t: &Tolerance) -> (Comp
         }
     }
     let n = (actual.width() * actual.height()).max(1) as f32;
-    (
-        Comparison {
-            differing: differing as f32 / n,
-            mean_delta_e: (sum / f64::from(n)) as f32,
-            max_delta_e: max,
-        },
-        diff,
-    )
+    (Comparison { differing: differing as f32 / n, mean_delta_e: (sum / f64::from(n)) as f32, max_delta_e: max }, diff)
 }
 
 /// Root of the workspace.
@@ -126,40 +97,18 @@ pub fn artefact_dir(kind: &str) -> PathBuf {
 
 /// Compares `actual` with `tests/golden/<name>.png`, writing artefacts on failure; returns
 /// an error message instead of panicking so a test can check several images first.
-pub fn check_golden(
-    name: &str,
-    actual: &RgbaImage,
-    tolerance: &Tolerance,
-) -> Result<Comparison, String> {
-    let path = workspace_root()
-        .join("tests/golden")
-        .join(format!("{name}.png"));
+pub fn check_golden(name: &str, actual: &RgbaImage, tolerance: &Tolerance) -> Result<Comparison, String> {
+    let path = workspace_root().join("tests/golden").join(format!("{name}.png"));
     if std::env::var_os("UPDATE_GOLDENS").is_some() {
-        std::fs::create_dir_all(path.parent().expect("golden folder"))
-            .map_err(|e| e.to_string())?;
-        actual
-            .save(&path)
-            .map_err(|e| format!("writing {}: {e}", path.display()))?;
-        return Ok(Comparison {
-            differing: 0.0,
-            mean_delta_e: 0.0,
-            max_delta_e: 0.0,
-        });
+        std::fs::create_dir_all(path.parent().expect("golden folder")).map_err(|e| e.to_string())?;
+        actual.save(&path).map_err(|e| format!("writing {}: {e}", path.display()))?;
+        return Ok(Comparison { differing: 0.0, mean_delta_e: 0.0, max_delta_e: 0.0 });
     }
     let expected = image::open(&path)
-        .map_err(|e| {
-            format!(
-                "golden {} missing or unreadable ({e}); run with UPDATE_GOLDENS=1",
-                path.display()
-            )
-        })?
+        .map_err(|e| format!("golden {} missing or unreadable ({e}); run with UPDATE_GOLDENS=1", path.display()))?
         .to_rgba8();
     if expected.dimensions() != actual.dimensions() {
-        return Err(format!(
-            "{name}: size {:?} but golden is {:?}",
-            actual.dimensions(),
-            expected.dimensions()
-        ));
+        return Err(format!("{name}: size {:?} but golden is {:?}", actual.dimensions(), expected.dimensions()));
     }
     let (cmp, diff) = compare(actual, &expected, tolerance);
     if cmp.within(tolerance) {
@@ -180,9 +129,18 @@ pub fn check_golden(
 
 /// A renderer on the CPU adapter in the requested tier, or `None` with a printed reason when
 /// no adapter exists (outside CI; under CI that is a failure).
+///
+/// Test fixtures pin a studio environment: the physically based sky is *off* (hemisphere
+/// ambient and backdrop), so scene goldens and comparisons with external reference images do not
+/// depend on the atmosphere. Tests of the sky and of image-based ambient turn it on explicitly
+/// (`r.settings.sky.enabled = true`).
 pub fn cpu_renderer(force_portable: bool) -> Option<Renderer> {
     match GpuContext::new_headless_with_tier(AdapterPreference::Cpu, force_portable) {
-        Ok(gpu) => Some(Renderer::new(gpu).expect("renderer")),
+        Ok(gpu) => {
+            let mut r = Renderer::new(gpu).expect("renderer");
+            r.settings.sky.enabled = false;
+            Some(r)
+        }
         Err(e) if std::env::var_os("CI").is_none() => {
             eprintln!("skipping: no GPU adapter ({e})");
             None

@@ -1,5 +1,5 @@
 //! Renders the demo scene with a chosen debug view and shadow quality to a PNG, for looking at
-//! passes by eye: `cargo run -p renderer --example render_view -- OUT.png [VIEW] [QUALITY] [WxH] [shadow:DIST]`
+//! passes by eye: `cargo run -p renderer --example render_view -- OUT.png [VIEW] [QUALITY] [WxH] [shadow:DIST|sky:ELEVATION_DEG]`
 //! (VIEW: lit, cascades, shadow, ...; QUALITY: low, medium, high, ultra, off); FRAMES=N
 //! renders N frames and prints median per-pass times.
 
@@ -7,14 +7,13 @@ use renderer::{AdapterPreference, DebugView, GpuContext, Renderer, ShadowQuality
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let out = args
-        .first()
-        .ok_or("usage: render_view OUT.png [VIEW] [QUALITY] [WxH]")?;
+    let out = args.first().ok_or("usage: render_view OUT.png [VIEW] [QUALITY] [WxH]")?;
     let view = match args.get(1).map_or("lit", String::as_str) {
         "cascades" => DebugView::ShadowCascades,
         "shadow" => DebugView::Shadow,
         "normals" => DebugView::Normals,
         "depth" => DebugView::Depth,
+        "sky" => DebugView::SkyLuts,
         _ => DebugView::Lit,
     };
     let quality = match args.get(2).map_or("high", String::as_str) {
@@ -36,20 +35,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r.set_pass_enabled("shadow_atlas", false)?;
         r.set_pass_enabled("shadow_cull", false)?;
     }
-    let camera = match args.get(4).and_then(|s| s.strip_prefix("shadow:")) {
-        Some(distance) => demo::build_shadow_scene(&mut r.scene, distance.parse()?)?,
-        None => demo::build_demo_scene(&mut r.scene)?,
+    let scene_arg = args.get(4).map_or("", String::as_str);
+    let camera = if let Some(distance) = scene_arg.strip_prefix("shadow:") {
+        demo::build_shadow_scene(&mut r.scene, distance.parse()?)?
+    } else if let Some(elevation) = scene_arg.strip_prefix("sky:") {
+        renderer::feature_scenes::build_sky_scene(&mut r.scene, elevation.parse()?)?
+    } else {
+        demo::build_demo_scene(&mut r.scene)?
     };
-    let frames: usize = std::env::var("FRAMES")
-        .ok()
-        .and_then(|f| f.parse().ok())
-        .unwrap_or(1);
+    let frames: usize = std::env::var("FRAMES").ok().and_then(|f| f.parse().ok()).unwrap_or(1);
     for _ in 1..frames {
         r.render(&camera, size)?;
         r.wait_idle();
     }
     let image = r.render_to_image(&camera, size)?;
     image.save(out)?;
+    if r.gpu.error_count() > 0 {
+        eprintln!("{} wgpu errors: {:?}", r.gpu.error_count(), r.gpu.uncaptured_errors.lock().map(|e| e.clone()));
+    }
     // Median GPU (else CPU) milliseconds per pass over the recorded frames.
     let timings = r.pass_timings();
     let Some(last) = timings.back() else {
@@ -61,10 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             values.get(values.len() / 2).copied()
         };
         let mut gpu: Vec<f64> = timings.iter().filter_map(|f| f.get(i)?.gpu_ms).collect();
-        let mut cpu: Vec<f64> = timings
-            .iter()
-            .filter_map(|f| Some(f.get(i)?.cpu_ms))
-            .collect();
+        let mut cpu: Vec<f64> = timings.iter().filter_map(|f| Some(f.get(i)?.cpu_ms)).collect();
         println!(
             "{:>14} gpu {:>8} ms  cpu {:>7} ms  ({} frames)",
             pass.name,

@@ -49,22 +49,13 @@ impl MeshData {
             ));
         }
         if !self.colors.is_empty() && self.colors.len() != n {
-            return Err(format!(
-                "mesh '{}': colour count differs from positions",
-                self.label
-            ));
+            return Err(format!("mesh '{}': colour count differs from positions", self.label));
         }
         if !self.indices.len().is_multiple_of(3) {
-            return Err(format!(
-                "mesh '{}': index count is not a multiple of 3",
-                self.label
-            ));
+            return Err(format!("mesh '{}': index count is not a multiple of 3", self.label));
         }
         if let Some(bad) = self.indices.iter().find(|&&i| i as usize >= n) {
-            return Err(format!(
-                "mesh '{}': index {bad} out of range ({n} vertices)",
-                self.label
-            ));
+            return Err(format!("mesh '{}': index {bad} out of range ({n} vertices)", self.label));
         }
         if self.sections.is_empty() {
             return Err(format!("mesh '{}' has no sections", self.label));
@@ -83,17 +74,12 @@ impl MeshData {
 
     /// Local-space bounding sphere (centre of the AABB, radius to the farthest vertex).
     pub fn bounding_sphere(&self) -> (Vec3, f32) {
-        let (min, max) = self.positions.iter().fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
-        let centre = (min + max) * 0.5;
-        let radius = self
+        let (min, max) = self
             .positions
             .iter()
-            .map(|p| p.distance_squared(centre))
-            .fold(0.0_f32, f32::max)
-            .sqrt();
+            .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        let centre = (min + max) * 0.5;
+        let radius = self.positions.iter().map(|p| p.distance_squared(centre)).fold(0.0_f32, f32::max).sqrt();
         (centre, radius)
     }
 }
@@ -126,13 +112,7 @@ pub struct SamplerDesc {
 
 impl Default for SamplerDesc {
     fn default() -> Self {
-        Self {
-            wrap_u: WrapMode::Repeat,
-            wrap_v: WrapMode::Repeat,
-            mag_linear: true,
-            min_linear: true,
-            mipmaps: true,
-        }
+        Self { wrap_u: WrapMode::Repeat, wrap_v: WrapMode::Repeat, mag_linear: true, min_linear: true, mipmaps: true }
     }
 }
 
@@ -189,11 +169,7 @@ pub struct UvTransform {
 
 impl Default for UvTransform {
     fn default() -> Self {
-        Self {
-            offset: Vec2::ZERO,
-            rotation_rad: 0.0,
-            scale: Vec2::ONE,
-        }
+        Self { offset: Vec2::ZERO, rotation_rad: 0.0, scale: Vec2::ONE }
     }
 }
 
@@ -208,11 +184,7 @@ pub struct TextureRef {
 
 impl TextureRef {
     pub fn new(texture: TextureId) -> Self {
-        Self {
-            texture,
-            tex_coord: 0,
-            transform: UvTransform::default(),
-        }
+        Self { texture, tex_coord: 0, transform: UvTransform::default() }
     }
 }
 
@@ -295,12 +267,7 @@ pub enum LightKind {
     /// Luminous intensity in candela; `range_m` is where the windowed falloff reaches zero.
     Point { intensity_cd: f32, range_m: f32 },
     /// Cone angles from the axis, inner <= outer.
-    Spot {
-        intensity_cd: f32,
-        range_m: f32,
-        inner_cone_rad: f32,
-        outer_cone_rad: f32,
-    },
+    Spot { intensity_cd: f32, range_m: f32, inner_cone_rad: f32, outer_cone_rad: f32 },
 }
 
 /// A light in world space. Directional and spot lights shine along `direction`.
@@ -329,10 +296,7 @@ impl LightDesc {
 
     pub fn point(position: Vec3, color: Vec3, intensity_cd: f32, range_m: f32) -> Self {
         Self {
-            kind: LightKind::Point {
-                intensity_cd,
-                range_m,
-            },
+            kind: LightKind::Point { intensity_cd, range_m },
             color,
             position,
             direction: Vec3::NEG_Y,
@@ -350,12 +314,7 @@ impl LightDesc {
         cones_rad: (f32, f32),
     ) -> Self {
         Self {
-            kind: LightKind::Spot {
-                intensity_cd,
-                range_m,
-                inner_cone_rad: cones_rad.0,
-                outer_cone_rad: cones_rad.1,
-            },
+            kind: LightKind::Spot { intensity_cd, range_m, inner_cone_rad: cones_rad.0, outer_cone_rad: cones_rad.1 },
             color,
             position,
             direction: direction.normalize_or(Vec3::NEG_Y),

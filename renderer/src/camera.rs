@@ -29,20 +29,11 @@ impl Default for Camera {
 
 impl Camera {
     pub fn look_at(position: Vec3, target: Vec3) -> Self {
-        Self {
-            position,
-            target,
-            ..Self::default()
-        }
+        Self { position, target, ..Self::default() }
     }
 
     pub fn view_from_world(&self) -> Mat4 {
-        let up = if (self.target - self.position)
-            .normalize_or_zero()
-            .cross(self.up)
-            .length_squared()
-            < 1e-8
-        {
+        let up = if (self.target - self.position).normalize_or_zero().cross(self.up).length_squared() < 1e-8 {
             Vec3::Z
         } else {
             self.up
@@ -51,11 +42,7 @@ impl Camera {
     }
 
     pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
-        Mat4::perspective_infinite_reverse_rh(
-            self.fov_y_rad,
-            aspect.max(1e-4),
-            self.near_m.max(1e-5),
-        )
+        Mat4::perspective_infinite_reverse_rh(self.fov_y_rad, aspect.max(1e-4), self.near_m.max(1e-5))
     }
 
     pub fn clip_from_world(&self, aspect: f32) -> Mat4 {
@@ -77,11 +64,7 @@ pub fn frustum_planes(clip_from_world: Mat4) -> [Vec4; 6] {
     let raw = [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r3 - r2, r2];
     raw.map(|p| {
         let len = p.truncate().length();
-        if len < 1e-6 {
-            Vec4::new(0.0, 0.0, 0.0, 1.0)
-        } else {
-            p / len
-        }
+        if len < 1e-6 { Vec4::new(0.0, 0.0, 0.0, 1.0) } else { p / len }
     })
 }
 

@@ -43,12 +43,7 @@ pub fn build_demo_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
     let cube = scene.insert_mesh(&primitives::cube(1.0))?;
     let plane = scene.insert_mesh(&primitives::plane(20.0, 10.0))?;
 
-    let checker = scene.insert_texture(&checker_texture(
-        256,
-        8,
-        [200, 200, 200, 255],
-        [90, 90, 95, 255],
-    ))?;
+    let checker = scene.insert_texture(&checker_texture(256, 8, [200, 200, 200, 255], [90, 90, 95, 255]))?;
     let ground = scene.insert_material(MaterialDesc {
         label: "ground".into(),
         base_color_texture: Some(TextureRef::new(checker)),
@@ -70,8 +65,7 @@ pub fn build_demo_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
             let metallic = row as f32 / (SWEEP - 1) as f32;
             let material = scene.insert_material(MaterialDesc {
                 label: format!("sweep r{roughness:.2} m{metallic:.2}"),
-                base_color: Vec4::new(0.9, 0.25, 0.12, 1.0)
-                    .lerp(Vec4::new(0.95, 0.8, 0.4, 1.0), metallic),
+                base_color: Vec4::new(0.9, 0.25, 0.12, 1.0).lerp(Vec4::new(0.95, 0.8, 0.4, 1.0), metallic),
                 roughness,
                 metallic,
                 ..MaterialDesc::default()
@@ -88,16 +82,9 @@ pub fn build_demo_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
         }
     }
 
-    let cube_colors = [
-        Vec4::new(0.2, 0.5, 0.9, 1.0),
-        Vec4::new(0.3, 0.8, 0.35, 1.0),
-        Vec4::new(0.85, 0.85, 0.8, 1.0),
-    ];
-    let cube_places = [
-        (Vec3::new(-4.0, 0.5, 0.5), 0.4),
-        (Vec3::new(4.0, 0.6, 0.0), -0.3),
-        (Vec3::new(3.2, 0.35, 2.5), 0.9),
-    ];
+    let cube_colors = [Vec4::new(0.2, 0.5, 0.9, 1.0), Vec4::new(0.3, 0.8, 0.35, 1.0), Vec4::new(0.85, 0.85, 0.8, 1.0)];
+    let cube_places =
+        [(Vec3::new(-4.0, 0.5, 0.5), 0.4), (Vec3::new(4.0, 0.6, 0.0), -0.3), (Vec3::new(3.2, 0.35, 2.5), 0.9)];
     for (i, ((pos, yaw), color)) in cube_places.into_iter().zip(cube_colors).enumerate() {
         let material = scene.insert_material(MaterialDesc {
             label: format!("cube {i}"),
@@ -109,11 +96,7 @@ pub fn build_demo_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
         scene.insert_object(ObjectDesc {
             mesh: cube,
             materials: vec![material],
-            world_from_local: Mat4::from_scale_rotation_translation(
-                scale,
-                Quat::from_rotation_y(yaw),
-                pos,
-            ),
+            world_from_local: Mat4::from_scale_rotation_translation(scale, Quat::from_rotation_y(yaw), pos),
             movability: Movability::Movable,
             groups: 2,
         })?;
@@ -124,21 +107,11 @@ pub fn build_demo_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
         Movability::Stationary,
     );
     scene.insert_light(
-        LightDesc::point(
-            Vec3::new(-2.6, 1.4, 1.6),
-            Vec3::new(1.0, 0.35, 0.1),
-            25.0,
-            8.0,
-        ),
+        LightDesc::point(Vec3::new(-2.6, 1.4, 1.6), Vec3::new(1.0, 0.35, 0.1), 25.0, 8.0),
         Movability::Movable,
     );
     scene.insert_light(
-        LightDesc::point(
-            Vec3::new(2.6, 1.2, 1.8),
-            Vec3::new(0.15, 0.4, 1.0),
-            25.0,
-            8.0,
-        ),
+        LightDesc::point(Vec3::new(2.6, 1.2, 1.8), Vec3::new(0.15, 0.4, 1.0), 25.0, 8.0),
         Movability::Movable,
     );
     scene.insert_light(
@@ -191,32 +164,16 @@ pub fn build_light_scene(scene: &mut Scene, case: LightCase) -> Result<Camera, S
         })
     };
     place(scene, plane, grey, Mat4::IDENTITY)?;
-    place(
-        scene,
-        sphere,
-        red,
-        Mat4::from_translation(Vec3::new(-0.8, 0.6, 0.0)),
-    )?;
+    place(scene, sphere, red, Mat4::from_translation(Vec3::new(-0.8, 0.6, 0.0)))?;
     place(
         scene,
         cube,
         grey,
-        Mat4::from_scale_rotation_translation(
-            Vec3::ONE,
-            Quat::from_rotation_y(0.5),
-            Vec3::new(1.0, 0.45, -0.2),
-        ),
+        Mat4::from_scale_rotation_translation(Vec3::ONE, Quat::from_rotation_y(0.5), Vec3::new(1.0, 0.45, -0.2)),
     )?;
     let light = match case {
-        LightCase::Directional => {
-            LightDesc::directional(Vec3::new(-0.5, -1.0, -0.3), Vec3::new(1.0, 0.95, 0.85), 6.0)
-        }
-        LightCase::Point => LightDesc::point(
-            Vec3::new(0.1, 1.6, 1.2),
-            Vec3::new(1.0, 0.6, 0.3),
-            20.0,
-            10.0,
-        ),
+        LightCase::Directional => LightDesc::directional(Vec3::new(-0.5, -1.0, -0.3), Vec3::new(1.0, 0.95, 0.85), 6.0),
+        LightCase::Point => LightDesc::point(Vec3::new(0.1, 1.6, 1.2), Vec3::new(1.0, 0.6, 0.3), 20.0, 10.0),
         LightCase::Spot => LightDesc::spot(
             Vec3::new(0.0, 3.0, 1.5),
             Vec3::new(0.0, -1.0, -0.5),
@@ -227,10 +184,7 @@ pub fn build_light_scene(scene: &mut Scene, case: LightCase) -> Result<Camera, S
         ),
     };
     scene.insert_light(light, Movability::Movable);
-    Ok(Camera::look_at(
-        Vec3::new(0.0, 2.6, 4.6),
-        Vec3::new(0.0, 0.4, 0.0),
-    ))
+    Ok(Camera::look_at(Vec3::new(0.0, 2.6, 4.6), Vec3::new(0.0, 0.4, 0.0)))
 }
 
 /// The roughness/metallic sphere grid close up, plus a row of textured cubes: checker base
@@ -246,11 +200,7 @@ pub fn build_material_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
                 metallic: row as f32 / (SWEEP - 1) as f32,
                 ..Default::default()
             })?;
-            let pos = Vec3::new(
-                (col as f32 - 2.0) * 0.9,
-                (2.0 - row as f32) * 0.9 + 0.5,
-                0.0,
-            );
+            let pos = Vec3::new((col as f32 - 2.0) * 0.9, (2.0 - row as f32) * 0.9 + 0.5, 0.0);
             scene.insert_object(ObjectDesc {
                 mesh: sphere,
                 materials: vec![material],
@@ -260,12 +210,7 @@ pub fn build_material_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
             })?;
         }
     }
-    let checker = scene.insert_texture(&checker_texture(
-        64,
-        4,
-        [230, 230, 230, 255],
-        [40, 60, 200, 0],
-    ))?;
+    let checker = scene.insert_texture(&checker_texture(64, 4, [230, 230, 230, 255], [40, 60, 200, 0]))?;
     let textured = [
         MaterialDesc {
             label: "checker".into(),
@@ -304,23 +249,12 @@ pub fn build_material_scene(scene: &mut Scene) -> Result<Camera, SceneError> {
             groups: 1,
         })?;
     }
+    scene.insert_light(LightDesc::directional(Vec3::new(-0.3, -0.6, -1.0), Vec3::ONE, 5.0), Movability::Static);
     scene.insert_light(
-        LightDesc::directional(Vec3::new(-0.3, -0.6, -1.0), Vec3::ONE, 5.0),
+        LightDesc::point(Vec3::new(2.5, 2.5, 2.5), Vec3::new(1.0, 0.9, 0.8), 30.0, 12.0),
         Movability::Static,
     );
-    scene.insert_light(
-        LightDesc::point(
-            Vec3::new(2.5, 2.5, 2.5),
-            Vec3::new(1.0, 0.9, 0.8),
-            30.0,
-            12.0,
-        ),
-        Movability::Static,
-    );
-    Ok(Camera::look_at(
-        Vec3::new(0.0, -0.2, 7.5),
-        Vec3::new(0.0, -0.2, 0.0),
-    ))
+    Ok(Camera::look_at(Vec3::new(0.0, -0.2, 7.5), Vec3::new(0.0, -0.2, 0.0)))
 }
 
 /// A large grey plane with a cube and a thin pillar under a low sun, seen from
@@ -360,32 +294,17 @@ pub fn build_shadow_scene(scene: &mut Scene, camera_distance_m: f32) -> Result<C
     place(
         scene,
         orange,
-        Mat4::from_scale_rotation_translation(
-            Vec3::ONE,
-            Quat::from_rotation_y(0.4),
-            Vec3::new(-0.8, 0.5, 0.0),
-        ),
+        Mat4::from_scale_rotation_translation(Vec3::ONE, Quat::from_rotation_y(0.4), Vec3::new(-0.8, 0.5, 0.0)),
     )?;
     place(
         scene,
         orange,
-        Mat4::from_scale_rotation_translation(
-            Vec3::new(0.15, 2.5, 0.15),
-            Quat::IDENTITY,
-            Vec3::new(1.0, 1.25, 0.3),
-        ),
+        Mat4::from_scale_rotation_translation(Vec3::new(0.15, 2.5, 0.15), Quat::IDENTITY, Vec3::new(1.0, 1.25, 0.3)),
     )?;
     scene.insert_light(
-        LightDesc::directional(
-            Vec3::new(-0.6, -0.45, -0.65),
-            Vec3::new(1.0, 0.95, 0.85),
-            6.0,
-        ),
+        LightDesc::directional(Vec3::new(-0.6, -0.45, -0.65), Vec3::new(1.0, 0.95, 0.85), 6.0),
         Movability::Static,
     );
     let dir = Vec3::new(0.15, 0.55, 1.0).normalize();
-    Ok(Camera::look_at(
-        Vec3::new(-0.8, 0.0, -1.0) + dir * camera_distance_m,
-        Vec3::new(-0.8, 0.0, -1.0),
-    ))
+    Ok(Camera::look_at(Vec3::new(-0.8, 0.0, -1.0) + dir * camera_distance_m, Vec3::new(-0.8, 0.0, -1.0)))
 }

@@ -72,10 +72,7 @@ pub enum DeviceError {
     #[error("no graphics adapter found (tried {0})")]
     NoAdapter(String),
     #[error("could not create a device on {adapter}: {source}")]
-    RequestDevice {
-        adapter: String,
-        source: wgpu::RequestDeviceError,
-    },
+    RequestDevice { adapter: String, source: wgpu::RequestDeviceError },
 }
 
 /// The wgpu objects every part of the renderer shares.
@@ -102,10 +99,7 @@ impl GpuContext {
     }
 
     /// Like [`Self::new_headless`], with the portable tier forced when `force_portable`.
-    pub fn new_headless_with_tier(
-        preference: AdapterPreference,
-        force_portable: bool,
-    ) -> Result<Self, DeviceError> {
+    pub fn new_headless_with_tier(preference: AdapterPreference, force_portable: bool) -> Result<Self, DeviceError> {
         // Native backends first; the GL backend only when they offer nothing (or GL is asked
         // for), which also keeps EGL's probing noise out of the log.
         let make = |backends| {
@@ -116,8 +110,7 @@ impl GpuContext {
         };
         let mut tried = Vec::new();
         if preference != AdapterPreference::Gl {
-            let instance =
-                make(wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12);
+            let instance = make(wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12);
             match pick_adapter(&instance, preference) {
                 Ok(adapter) => return Self::from_adapter(instance, adapter, force_portable),
                 Err(DeviceError::NoAdapter(names)) => tried.push(names),
@@ -144,13 +137,13 @@ impl GpuContext {
         let info = adapter.get_info();
         let available = adapter.features();
         let limits = adapter.limits();
-        let forced_portable = force_portable
-            || std::env::var(TIER_ENV).is_ok_and(|v| v.eq_ignore_ascii_case("portable"));
+        let forced_portable =
+            force_portable || std::env::var(TIER_ENV).is_ok_and(|v| v.eq_ignore_ascii_case("portable"));
 
         // GL timestamps have come back with end before begin: treat them as unavailable.
         let timestamps_usable = info.backend != wgpu::Backend::Gl;
-        let bindless = available.contains(BINDLESS)
-            && limits.max_binding_array_elements_per_shader_stage >= MAX_BINDLESS_TEXTURES;
+        let bindless =
+            available.contains(BINDLESS) && limits.max_binding_array_elements_per_shader_stage >= MAX_BINDLESS_TEXTURES;
         let full = !forced_portable
             && bindless
             && available.contains(wgpu::Features::MULTI_DRAW_INDIRECT_COUNT)
@@ -158,13 +151,9 @@ impl GpuContext {
             && available.contains(wgpu::Features::TIMESTAMP_QUERY);
 
         let mut features = wgpu::Features::empty();
-        let optional = wgpu::Features::INDIRECT_FIRST_INSTANCE
-            | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        let optional = wgpu::Features::INDIRECT_FIRST_INSTANCE | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
         features |= available & optional;
-        if !forced_portable
-            && timestamps_usable
-            && available.contains(wgpu::Features::TIMESTAMP_QUERY)
-        {
+        if !forced_portable && timestamps_usable && available.contains(wgpu::Features::TIMESTAMP_QUERY) {
             features |= wgpu::Features::TIMESTAMP_QUERY;
         }
         if full {
@@ -174,22 +163,16 @@ impl GpuContext {
             features.remove(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS);
         }
 
-        let mut required_limits =
-            wgpu::Limits::downlevel_defaults().using_resolution(limits.clone());
+        let mut required_limits = wgpu::Limits::downlevel_defaults().using_resolution(limits.clone());
         required_limits.max_storage_buffer_binding_size = limits.max_storage_buffer_binding_size;
         required_limits.max_buffer_size = limits.max_buffer_size;
-        required_limits.max_storage_buffers_per_shader_stage =
-            limits.max_storage_buffers_per_shader_stage.min(8);
-        required_limits.max_sampled_textures_per_shader_stage =
-            limits.max_sampled_textures_per_shader_stage.min(16);
+        required_limits.max_storage_buffers_per_shader_stage = limits.max_storage_buffers_per_shader_stage.min(8);
+        required_limits.max_sampled_textures_per_shader_stage = limits.max_sampled_textures_per_shader_stage.min(16);
         required_limits.max_compute_workgroup_size_x = limits.max_compute_workgroup_size_x.min(256);
-        required_limits.max_compute_invocations_per_workgroup =
-            limits.max_compute_invocations_per_workgroup.min(256);
-        required_limits.max_compute_workgroups_per_dimension =
-            limits.max_compute_workgroups_per_dimension;
+        required_limits.max_compute_invocations_per_workgroup = limits.max_compute_invocations_per_workgroup.min(256);
+        required_limits.max_compute_workgroups_per_dimension = limits.max_compute_workgroups_per_dimension;
         required_limits.max_texture_array_layers = limits.max_texture_array_layers;
-        required_limits.max_color_attachment_bytes_per_sample =
-            limits.max_color_attachment_bytes_per_sample;
+        required_limits.max_color_attachment_bytes_per_sample = limits.max_color_attachment_bytes_per_sample;
         if full {
             required_limits.max_binding_array_elements_per_shader_stage = MAX_BINDLESS_TEXTURES;
         }
@@ -202,10 +185,7 @@ impl GpuContext {
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         }))
-        .map_err(|source| DeviceError::RequestDevice {
-            adapter: info.name.clone(),
-            source,
-        })?;
+        .map_err(|source| DeviceError::RequestDevice { adapter: info.name.clone(), source })?;
 
         let caps = Capabilities {
             tier: if full { Tier::Full } else { Tier::Portable },
@@ -222,11 +202,7 @@ impl GpuContext {
             info.backend,
             info.device_type,
             caps.tier,
-            if forced_portable {
-                " (forced by RENDERER_TIER)"
-            } else {
-                ""
-            },
+            if forced_portable { " (forced by RENDERER_TIER)" } else { "" },
             caps.bindless_textures,
             caps.indirect_count,
             caps.timestamps
@@ -239,14 +215,7 @@ impl GpuContext {
                 errors.push(error.to_string());
             }
         }));
-        Ok(Self {
-            instance,
-            adapter,
-            device,
-            queue,
-            caps,
-            uncaptured_errors,
-        })
+        Ok(Self { instance, adapter, device, queue, caps, uncaptured_errors })
     }
 
     /// Errors reported by wgpu outside error scopes since start-up.
@@ -257,10 +226,7 @@ impl GpuContext {
     /// One line describing the adapter and tier, for logs and reports.
     pub fn describe(&self) -> String {
         let info = self.adapter.get_info();
-        format!(
-            "{} ({:?}), tier {}",
-            info.name, info.backend, self.caps.tier
-        )
+        format!("{} ({:?}), tier {}", info.name, info.backend, self.caps.tier)
     }
 }
 
@@ -285,10 +251,7 @@ fn rank(adapter: &wgpu::Adapter, preference: AdapterPreference) -> Option<u32> {
     }
 }
 
-fn pick_adapter(
-    instance: &wgpu::Instance,
-    preference: AdapterPreference,
-) -> Result<wgpu::Adapter, DeviceError> {
+fn pick_adapter(instance: &wgpu::Instance, preference: AdapterPreference) -> Result<wgpu::Adapter, DeviceError> {
     let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
     let names: Vec<String> = adapters
         .iter()
@@ -303,11 +266,5 @@ fn pick_adapter(
         .filter_map(|a| rank(&a, preference).map(|r| (r, a)))
         .min_by_key(|(r, _)| *r)
         .map(|(_, a)| a)
-        .ok_or_else(|| {
-            DeviceError::NoAdapter(if names.is_empty() {
-                "none found".into()
-            } else {
-                names.join(", ")
-            })
-        })
+        .ok_or_else(|| DeviceError::NoAdapter(if names.is_empty() { "none found".into() } else { names.join(", ") }))
 }

@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicU8, Ordering};
 
 use crate::gpu_types::{GpuCullStats, GpuFrame, GpuShadow};
 use crate::shadow::CASCADES;
+use crate::sky::SkyResources;
 
 /// Bytes of one `DrawIndexedIndirect` command.
 pub const DRAW_COMMAND_BYTES: u64 = 20;
@@ -58,12 +59,7 @@ impl CascadeBuffers {
                 u64::from(sections) * 2 * DRAW_COMMAND_BYTES,
                 wgpu::BufferUsages::INDIRECT,
             ),
-            draw_counts: storage(
-                device,
-                "cascade draw counts",
-                16,
-                wgpu::BufferUsages::INDIRECT,
-            ),
+            draw_counts: storage(device, "cascade draw counts", 16, wgpu::BufferUsages::INDIRECT),
         }
     }
 
@@ -92,11 +88,7 @@ impl ShadowAtlas {
     fn new(device: &wgpu::Device, size_px: u32) -> Self {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow atlas"),
-            size: wgpu::Extent3d {
-                width: size_px,
-                height: size_px,
-                depth_or_array_layers: CASCADES as u32,
-            },
+            size: wgpu::Extent3d { width: size_px, height: size_px, depth_or_array_layers: CASCADES as u32 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -120,12 +112,7 @@ impl ShadowAtlas {
                 })
             })
             .collect();
-        Self {
-            texture,
-            array_view,
-            layer_views,
-            size_px,
-        }
+        Self { texture, array_view, layer_views, size_px }
     }
 }
 
@@ -143,17 +130,14 @@ pub struct FrameResources {
     /// `GpuShadow` for the lighting pass.
     pub shadow_uniform: wgpu::Buffer,
     pub shadow_atlas: ShadowAtlas,
+    /// The atmosphere uniform and the sky LUTs.
+    pub sky: SkyResources,
     /// Changes whenever a buffer or texture above is replaced.
     pub generation: u64,
     readback: StatsReadback,
 }
 
-fn storage(
-    device: &wgpu::Device,
-    label: &str,
-    size: u64,
-    extra: wgpu::BufferUsages,
-) -> wgpu::Buffer {
+fn storage(device: &wgpu::Device, label: &str, size: u64, extra: wgpu::BufferUsages) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: size.max(16),
@@ -170,21 +154,12 @@ impl FrameResources {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let draw_counts = storage(
-            device,
-            "draw counts",
-            16,
-            wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC,
-        );
+        let draw_counts =
+            storage(device, "draw counts", 16, wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC);
         let mut this = Self {
             frame_uniform,
             bucket_counts: storage(device, "bucket counts", 16, wgpu::BufferUsages::empty()),
-            visible_instances: storage(
-                device,
-                "visible instances",
-                16,
-                wgpu::BufferUsages::empty(),
-            ),
+            visible_instances: storage(device, "visible instances", 16, wgpu::BufferUsages::empty()),
             draw_commands: storage(device, "draw commands", 16, wgpu::BufferUsages::INDIRECT),
             draw_counts,
             instance_capacity: 0,
@@ -197,6 +172,7 @@ impl FrameResources {
                 mapped_at_creation: false,
             }),
             shadow_atlas: ShadowAtlas::new(device, 16),
+            sky: SkyResources::new(device),
             generation: 0,
             readback: StatsReadback::new(device),
         };
@@ -208,23 +184,15 @@ impl FrameResources {
     pub fn ensure_capacity(&mut self, device: &wgpu::Device, instances: u32, sections: u32) {
         if instances > self.instance_capacity {
             let capacity = instances.next_power_of_two();
-            self.visible_instances = storage(
-                device,
-                "visible instances",
-                u64::from(capacity) * 4,
-                wgpu::BufferUsages::empty(),
-            );
+            self.visible_instances =
+                storage(device, "visible instances", u64::from(capacity) * 4, wgpu::BufferUsages::empty());
             self.instance_capacity = capacity;
             self.generation += 1;
         }
         if sections > self.section_capacity {
             let capacity = sections.next_power_of_two();
-            self.bucket_counts = storage(
-                device,
-                "bucket counts",
-                u64::from(capacity) * 2 * 4,
-                wgpu::BufferUsages::empty(),
-            );
+            self.bucket_counts =
+                storage(device, "bucket counts", u64::from(capacity) * 2 * 4, wgpu::BufferUsages::empty());
             self.draw_commands = storage(
                 device,
                 "draw commands",
@@ -236,8 +204,7 @@ impl FrameResources {
         }
         if self.cascades.len() != CASCADES
             || self.cascades[0].visible_instances.size() < u64::from(self.instance_capacity) * 4
-            || self.cascades[0].draw_commands.size()
-                < u64::from(self.section_capacity) * 2 * DRAW_COMMAND_BYTES
+            || self.cascades[0].draw_commands.size() < u64::from(self.section_capacity) * 2 * DRAW_COMMAND_BYTES
         {
             self.cascades = (0..CASCADES)
                 .map(|_| CascadeBuffers::new(device, self.instance_capacity, self.section_capacity))
@@ -315,23 +282,12 @@ impl StatsReadback {
                 frame: 0,
             })
             .collect();
-        Self {
-            slots,
-            frame: 0,
-            newest_frame: 0,
-        }
+        Self { slots, frame: 0, newest_frame: 0 }
     }
 
-    fn record(
-        &mut self,
-        encoder: &mut wgpu::CommandEncoder,
-        source: &wgpu::Buffer,
-    ) -> Option<usize> {
+    fn record(&mut self, encoder: &mut wgpu::CommandEncoder, source: &wgpu::Buffer) -> Option<usize> {
         self.frame += 1;
-        let index = self
-            .slots
-            .iter()
-            .position(|s| s.state.load(Ordering::Acquire) == FREE)?;
+        let index = self.slots.iter().position(|s| s.state.load(Ordering::Acquire) == FREE)?;
         let slot = &mut self.slots[index];
         encoder.copy_buffer_to_buffer(source, 0, &slot.buffer, 0, 16);
         slot.state.store(COPIED, Ordering::Release);
@@ -343,14 +299,9 @@ impl StatsReadback {
         let slot = &self.slots[index];
         slot.state.store(MAPPING, Ordering::Release);
         let state = slot.state.clone();
-        slot.buffer
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |result| {
-                state.store(
-                    if result.is_ok() { MAPPED } else { FREE },
-                    Ordering::Release,
-                );
-            });
+        slot.buffer.slice(..).map_async(wgpu::MapMode::Read, move |result| {
+            state.store(if result.is_ok() { MAPPED } else { FREE }, Ordering::Release);
+        });
     }
 
     fn poll(&mut self) -> Option<GpuCullStats> {

@@ -28,36 +28,18 @@ pub struct GpuInstance {
 
 impl GpuInstance {
     pub fn inactive() -> Self {
-        Self {
-            bucket: INACTIVE_SECTION,
-            ..Zeroable::zeroed()
-        }
+        Self { bucket: INACTIVE_SECTION, ..Zeroable::zeroed() }
     }
 
-    pub fn new(
-        world_from_local: Mat4,
-        local_sphere: (Vec3, f32),
-        bucket: u32,
-        material: u32,
-        groups: u64,
-    ) -> Self {
+    pub fn new(world_from_local: Mat4, local_sphere: (Vec3, f32), bucket: u32, material: u32, groups: u64) -> Self {
         let rows = world_from_local.transpose();
-        let normal = Mat4::from_mat3(
-            glam::Mat3::from_mat4(world_from_local)
-                .inverse()
-                .transpose(),
-        )
-        .transpose();
+        let normal = Mat4::from_mat3(glam::Mat3::from_mat4(world_from_local).inverse().transpose()).transpose();
         let centre = world_from_local.transform_point3(local_sphere.0);
         let (scale, _, _) = world_from_local.to_scale_rotation_translation();
         let radius = local_sphere.1 * scale.abs().max_element();
         Self {
             world_from_local_rows: [rows.x_axis.into(), rows.y_axis.into(), rows.z_axis.into()],
-            normal_rows: [
-                normal.x_axis.into(),
-                normal.y_axis.into(),
-                normal.z_axis.into(),
-            ],
+            normal_rows: [normal.x_axis.into(), normal.y_axis.into(), normal.z_axis.into()],
             bounding_sphere: [centre.x, centre.y, centre.z, radius],
             bucket,
             material,
@@ -104,12 +86,7 @@ impl PackedVertex {
         Self {
             position: position.into(),
             normal: [snorm8(n.x), snorm8(n.y), snorm8(n.z), 0],
-            tangent: [
-                snorm8(t.x),
-                snorm8(t.y),
-                snorm8(t.z),
-                if tangent.w < 0.0 { -127 } else { 127 },
-            ],
+            tangent: [snorm8(t.x), snorm8(t.y), snorm8(t.z), if tangent.w < 0.0 { -127 } else { 127 }],
             uv: uv.into(),
             color: [c.x as u8, c.y as u8, c.z as u8, c.w as u8],
         }
@@ -208,6 +185,29 @@ pub struct GpuShadow {
     pub config: [u32; 4],
 }
 
+/// Atmosphere uniform of the sky LUTs and the lighting (mirrors
+/// `shaders/common/atmosphere.inc.wgsl`); distances in kilometres, coefficients per km.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuAtmosphere {
+    /// Planet radius, atmosphere top radius, observer radius, Mie anisotropy g.
+    pub radii: [f32; 4],
+    /// Rayleigh scattering rgb, w scale height.
+    pub rayleigh_scattering: [f32; 4],
+    /// Mie scattering, Mie extinction, scale height, unused.
+    pub mie: [f32; 4],
+    /// Ozone absorption rgb, w altitude of the ozone layer's peak.
+    pub ozone_absorption: [f32; 4],
+    /// Ground albedo rgb, w half width of the ozone layer.
+    pub ground_albedo: [f32; 4],
+    /// xyz direction toward the sun, w cos(sun disk angular radius).
+    pub sun_direction: [f32; 4],
+    /// Sun colour times illuminance in lux (above the atmosphere), w sun disk drawn (1/0).
+    pub sun_illuminance: [f32; 4],
+    /// Sky enabled (1/0), sun light index (u32::MAX: none), unused, unused.
+    pub config: [u32; 4],
+}
+
 /// Culling statistics written by the GPU.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -233,12 +233,12 @@ mod tests {
         assert_eq!(std::mem::size_of::<GpuSection>(), 16);
         assert_eq!(std::mem::size_of::<GpuFrame>() % 16, 0);
         assert_eq!(std::mem::size_of::<GpuShadow>(), 256 + 6 * 16);
+        assert_eq!(std::mem::size_of::<GpuAtmosphere>(), 8 * 16);
     }
 
     #[test]
     fn instance_sphere_follows_scale() {
-        let m =
-            Mat4::from_scale_rotation_translation(Vec3::splat(2.0), glam::Quat::IDENTITY, Vec3::X);
+        let m = Mat4::from_scale_rotation_translation(Vec3::splat(2.0), glam::Quat::IDENTITY, Vec3::X);
         let inst = GpuInstance::new(m, (Vec3::ZERO, 1.0), 0, 0, 1);
         assert_eq!(inst.bounding_sphere, [1.0, 0.0, 0.0, 2.0]);
     }

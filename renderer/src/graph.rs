@@ -17,7 +17,7 @@ pub const EXTERNAL_RESOURCES: &[&str] = &["scene", "frame"];
 /// Resources that live in `FrameResources` rather than as viewport-sized targets (culling
 /// outputs, the shadow atlas): passes may write them; the graph orders and checks them but
 /// allocates nothing.
-pub const FRAME_RESOURCES: &[&str] = &["draws", "shadow_draws", "shadow_atlas"];
+pub const FRAME_RESOURCES: &[&str] = &["draws", "shadow_draws", "shadow_atlas", "sky_luts"];
 
 /// A transient render target the graph allocates at viewport size.
 #[derive(Clone, Copy, Debug)]
@@ -48,9 +48,7 @@ pub struct Targets {
 impl Targets {
     /// A target by name; the graph checked at build time that it exists.
     pub fn get(&self, name: &str) -> &Target {
-        self.map
-            .get(name)
-            .unwrap_or_else(|| panic!("render target '{name}' was not declared"))
+        self.map.get(name).unwrap_or_else(|| panic!("render target '{name}' was not declared"))
     }
 
     pub fn view(&self, name: &str) -> &wgpu::TextureView {
@@ -64,31 +62,16 @@ impl Targets {
         for desc in descs {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(desc.name),
-                size: wgpu::Extent3d {
-                    width: size.0,
-                    height: size.1,
-                    depth_or_array_layers: 1,
-                },
+                size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: desc.format,
                 usage: desc.usage,
-                view_formats: if view_formats {
-                    desc.view_format.as_slice()
-                } else {
-                    &[]
-                },
+                view_formats: if view_formats { desc.view_format.as_slice() } else { &[] },
             });
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-            self.map.insert(
-                desc.name,
-                Target {
-                    desc: *desc,
-                    texture,
-                    view,
-                },
-            );
+            self.map.insert(desc.name, Target { desc: *desc, texture, view });
         }
         self.size = size;
         self.generation += 1;
@@ -111,11 +94,7 @@ pub struct PrepareContext<'a> {
 impl PrepareContext<'_> {
     /// Shader defines for the active tier.
     pub fn defines(&self) -> &'static [&'static str] {
-        if self.caps.bindless_textures {
-            &["FULL_TIER"]
-        } else {
-            &[]
-        }
+        if self.caps.bindless_textures { &["FULL_TIER"] } else { &[] }
     }
 }
 
@@ -133,36 +112,40 @@ pub struct PassContext<'a> {
 
 impl PassContext<'_> {
     /// Begins a render pass; the first one of a graph pass carries its GPU timestamps.
-    pub fn begin_render_pass<'p>(
+    pub fn begin_render_pass<'p>(&'p mut self, mut desc: wgpu::RenderPassDescriptor<'p>) -> wgpu::RenderPass<'p> {
+        let query = if self.timestamps_taken { None } else { self.query };
+        self.timestamps_taken = true;
+        desc.timestamp_writes = query.and_then(wgpu_profiler::GpuProfilerQuery::render_pass_timestamp_writes);
+        self.encoder.begin_render_pass(&desc)
+    }
+
+    /// Begins one of `count` render passes of a graph pass: the first writes the beginning
+    /// timestamp and the last the end one, so the GPU time spans all of them.
+    pub fn begin_render_pass_of<'p>(
         &'p mut self,
         mut desc: wgpu::RenderPassDescriptor<'p>,
+        index: usize,
+        count: usize,
     ) -> wgpu::RenderPass<'p> {
-        let query = if self.timestamps_taken {
-            None
-        } else {
-            self.query
-        };
+        desc.timestamp_writes = self
+            .query
+            .filter(|_| index == 0 || index + 1 == count)
+            .and_then(wgpu_profiler::GpuProfilerQuery::render_pass_timestamp_writes)
+            .map(|w| wgpu::RenderPassTimestampWrites {
+                query_set: w.query_set,
+                beginning_of_pass_write_index: w.beginning_of_pass_write_index.filter(|_| index == 0),
+                end_of_pass_write_index: w.end_of_pass_write_index.filter(|_| index + 1 == count),
+            });
         self.timestamps_taken = true;
-        desc.timestamp_writes =
-            query.and_then(wgpu_profiler::GpuProfilerQuery::render_pass_timestamp_writes);
         self.encoder.begin_render_pass(&desc)
     }
 
     /// Begins a compute pass; the first one of a graph pass carries its GPU timestamps.
     pub fn begin_compute_pass(&mut self, label: &str) -> wgpu::ComputePass<'_> {
-        let query = if self.timestamps_taken {
-            None
-        } else {
-            self.query
-        };
+        let query = if self.timestamps_taken { None } else { self.query };
         self.timestamps_taken = true;
-        let timestamp_writes =
-            query.and_then(wgpu_profiler::GpuProfilerQuery::compute_pass_timestamp_writes);
-        self.encoder
-            .begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some(label),
-                timestamp_writes,
-            })
+        let timestamp_writes = query.and_then(wgpu_profiler::GpuProfilerQuery::compute_pass_timestamp_writes);
+        self.encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes })
     }
 }
 
@@ -178,21 +161,20 @@ pub trait RenderPass {
         false
     }
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>);
+    /// Asked after `prepare`: `false` skips `execute` and records nothing (e.g. a LUT pass
+    /// whose inputs did not change).
+    fn has_work(&self) -> bool {
+        true
+    }
     fn execute(&mut self, ctx: &mut PassContext<'_>);
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum GraphError {
     #[error("pass '{pass}' reads '{resource}' but no earlier enabled pass writes it")]
-    UnwrittenRead {
-        pass: &'static str,
-        resource: &'static str,
-    },
+    UnwrittenRead { pass: &'static str, resource: &'static str },
     #[error("pass '{pass}' writes '{resource}', which is not a declared target")]
-    UndeclaredTarget {
-        pass: &'static str,
-        resource: &'static str,
-    },
+    UndeclaredTarget { pass: &'static str, resource: &'static str },
     #[error("no pass named '{0}'")]
     NoSuchPass(String),
     #[error("pass '{0}' cannot be disabled")]
@@ -222,18 +204,9 @@ pub struct RenderGraph {
 
 impl RenderGraph {
     /// Builds and validates a graph; passes run in the given order.
-    pub fn new(
-        passes: Vec<Box<dyn RenderPass>>,
-        target_descs: Vec<TargetDesc>,
-    ) -> Result<Self, GraphError> {
+    pub fn new(passes: Vec<Box<dyn RenderPass>>, target_descs: Vec<TargetDesc>) -> Result<Self, GraphError> {
         let graph = Self {
-            nodes: passes
-                .into_iter()
-                .map(|pass| Node {
-                    pass,
-                    enabled: true,
-                })
-                .collect(),
+            nodes: passes.into_iter().map(|pass| Node { pass, enabled: true }).collect(),
             target_descs,
             targets: Targets::default(),
         };
@@ -247,20 +220,12 @@ impl RenderGraph {
             let name = node.pass.name();
             for &read in node.pass.reads() {
                 if !written.contains(&read) {
-                    return Err(GraphError::UnwrittenRead {
-                        pass: name,
-                        resource: read,
-                    });
+                    return Err(GraphError::UnwrittenRead { pass: name, resource: read });
                 }
             }
             for &write in node.pass.writes() {
-                if !self.target_descs.iter().any(|t| t.name == write)
-                    && !FRAME_RESOURCES.contains(&write)
-                {
-                    return Err(GraphError::UndeclaredTarget {
-                        pass: name,
-                        resource: write,
-                    });
+                if !self.target_descs.iter().any(|t| t.name == write) && !FRAME_RESOURCES.contains(&write) {
+                    return Err(GraphError::UndeclaredTarget { pass: name, resource: write });
                 }
                 written.push(write);
             }
@@ -270,17 +235,12 @@ impl RenderGraph {
 
     /// Names of all passes with their enabled state, in order.
     pub fn passes(&self) -> Vec<(&'static str, bool, bool)> {
-        self.nodes
-            .iter()
-            .map(|n| (n.pass.name(), n.enabled, n.pass.optional()))
-            .collect()
+        self.nodes.iter().map(|n| (n.pass.name(), n.enabled, n.pass.optional())).collect()
     }
 
     /// Whether the named pass exists and is enabled.
     pub fn is_enabled(&self, name: &str) -> bool {
-        self.nodes
-            .iter()
-            .any(|n| n.enabled && n.pass.name() == name)
+        self.nodes.iter().any(|n| n.enabled && n.pass.name() == name)
     }
 
     /// Switches a pass on or off; refused (and nothing changes) when the graph would break.
@@ -310,10 +270,7 @@ impl RenderGraph {
     }
 
     /// Prepares and records every enabled pass; returns per-pass CPU times.
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "the frame's shared state, passed once"
-    )]
+    #[allow(clippy::too_many_arguments, reason = "the frame's shared state, passed once")]
     pub fn run(
         &mut self,
         device: &wgpu::Device,
@@ -333,12 +290,8 @@ impl RenderGraph {
             let start = Instant::now();
             // Split borrows: the written-before closure looks at earlier nodes only.
             let (earlier, rest) = self.nodes.split_at_mut(index);
-            let written = |resource: &str| {
-                earlier
-                    .iter()
-                    .filter(|n| n.enabled)
-                    .any(|n| n.pass.writes().contains(&resource))
-            };
+            let written =
+                |resource: &str| earlier.iter().filter(|n| n.enabled).any(|n| n.pass.writes().contains(&resource));
             let node = &mut rest[0];
             let name = node.pass.name();
             let mut prepare = PrepareContext {
@@ -352,6 +305,9 @@ impl RenderGraph {
                 written_before: &written,
             };
             node.pass.prepare(&mut prepare);
+            if !node.pass.has_work() {
+                continue;
+            }
             let query = profiler.begin_pass_query(name, encoder);
             {
                 let mut ctx = PassContext {
@@ -367,11 +323,7 @@ impl RenderGraph {
                 node.pass.execute(&mut ctx);
             }
             profiler.end_query(encoder, query);
-            timings.push(PassTiming {
-                name,
-                cpu_ms: start.elapsed().as_secs_f64() * 1e3,
-                gpu_ms: None,
-            });
+            timings.push(PassTiming { name, cpu_ms: start.elapsed().as_secs_f64() * 1e3, gpu_ms: None });
         }
         timings
     }
@@ -416,49 +368,24 @@ mod tests {
     #[test]
     fn read_without_writer_is_an_error() {
         let passes: Vec<Box<dyn RenderPass>> = vec![
-            Box::new(Fake {
-                name: "a",
-                reads: &["scene"],
-                writes: &["x"],
-            }),
-            Box::new(Fake {
-                name: "b",
-                reads: &["y"],
-                writes: &[],
-            }),
+            Box::new(Fake { name: "a", reads: &["scene"], writes: &["x"] }),
+            Box::new(Fake { name: "b", reads: &["y"], writes: &[] }),
         ];
         let err = RenderGraph::new(passes, vec![target("x"), target("y")]).err();
-        assert_eq!(
-            err,
-            Some(GraphError::UnwrittenRead {
-                pass: "b",
-                resource: "y"
-            })
-        );
+        assert_eq!(err, Some(GraphError::UnwrittenRead { pass: "b", resource: "y" }));
     }
 
     #[test]
     fn disabling_a_needed_writer_is_refused() {
         let passes: Vec<Box<dyn RenderPass>> = vec![
-            Box::new(Fake {
-                name: "a",
-                reads: &[],
-                writes: &["x"],
-            }),
-            Box::new(Fake {
-                name: "b",
-                reads: &["x"],
-                writes: &["y"],
-            }),
+            Box::new(Fake { name: "a", reads: &[], writes: &["x"] }),
+            Box::new(Fake { name: "b", reads: &["x"], writes: &["y"] }),
         ];
         let mut graph = RenderGraph::new(passes, vec![target("x"), target("y")]).expect("valid");
         assert!(graph.set_enabled("a", false).is_err());
         assert!(graph.passes()[0].1, "refused toggle leaves the pass on");
         assert!(graph.set_enabled("b", false).is_ok());
         assert!(graph.set_enabled("a", false).is_ok());
-        assert!(matches!(
-            graph.set_enabled("zzz", false),
-            Err(GraphError::NoSuchPass(_))
-        ));
+        assert!(matches!(graph.set_enabled("zzz", false), Err(GraphError::NoSuchPass(_))));
     }
 }

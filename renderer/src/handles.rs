@@ -52,11 +52,7 @@ impl<K> Handle<K> {
 
     /// Rebuilds a handle from its parts (for scene files and tests); it may well be stale.
     pub const fn from_raw(slot: u32, generation: u32) -> Self {
-        Self {
-            slot,
-            generation,
-            _kind: PhantomData,
-        }
+        Self { slot, generation, _kind: PhantomData }
     }
 }
 
@@ -127,12 +123,7 @@ pub struct SlotMap<K, T> {
 
 impl<K: HandleKind, T> Default for SlotMap<K, T> {
     fn default() -> Self {
-        Self {
-            slots: Vec::new(),
-            free: Vec::new(),
-            len: 0,
-            _kind: PhantomData,
-        }
+        Self { slots: Vec::new(), free: Vec::new(), len: 0, _kind: PhantomData }
     }
 }
 
@@ -145,19 +136,12 @@ impl<K: HandleKind, T> SlotMap<K, T> {
             return Handle::from_raw(slot, entry.generation);
         }
         let slot = u32::try_from(self.slots.len()).expect("more than 4G handles");
-        self.slots.push(Slot {
-            generation: 0,
-            value: Some(value),
-        });
+        self.slots.push(Slot { generation: 0, value: Some(value) });
         Handle::from_raw(slot, 0)
     }
 
     fn stale(handle: Handle<K>) -> StaleHandle {
-        StaleHandle {
-            kind: K::KIND,
-            slot: handle.slot,
-            generation: handle.generation,
-        }
+        StaleHandle { kind: K::KIND, slot: handle.slot, generation: handle.generation }
     }
 
     pub fn get(&self, handle: Handle<K>) -> Result<&T, StaleHandle> {
@@ -203,11 +187,10 @@ impl<K: HandleKind, T> SlotMap<K, T> {
     }
 
     pub fn iter(&self) -> impl Iterator<Item = (Handle<K>, &T)> {
-        self.slots.iter().enumerate().filter_map(|(i, s)| {
-            s.value
-                .as_ref()
-                .map(|v| (Handle::from_raw(i as u32, s.generation), v))
-        })
+        self.slots
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.value.as_ref().map(|v| (Handle::from_raw(i as u32, s.generation), v)))
     }
 }
 

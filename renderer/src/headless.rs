@@ -9,17 +9,14 @@ pub fn read_texture(
 ) -> Result<image::RgbaImage, String> {
     let (width, height) = (texture.width(), texture.height());
     let unpadded = width * 4;
-    let padded =
-        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
         size: u64::from(padded) * u64::from(height),
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-        label: Some("readback"),
-    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
     encoder.copy_texture_to_buffer(
         texture.as_image_copy(),
         wgpu::TexelCopyBufferInfo {
@@ -30,33 +27,21 @@ pub fn read_texture(
                 rows_per_image: Some(height),
             },
         },
-        wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
+        wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
     );
     queue.submit([encoder.finish()]);
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| e.to_string())?;
-    rx.recv()
-        .map_err(|e| e.to_string())?
-        .map_err(|e| e.to_string())?;
-    let view = buffer
-        .slice(..)
-        .get_mapped_range()
-        .map_err(|e| e.to_string())?;
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| e.to_string())?;
+    rx.recv().map_err(|e| e.to_string())?.map_err(|e| e.to_string())?;
+    let view = buffer.slice(..).get_mapped_range().map_err(|e| e.to_string())?;
     let mut pixels = Vec::with_capacity((unpadded * height) as usize);
     for row in view.chunks(padded as usize).take(height as usize) {
         pixels.extend_from_slice(&row[..unpadded as usize]);
     }
     drop(view);
     buffer.unmap();
-    image::RgbaImage::from_raw(width, height, pixels)
-        .ok_or_else(|| "readback size mismatch".to_owned())
+    image::RgbaImage::from_raw(width, height, pixels).ok_or_else(|| "readback size mismatch".to_owned())
 }

@@ -28,17 +28,20 @@ pub mod assets;
 pub mod camera;
 pub mod demo;
 pub mod device;
+pub mod feature_scenes;
 pub mod frame;
 pub mod gpu_types;
 pub mod graph;
 pub mod handles;
 pub mod headless;
+pub mod image_diff;
 pub mod passes;
 pub mod primitives;
 mod renderer;
 pub mod scene;
 pub mod shader;
 pub mod shadow;
+pub mod sky;
 
 pub use assets::*;
 pub use camera::Camera;
@@ -47,3 +50,4 @@ pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId}
 pub use renderer::{DebugView, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
 pub use scene::{Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError};
 pub use shadow::{ShadowQuality, ShadowSettings};
+pub use sky::SkySettings;

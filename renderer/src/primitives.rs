@@ -22,10 +22,7 @@ fn finish(
         uv0,
         colors: Vec::new(),
         indices,
-        sections: vec![MeshSection {
-            first_index: 0,
-            index_count: count,
-        }],
+        sections: vec![MeshSection { first_index: 0, index_count: count }],
     }
 }
 
@@ -66,11 +63,7 @@ pub fn sphere(radius: f32, segments: u32, rings: u32) -> MeshData {
         for seg in 0..=segments {
             let u = seg as f32 / segments as f32;
             let phi = u * std::f32::consts::TAU;
-            let normal = Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                -theta.sin() * phi.sin(),
-            );
+            let normal = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
             p.push(normal * radius);
             n.push(normal);
             t.push(Vec3::new(-phi.sin(), 0.0, -phi.cos()).extend(1.0));
@@ -91,26 +84,9 @@ pub fn sphere(radius: f32, segments: u32, rings: u32) -> MeshData {
 /// A square in the XZ plane facing +Y, `size` on a side, UVs tiled `uv_repeat` times.
 pub fn plane(size: f32, uv_repeat: f32) -> MeshData {
     let h = size * 0.5;
-    let p = vec![
-        Vec3::new(-h, 0.0, -h),
-        Vec3::new(-h, 0.0, h),
-        Vec3::new(h, 0.0, h),
-        Vec3::new(h, 0.0, -h),
-    ];
-    let uv = vec![
-        Vec2::ZERO,
-        Vec2::new(0.0, uv_repeat),
-        Vec2::splat(uv_repeat),
-        Vec2::new(uv_repeat, 0.0),
-    ];
-    finish(
-        "plane",
-        p,
-        vec![Vec3::Y; 4],
-        vec![Vec4::new(1.0, 0.0, 0.0, 1.0); 4],
-        uv,
-        vec![0, 1, 2, 0, 2, 3],
-    )
+    let p = vec![Vec3::new(-h, 0.0, -h), Vec3::new(-h, 0.0, h), Vec3::new(h, 0.0, h), Vec3::new(h, 0.0, -h)];
+    let uv = vec![Vec2::ZERO, Vec2::new(0.0, uv_repeat), Vec2::splat(uv_repeat), Vec2::new(uv_repeat, 0.0)];
+    finish("plane", p, vec![Vec3::Y; 4], vec![Vec4::new(1.0, 0.0, 0.0, 1.0); 4], uv, vec![0, 1, 2, 0, 2, 3])
 }
 
 #[cfg(test)]
@@ -128,14 +104,9 @@ mod tests {
                 if geometric.length_squared() < 1e-10 {
                     continue;
                 }
-                let normal = mesh.normals[tri[0] as usize]
-                    + mesh.normals[tri[1] as usize]
-                    + mesh.normals[tri[2] as usize];
-                assert!(
-                    geometric.dot(normal) > 0.0,
-                    "{} has an inward triangle",
-                    mesh.label
-                );
+                let normal =
+                    mesh.normals[tri[0] as usize] + mesh.normals[tri[1] as usize] + mesh.normals[tri[2] as usize];
+                assert!(geometric.dot(normal) > 0.0, "{} has an inward triangle", mesh.label);
             }
         }
     }

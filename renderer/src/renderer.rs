@@ -7,16 +7,17 @@ use std::time::Instant;
 use crate::camera::{Camera, frustum_planes};
 use crate::device::{Capabilities, GpuContext, Tier};
 use crate::frame::FrameResources;
-use crate::gpu_types::{GpuFrame, GpuShadow};
+use crate::gpu_types::{GpuAtmosphere, GpuFrame, GpuShadow};
 use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
 use crate::passes::{
-    self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass,
-    depth_prepass::DepthPrepass, gbuffer::GBufferPass, lighting::LightingPass,
-    shadow_atlas::ShadowAtlasPass, tonemap::TonemapPass,
+    self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass, depth_prepass::DepthPrepass,
+    gbuffer::GBufferPass, lighting::LightingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass,
+    tonemap::TonemapPass,
 };
 use crate::scene::Scene;
 use crate::shader::ShaderSource;
 use crate::shadow::{self, ShadowSettings};
+use crate::sky::{self, SkySettings};
 
 /// How many frames of pass timings are kept.
 pub const TIMING_HISTORY: usize = 300;
@@ -39,10 +40,13 @@ pub enum DebugView {
     ShadowCascades,
     /// The directional light's shadow factor alone.
     Shadow,
+    /// The sky LUTs: sky view (top), transmittance (bottom left), multiple scattering
+    /// (bottom right), times the sun's illuminance.
+    SkyLuts,
 }
 
 impl DebugView {
-    pub const ALL: [Self; 11] = [
+    pub const ALL: [Self; 12] = [
         Self::Lit,
         Self::Albedo,
         Self::Normals,
@@ -54,6 +58,7 @@ impl DebugView {
         Self::Depth,
         Self::ShadowCascades,
         Self::Shadow,
+        Self::SkyLuts,
     ];
 
     fn shader_index(self) -> u32 {
@@ -69,6 +74,7 @@ impl DebugView {
             Self::Depth => 9,
             Self::ShadowCascades => 10,
             Self::Shadow => 11,
+            Self::SkyLuts => 12,
         }
     }
 }
@@ -82,6 +88,8 @@ pub struct RenderSettings {
     pub debug_view: DebugView,
     /// Cascaded shadows of the first shadow-casting directional light.
     pub shadows: ShadowSettings,
+    /// Physically based sky of the sun (the first shadow-casting directional light).
+    pub sky: SkySettings,
 }
 
 impl Default for RenderSettings {
@@ -91,6 +99,7 @@ impl Default for RenderSettings {
             ambient_ground: glam::Vec3::new(0.2, 0.17, 0.14) * 0.3,
             debug_view: DebugView::Lit,
             shadows: ShadowSettings::default(),
+            sky: SkySettings::default(),
         }
     }
 }
@@ -144,23 +153,14 @@ pub struct Renderer {
     frame_index: u64,
     last_uniform: Option<GpuFrame>,
     last_shadow: Option<(GpuShadow, [GpuFrame; shadow::CASCADES], u64)>,
+    last_atmosphere: Option<GpuAtmosphere>,
 }
 
 fn default_graph() -> Result<RenderGraph, GraphError> {
     let sampled = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
     let mut targets = vec![
-        TargetDesc {
-            name: "depth",
-            format: DEPTH_FORMAT,
-            usage: sampled,
-            view_format: None,
-        },
-        TargetDesc {
-            name: "hdr",
-            format: HDR_FORMAT,
-            usage: sampled,
-            view_format: None,
-        },
+        TargetDesc { name: "depth", format: DEPTH_FORMAT, usage: sampled, view_format: None },
+        TargetDesc { name: "hdr", format: HDR_FORMAT, usage: sampled, view_format: None },
         TargetDesc {
             name: "output",
             format: OUTPUT_FORMAT,
@@ -169,16 +169,12 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         },
     ];
     for (name, format) in passes::gbuffer::GBUFFER_TARGETS.iter().zip(GBUFFER_FORMATS) {
-        targets.push(TargetDesc {
-            name,
-            format,
-            usage: sampled,
-            view_format: None,
-        });
+        targets.push(TargetDesc { name, format, usage: sampled, view_format: None });
     }
     let passes: Vec<Box<dyn RenderPass>> = vec![
         Box::new(CullPass::shadow_cascades()),
         Box::new(ShadowAtlasPass::default()),
+        Box::new(SkyLutPass::default()),
         Box::new(CullPass::default()),
         Box::new(DepthPrepass::default()),
         Box::new(GBufferPass::default()),
@@ -192,11 +188,8 @@ impl Renderer {
     pub fn new(gpu: GpuContext) -> Result<Self, RenderError> {
         let scene = Scene::new(&gpu.device, &gpu.queue, gpu.caps.bindless_textures);
         let frame = FrameResources::new(&gpu.device);
-        let profiler = wgpu_profiler::GpuProfiler::new(
-            &gpu.device,
-            wgpu_profiler::GpuProfilerSettings::default(),
-        )
-        .map_err(|e| RenderError::Readback(format!("profiler: {e}")))?;
+        let profiler = wgpu_profiler::GpuProfiler::new(&gpu.device, wgpu_profiler::GpuProfilerSettings::default())
+            .map_err(|e| RenderError::Readback(format!("profiler: {e}")))?;
         Ok(Self {
             scene,
             settings: RenderSettings::default(),
@@ -210,6 +203,7 @@ impl Renderer {
             frame_index: 0,
             last_uniform: None,
             last_shadow: None,
+            last_atmosphere: None,
             gpu,
         })
     }
@@ -217,14 +211,12 @@ impl Renderer {
     /// Drops every mesh, texture, material, object and light, keeping the device (so a
     /// window's surface and egui stay valid). Pipelines and bind groups are rebuilt.
     pub fn clear_scene(&mut self) -> Result<(), RenderError> {
-        self.scene = Scene::new(
-            &self.gpu.device,
-            &self.gpu.queue,
-            self.gpu.caps.bindless_textures,
-        );
+        self.scene = Scene::new(&self.gpu.device, &self.gpu.queue, self.gpu.caps.bindless_textures);
         self.graph = default_graph()?;
         self.frame = FrameResources::new(&self.gpu.device);
         self.last_uniform = None;
+        self.last_shadow = None;
+        self.last_atmosphere = None;
         Ok(())
     }
 
@@ -270,18 +262,8 @@ impl Renderer {
             world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
             camera_position: camera.position.extend(camera.exposure()).into(),
             frustum_planes: planes.map(Into::into),
-            viewport: [
-                size.0 as f32,
-                size.1 as f32,
-                1.0 / size.0 as f32,
-                1.0 / size.1 as f32,
-            ],
-            counts: [
-                hidden as u32,
-                (hidden >> 32) as u32,
-                self.scene.instance_slots(),
-                self.scene.light_count(),
-            ],
+            viewport: [size.0 as f32, size.1 as f32, 1.0 / size.0 as f32, 1.0 / size.1 as f32],
+            counts: [hidden as u32, (hidden >> 32) as u32, self.scene.instance_slots(), self.scene.light_count()],
             ambient_sky: s.ambient_sky.extend(1.0).into(),
             ambient_ground: s.ambient_ground.extend(1.0).into(),
             debug: [
@@ -305,18 +287,11 @@ impl Renderer {
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();
         let upload = self.scene.flush();
-        self.frame.ensure_capacity(
-            &device,
-            self.scene.instance_slots(),
-            self.scene.section_capacity(),
-        );
+        self.frame.ensure_capacity(&device, self.scene.instance_slots(), self.scene.section_capacity());
         self.graph.resize(&device, size);
         let uniform = self.frame_uniform(camera, size);
         let mut uniform_bytes = 0;
-        if self
-            .last_uniform
-            .is_none_or(|last| bytemuck::bytes_of(&last) != bytemuck::bytes_of(&uniform))
-        {
+        if self.last_uniform.is_none_or(|last| bytemuck::bytes_of(&last) != bytemuck::bytes_of(&uniform)) {
             // Written only when the view, settings or hidden groups change.
             queue.write_buffer(&self.frame.frame_uniform, 0, bytemuck::bytes_of(&uniform));
             self.last_uniform = Some(uniform);
@@ -324,11 +299,13 @@ impl Renderer {
         }
 
         let uniform_writes = u32::from(uniform_bytes > 0);
-        let (shadow_bytes, shadow_writes) = self.write_shadow_uniforms(camera, size);
+        let (mut shadow_bytes, mut shadow_writes) = self.write_shadow_uniforms(camera, size);
+        if self.write_atmosphere_uniform(camera) {
+            shadow_bytes += std::mem::size_of::<GpuAtmosphere>() as u64;
+            shadow_writes += 1;
+        }
 
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("frame"),
-        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let timings = self.graph.run(
             &device,
             &queue,
@@ -370,16 +347,11 @@ impl Renderer {
         let max = self.gpu.device.limits().max_texture_dimension_2d;
         let map_size = settings.map_size_px.clamp(16, max);
         self.frame.ensure_shadow_atlas(&self.gpu.device, map_size);
-        let light = self
-            .scene
-            .shadow_casting_light()
-            .filter(|_| settings.enabled && self.graph.is_enabled("shadow_atlas"));
+        let light =
+            self.scene.shadow_casting_light().filter(|_| settings.enabled && self.graph.is_enabled("shadow_atlas"));
         let aspect = size.0 as f32 / size.1 as f32;
         let direction = light.map_or(glam::Vec3::NEG_Y, |(_, d)| d);
-        let settings = ShadowSettings {
-            map_size_px: map_size,
-            ..settings
-        };
+        let settings = ShadowSettings { map_size_px: map_size, ..settings };
         let cascades = shadow::fit_cascades(camera, aspect, direction, &settings);
         // Only the matrices and planes: hidden groups and counts are read from the camera's
         // frame, so hiding a group stays one uniform write.
@@ -400,8 +372,7 @@ impl Renderer {
         if self.last_shadow.as_ref().is_some_and(|last| {
             last.2 == new.2
                 && bytemuck::bytes_of(&last.0) == bytemuck::bytes_of(&new.0)
-                && bytemuck::cast_slice::<GpuFrame, u8>(&last.1)
-                    == bytemuck::cast_slice::<GpuFrame, u8>(&new.1)
+                && bytemuck::cast_slice::<GpuFrame, u8>(&last.1) == bytemuck::cast_slice::<GpuFrame, u8>(&new.1)
         }) {
             return (0, 0);
         }
@@ -411,9 +382,27 @@ impl Renderer {
             queue.write_buffer(&buffers.uniform, 0, bytemuck::bytes_of(view));
         }
         self.last_shadow = Some(new);
-        let bytes =
-            std::mem::size_of::<GpuShadow>() + shadow::CASCADES * std::mem::size_of::<GpuFrame>();
+        let bytes = std::mem::size_of::<GpuShadow>() + shadow::CASCADES * std::mem::size_of::<GpuFrame>();
         (bytes as u64, 1 + shadow::CASCADES as u32)
+    }
+
+    /// Writes the atmosphere uniform when the sun or the sky settings changed and bumps the
+    /// sky version so the LUTs are rebuilt; returns whether it wrote.
+    fn write_atmosphere_uniform(&mut self, camera: &Camera) -> bool {
+        let sun = self.scene.sun_light().map_or_else(sky::Sun::default, |(i, d, lux)| sky::Sun {
+            direction: d,
+            illuminance_lux: lux,
+            light_index: Some(i),
+        });
+        let enabled = self.settings.sky.enabled && self.graph.is_enabled("sky_lut");
+        let uniform = sky::atmosphere_uniform(&self.settings.sky, enabled, &sun, camera.position.y);
+        if self.last_atmosphere.is_some_and(|last| bytemuck::bytes_of(&last) == bytemuck::bytes_of(&uniform)) {
+            return false;
+        }
+        self.gpu.queue.write_buffer(&self.frame.sky.uniform, 0, bytemuck::bytes_of(&uniform));
+        self.frame.sky.version += 1;
+        self.last_atmosphere = Some(uniform);
+        true
     }
 
     /// Takes in whatever results have arrived: culling stats and GPU pass times.
@@ -464,16 +453,11 @@ impl Renderer {
     /// Copies the last frame's output into an image (blocking).
     pub fn read_output(&mut self) -> Result<image::RgbaImage, RenderError> {
         let target = self.graph.targets.get("output");
-        crate::headless::read_texture(&self.gpu.device, &self.gpu.queue, &target.texture)
-            .map_err(RenderError::Readback)
+        crate::headless::read_texture(&self.gpu.device, &self.gpu.queue, &target.texture).map_err(RenderError::Readback)
     }
 
     /// Renders one frame and reads it back.
-    pub fn render_to_image(
-        &mut self,
-        camera: &Camera,
-        size: (u32, u32),
-    ) -> Result<image::RgbaImage, RenderError> {
+    pub fn render_to_image(&mut self, camera: &Camera, size: (u32, u32)) -> Result<image::RgbaImage, RenderError> {
         self.render(camera, size)?;
         let image = self.read_output()?;
         self.wait_idle();

@@ -12,42 +12,20 @@ use wgpu::naga;
 
 /// Every WGSL file shipped with the renderer, embedded at build time.
 pub const EMBEDDED: &[(&str, &str)] = &[
-    (
-        "common/camera.inc.wgsl",
-        include_str!("../../shaders/common/camera.inc.wgsl"),
-    ),
-    (
-        "common/scene.inc.wgsl",
-        include_str!("../../shaders/common/scene.inc.wgsl"),
-    ),
-    (
-        "common/material.inc.wgsl",
-        include_str!("../../shaders/common/material.inc.wgsl"),
-    ),
-    (
-        "common/brdf.inc.wgsl",
-        include_str!("../../shaders/common/brdf.inc.wgsl"),
-    ),
-    (
-        "common/fullscreen.inc.wgsl",
-        include_str!("../../shaders/common/fullscreen.inc.wgsl"),
-    ),
-    (
-        "common/shadow.inc.wgsl",
-        include_str!("../../shaders/common/shadow.inc.wgsl"),
-    ),
-    (
-        "common/geometry.inc.wgsl",
-        include_str!("../../shaders/common/geometry.inc.wgsl"),
-    ),
+    ("common/camera.inc.wgsl", include_str!("../../shaders/common/camera.inc.wgsl")),
+    ("common/scene.inc.wgsl", include_str!("../../shaders/common/scene.inc.wgsl")),
+    ("common/material.inc.wgsl", include_str!("../../shaders/common/material.inc.wgsl")),
+    ("common/brdf.inc.wgsl", include_str!("../../shaders/common/brdf.inc.wgsl")),
+    ("common/fullscreen.inc.wgsl", include_str!("../../shaders/common/fullscreen.inc.wgsl")),
+    ("common/shadow.inc.wgsl", include_str!("../../shaders/common/shadow.inc.wgsl")),
+    ("common/atmosphere.inc.wgsl", include_str!("../../shaders/common/atmosphere.inc.wgsl")),
+    ("common/geometry.inc.wgsl", include_str!("../../shaders/common/geometry.inc.wgsl")),
     ("cull.wgsl", include_str!("../../shaders/cull.wgsl")),
-    (
-        "depth_prepass.wgsl",
-        include_str!("../../shaders/depth_prepass.wgsl"),
-    ),
+    ("depth_prepass.wgsl", include_str!("../../shaders/depth_prepass.wgsl")),
     ("gbuffer.wgsl", include_str!("../../shaders/gbuffer.wgsl")),
     ("lighting.wgsl", include_str!("../../shaders/lighting.wgsl")),
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
+    ("sky_lut.wgsl", include_str!("../../shaders/sky_lut.wgsl")),
 ];
 
 /// An error in a shader, located in its original file.
@@ -74,12 +52,7 @@ impl Preprocessed {
             .get(output_line.saturating_sub(1) as usize)
             .cloned()
             .unwrap_or_else(|| ("<generated>".into(), output_line));
-        ShaderError {
-            file,
-            line,
-            column,
-            message,
-        }
+        ShaderError { file, line, column, message }
     }
 }
 
@@ -93,9 +66,7 @@ impl ShaderSource {
     /// The source tree's `shaders/` folder when it exists (running from a checkout).
     pub fn from_source_tree_or_embedded() -> Self {
         let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
-        Self {
-            folder: dev.is_dir().then_some(dev),
-        }
+        Self { folder: dev.is_dir().then_some(dev) }
     }
 
     pub fn embedded() -> Self {
@@ -108,37 +79,18 @@ impl ShaderSource {
         {
             return Some(text);
         }
-        EMBEDDED
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, text)| (*text).to_owned())
+        EMBEDDED.iter().find(|(n, _)| *n == name).map(|(_, text)| (*text).to_owned())
     }
 
     /// Resolves imports and conditionals of `name` with the given defines.
     pub fn preprocess(&self, name: &str, defines: &[&str]) -> Result<Preprocessed, ShaderError> {
-        let mut body = Preprocessed {
-            source: String::new(),
-            origins: Vec::new(),
-        };
+        let mut body = Preprocessed { source: String::new(), origins: Vec::new() };
         let mut included = HashSet::new();
         let defines: HashSet<&str> = defines.iter().copied().collect();
-        self.expand(
-            name,
-            &defines,
-            &mut Vec::new(),
-            &mut included,
-            &mut body,
-            None,
-        )?;
+        self.expand(name, &defines, &mut Vec::new(), &mut included, &mut body, None)?;
         // WGSL wants `enable` directives before any declaration: hoist them, once each.
-        let mut out = Preprocessed {
-            source: String::new(),
-            origins: Vec::new(),
-        };
-        let mut rest = Preprocessed {
-            source: String::new(),
-            origins: Vec::new(),
-        };
+        let mut out = Preprocessed { source: String::new(), origins: Vec::new() };
+        let mut rest = Preprocessed { source: String::new(), origins: Vec::new() };
         let mut seen = HashSet::new();
         for (line, origin) in body.source.lines().zip(body.origins) {
             let is_enable = line.trim_start().starts_with("enable ");
@@ -166,25 +118,15 @@ impl ShaderSource {
     ) -> Result<(), ShaderError> {
         let at = |message: String| {
             let (file, line) = importer.map_or((name.to_owned(), 0), |(f, l)| (f.to_owned(), l));
-            ShaderError {
-                file,
-                line,
-                column: 1,
-                message,
-            }
+            ShaderError { file, line, column: 1, message }
         };
         if stack.iter().any(|s| s == name) {
-            return Err(at(format!(
-                "import cycle: {} -> {name}",
-                stack.join(" -> ")
-            )));
+            return Err(at(format!("import cycle: {} -> {name}", stack.join(" -> "))));
         }
         if !included.insert(name.to_owned()) {
             return Ok(());
         }
-        let text = self
-            .read(name)
-            .ok_or_else(|| at(format!("shader file '{name}' not found")))?;
+        let text = self.read(name).ok_or_else(|| at(format!("shader file '{name}' not found")))?;
         stack.push(name.to_owned());
         // Each entry: (branch taken, some branch already taken).
         let mut conditions: Vec<(bool, bool)> = Vec::new();
@@ -192,25 +134,16 @@ impl ShaderSource {
             let line_no = index as u32 + 1;
             let trimmed = line.trim();
             let active = conditions.iter().all(|(taken, _)| *taken);
-            let err = |message: String| ShaderError {
-                file: name.to_owned(),
-                line: line_no,
-                column: 1,
-                message,
-            };
+            let err = |message: String| ShaderError { file: name.to_owned(), line: line_no, column: 1, message };
             if let Some(rest) = trimmed.strip_prefix("#if ") {
                 let on = defines.contains(rest.trim());
                 conditions.push((on, on));
             } else if trimmed == "#else" {
-                let (taken, any) = conditions
-                    .pop()
-                    .ok_or_else(|| err("#else without #if".into()))?;
+                let (taken, any) = conditions.pop().ok_or_else(|| err("#else without #if".into()))?;
                 let _ = taken;
                 conditions.push((!any, true));
             } else if trimmed == "#endif" {
-                conditions
-                    .pop()
-                    .ok_or_else(|| err("#endif without #if".into()))?;
+                conditions.pop().ok_or_else(|| err("#endif without #if".into()))?;
             } else if let Some(rest) = trimmed.strip_prefix("#import ") {
                 if active {
                     let target = rest.trim().trim_matches('"');
@@ -247,15 +180,11 @@ impl ShaderSource {
 /// Parses and validates preprocessed WGSL with naga.
 pub fn validate_wgsl(pre: &Preprocessed) -> Result<(), ShaderError> {
     let module = naga::front::wgsl::parse_str(&pre.source).map_err(|e| {
-        let (line, column) = e
-            .location(&pre.source)
-            .map_or((0, 0), |l| (l.line_number, l.line_position));
+        let (line, column) = e.location(&pre.source).map_or((0, 0), |l| (l.line_number, l.line_position));
         pre.locate(line, column, e.message().to_owned())
     })?;
-    let mut validator = naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
-    );
+    let mut validator =
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
     validator.validate(&module).map_err(|e| {
         let location = e.location(&pre.source);
         let (line, column) = location.map_or((0, 0), |l| (l.line_number, l.line_position));
@@ -271,12 +200,7 @@ pub struct ShaderCache {
 }
 
 impl ShaderCache {
-    pub fn get(
-        &mut self,
-        source: &ShaderSource,
-        name: &str,
-        defines: &[&str],
-    ) -> Result<&str, ShaderError> {
+    pub fn get(&mut self, source: &ShaderSource, name: &str, defines: &[&str]) -> Result<&str, ShaderError> {
         if !self.texts.contains_key(name) {
             let text = source.load_validated(name, defines)?;
             self.texts.insert(name.to_owned(), text);
@@ -317,18 +241,10 @@ mod tests {
     #[test]
     fn errors_name_file_line_and_column() {
         let source = folder_with(&[
-            (
-                "broken_inc.inc.wgsl",
-                "fn ok() -> f32 { return 1.0; }\nfn bad() -> f32 { return x; }\n",
-            ),
-            (
-                "broken_main.wgsl",
-                "#import \"broken_inc.inc.wgsl\"\n@compute @workgroup_size(1) fn main() {}\n",
-            ),
+            ("broken_inc.inc.wgsl", "fn ok() -> f32 { return 1.0; }\nfn bad() -> f32 { return x; }\n"),
+            ("broken_main.wgsl", "#import \"broken_inc.inc.wgsl\"\n@compute @workgroup_size(1) fn main() {}\n"),
         ]);
-        let err = source
-            .load_validated("broken_main.wgsl", &[])
-            .expect_err("must fail");
+        let err = source.load_validated("broken_main.wgsl", &[]).expect_err("must fail");
         assert_eq!(err.file, "broken_inc.inc.wgsl");
         assert_eq!(err.line, 2);
         assert!(err.column > 1, "column {}", err.column);
@@ -341,13 +257,9 @@ mod tests {
             ("cyc_b.inc.wgsl", "#import \"cyc_a.inc.wgsl\"\n"),
             ("missing.wgsl", "\n#import \"nope.inc.wgsl\"\n"),
         ]);
-        let err = source
-            .preprocess("cyc_a.inc.wgsl", &[])
-            .expect_err("must fail");
+        let err = source.preprocess("cyc_a.inc.wgsl", &[]).expect_err("must fail");
         assert!(err.message.contains("cycle"), "{err}");
-        let err = source
-            .preprocess("missing.wgsl", &[])
-            .expect_err("must fail");
+        let err = source.preprocess("missing.wgsl", &[]).expect_err("must fail");
         assert_eq!((err.file.as_str(), err.line), ("missing.wgsl", 2));
         assert!(err.message.contains("not found"));
     }
@@ -355,13 +267,7 @@ mod tests {
     #[test]
     fn conditionals_follow_defines() {
         let source = folder_with(&[("cond.wgsl", "#if A\na\n#else\nb\n#endif\nc\n")]);
-        assert_eq!(
-            source.preprocess("cond.wgsl", &["A"]).expect("ok").source,
-            "a\nc\n"
-        );
-        assert_eq!(
-            source.preprocess("cond.wgsl", &[]).expect("ok").source,
-            "b\nc\n"
-        );
+        assert_eq!(source.preprocess("cond.wgsl", &["A"]).expect("ok").source, "a\nc\n");
+        assert_eq!(source.preprocess("cond.wgsl", &[]).expect("ok").source, "b\nc\n");
     }
 }

@@ -119,17 +119,8 @@ fn light_from_world_rotation(direction: Vec3) -> Mat4 {
 /// Each slice of the view frustum is enclosed by a sphere computed in view space, so its radius
 /// does not depend on the camera's position or rotation; the sphere's centre is then snapped to
 /// whole texels in light space, so a moving camera moves the shadow map in texel steps only.
-pub fn fit_cascades(
-    camera: &Camera,
-    aspect: f32,
-    direction: Vec3,
-    settings: &ShadowSettings,
-) -> [Cascade; CASCADES] {
-    let splits = split_distances_m(
-        camera.near_m,
-        settings.max_distance_m,
-        settings.split_lambda,
-    );
+pub fn fit_cascades(camera: &Camera, aspect: f32, direction: Vec3, settings: &ShadowSettings) -> [Cascade; CASCADES] {
+    let splits = split_distances_m(camera.near_m, settings.max_distance_m, settings.split_lambda);
     let world_from_view = camera.view_from_world().inverse();
     let light_from_world = light_from_world_rotation(direction);
     let tan_y = (camera.fov_y_rad * 0.5).tan();
@@ -197,9 +188,7 @@ pub fn shadow_uniform(
         split_distance_m: cascades.map(|c| c.split_distance_m),
         texel_size_m: cascades.map(|c| c.texel_size_m),
         depth_range_m: cascades.map(|c| c.depth_range_m),
-        camera_forward: forward
-            .extend(settings.blend_fraction.clamp(0.0, 0.5))
-            .into(),
+        camera_forward: forward.extend(settings.blend_fraction.clamp(0.0, 0.5)).into(),
         params: [
             settings.normal_bias_texels,
             settings.slope_bias_texels,
@@ -222,10 +211,7 @@ mod tests {
     #[test]
     fn splits_blend_uniform_and_logarithmic() {
         let s = split_distances_m(0.1, 100.0, 0.5);
-        assert!(
-            (s[3] - 100.0).abs() < 1e-3,
-            "last split is the far distance"
-        );
+        assert!((s[3] - 100.0).abs() < 1e-3, "last split is the far distance");
         assert!(s.windows(2).all(|w| w[0] < w[1]), "increasing: {s:?}");
         let uniform = split_distances_m(0.1, 100.0, 0.0);
         let log = split_distances_m(0.1, 100.0, 1.0);
@@ -240,17 +226,9 @@ mod tests {
         let cascades = fit_cascades(&camera, 1.0, dir, &settings);
         // The point the camera looks at is inside the cascade that covers its distance.
         let distance = camera.position.distance(camera.target);
-        let index = cascades
-            .iter()
-            .position(|c| c.split_distance_m > distance)
-            .expect("inside the shadow distance");
-        let p = cascades[index]
-            .light_clip_from_world
-            .project_point3(camera.target);
-        assert!(
-            p.x.abs() < 1.0 && p.y.abs() < 1.0 && (0.0..1.0).contains(&p.z),
-            "{p}"
-        );
+        let index = cascades.iter().position(|c| c.split_distance_m > distance).expect("inside the shadow distance");
+        let p = cascades[index].light_clip_from_world.project_point3(camera.target);
+        assert!(p.x.abs() < 1.0 && p.y.abs() < 1.0 && (0.0..1.0).contains(&p.z), "{p}");
         // Moving the camera a fraction of a texel keeps every cascade's matrix or moves it by
         // a whole texel: world points land on the same texel grid.
         let mut moved = camera;
@@ -263,8 +241,7 @@ mod tests {
             let pb = b.light_clip_from_world.project_point3(Vec3::ZERO);
             let texels = (pa - pb).truncate() * 0.5 * settings.map_size_px as f32;
             assert!(
-                (texels.x - texels.x.round()).abs() < 1e-2
-                    && (texels.y - texels.y.round()).abs() < 1e-2,
+                (texels.x - texels.x.round()).abs() < 1e-2 && (texels.y - texels.y.round()).abs() < 1e-2,
                 "moved by {texels} texels"
             );
         }

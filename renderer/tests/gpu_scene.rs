@@ -3,8 +3,8 @@
 
 use glam::{Mat4, Vec3};
 use renderer::{
-    AdapterPreference, Camera, GpuContext, LightDesc, MaterialDesc, Movability, ObjectDesc,
-    Renderer, SceneActor, SceneActorId, SceneError, primitives,
+    AdapterPreference, Camera, GpuContext, LightDesc, MaterialDesc, Movability, ObjectDesc, Renderer, SceneActor,
+    SceneActorId, SceneError, primitives,
 };
 
 /// A renderer on the CPU adapter, or `None` (with the reason printed) where no adapter exists.
@@ -30,10 +30,7 @@ fn camera() -> Camera {
 /// Inserts `count` cubes at `z`, spread along x, and returns their handles.
 fn cubes(r: &mut Renderer, count: usize, z: f32, groups: u64) -> Vec<renderer::ObjectId> {
     let mesh = r.scene.insert_mesh(&primitives::cube(0.2)).expect("mesh");
-    let material = r
-        .scene
-        .insert_material(MaterialDesc::default())
-        .expect("material");
+    let material = r.scene.insert_material(MaterialDesc::default()).expect("material");
     (0..count)
         .map(|i| {
             let x = (i as f32 - count as f32 * 0.5) * 0.05;
@@ -55,24 +52,16 @@ fn stale_handles_are_errors_not_panics() {
     let Some(mut r) = renderer() else { return };
     let ids = cubes(&mut r, 2, -5.0, 1);
     r.scene.remove_object(ids[0]).expect("first removal");
-    assert!(
-        matches!(r.scene.remove_object(ids[0]), Err(SceneError::Stale(_))),
-        "removing twice"
-    );
-    assert!(matches!(
-        r.scene.update_object_transform(ids[0], Mat4::IDENTITY),
-        Err(SceneError::Stale(_))
-    ));
+    assert!(matches!(r.scene.remove_object(ids[0]), Err(SceneError::Stale(_))), "removing twice");
+    assert!(matches!(r.scene.update_object_transform(ids[0], Mat4::IDENTITY), Err(SceneError::Stale(_))));
     // The slot is reused by the next object; the old handle still fails.
     let again = cubes(&mut r, 1, -5.0, 1)[0];
     assert_ne!(again, ids[0]);
     assert!(r.scene.set_object_groups(ids[0], 2).is_err());
     assert!(r.scene.set_object_groups(again, 2).is_ok());
     // The generic API reports the same.
-    let light = r.scene.insert_actor(SceneActor::Light(
-        LightDesc::point(Vec3::ZERO, Vec3::ONE, 1.0, 1.0),
-        Movability::Movable,
-    ));
+    let light =
+        r.scene.insert_actor(SceneActor::Light(LightDesc::point(Vec3::ZERO, Vec3::ONE, 1.0, 1.0), Movability::Movable));
     let light = light.expect("light");
     assert!(r.scene.remove_actor(light).is_ok());
     assert!(r.scene.remove_actor(light).is_err());
@@ -93,10 +82,7 @@ fn meshes_in_use_cannot_be_removed() {
             groups: 1,
         })
         .expect("object");
-    assert!(matches!(
-        r.scene.remove_mesh(mesh),
-        Err(SceneError::InUse { .. })
-    ));
+    assert!(matches!(r.scene.remove_mesh(mesh), Err(SceneError::InUse { .. })));
     r.scene.remove_object(object).expect("remove object");
     r.scene.remove_mesh(mesh).expect("remove mesh once unused");
 }
@@ -106,47 +92,29 @@ fn steady_frames_upload_nothing_and_changes_upload_their_bytes() {
     let Some(mut r) = renderer() else { return };
     let ids = cubes(&mut r, 1000, -5.0, 1);
     let first = r.render(&camera(), SIZE).expect("frame");
-    assert!(
-        first.bytes_uploaded >= 1000 * 128,
-        "first frame uploads the scene"
-    );
+    assert!(first.bytes_uploaded >= 1000 * 128, "first frame uploads the scene");
     for _ in 0..3 {
         let steady = r.render(&camera(), SIZE).expect("frame");
-        assert_eq!(
-            steady.bytes_uploaded, 0,
-            "a frame with no change uploads nothing"
-        );
+        assert_eq!(steady.bytes_uploaded, 0, "a frame with no change uploads nothing");
         assert_eq!(steady.upload_writes, 0);
     }
     // k contiguous changes upload exactly k instances.
     for id in &ids[100..110] {
-        r.scene
-            .update_object_transform(*id, Mat4::from_translation(Vec3::new(0.0, 0.1, -5.0)))
-            .expect("move");
+        r.scene.update_object_transform(*id, Mat4::from_translation(Vec3::new(0.0, 0.1, -5.0))).expect("move");
     }
     let stats = r.render(&camera(), SIZE).expect("frame");
     assert_eq!(stats.bytes_uploaded, 10 * 128);
-    assert_eq!(
-        stats.upload_writes, 1,
-        "contiguous slots coalesce into one write"
-    );
+    assert_eq!(stats.upload_writes, 1, "contiguous slots coalesce into one write");
     // k scattered changes upload about k instances, one write each.
     for id in ids.iter().step_by(100) {
-        r.scene
-            .update_object_transform(*id, Mat4::from_translation(Vec3::new(0.0, -0.1, -5.0)))
-            .expect("move");
+        r.scene.update_object_transform(*id, Mat4::from_translation(Vec3::new(0.0, -0.1, -5.0))).expect("move");
     }
     let stats = r.render(&camera(), SIZE).expect("frame");
     assert_eq!(stats.bytes_uploaded, 10 * 128);
     assert_eq!(stats.upload_writes, 10);
     // Moving the camera writes only the view uniforms: the frame, the shadow uniform and the
     // four cascades' culling views.
-    let moved = r
-        .render(
-            &Camera::look_at(Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, -1.0)),
-            SIZE,
-        )
-        .expect("frame");
+    let moved = r.render(&Camera::look_at(Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, -1.0)), SIZE).expect("frame");
     assert_eq!(moved.upload_writes, 6);
     assert!(moved.bytes_uploaded < 4096);
 }
@@ -166,9 +134,7 @@ fn static_objects_ignore_transform_updates() {
         })
         .expect("object");
     r.render(&camera(), SIZE).expect("frame");
-    r.scene
-        .update_object_transform(id, Mat4::from_translation(Vec3::X))
-        .expect("warned no-op");
+    r.scene.update_object_transform(id, Mat4::from_translation(Vec3::X)).expect("warned no-op");
     assert_eq!(r.scene.object_transform(id).expect("alive"), Mat4::IDENTITY);
     assert_eq!(r.render(&camera(), SIZE).expect("frame").bytes_uploaded, 0);
 }
@@ -182,10 +148,7 @@ fn culling_drops_objects_behind_the_camera() {
     r.wait_idle();
     let stats = r.stats();
     assert_eq!(stats.instances, 50);
-    assert_eq!(
-        stats.visible_instances, 30,
-        "visible count read back from the GPU"
-    );
+    assert_eq!(stats.visible_instances, 30, "visible count read back from the GPU");
     assert!(
         stats.draw_commands >= 1 && stats.draw_commands <= 2,
         "one command per mesh section: {}",
@@ -203,10 +166,7 @@ fn hiding_a_group_removes_exactly_its_objects() {
     assert_eq!(r.stats().visible_instances, 19);
     r.scene.hide_groups(0b10);
     let stats = r.render(&camera(), SIZE).expect("frame");
-    assert_eq!(
-        stats.upload_writes, 1,
-        "hiding a group is one uniform write"
-    );
+    assert_eq!(stats.upload_writes, 1, "hiding a group is one uniform write");
     r.wait_idle();
     assert_eq!(r.stats().visible_instances, 12);
     r.scene.show_groups(0b10);
@@ -225,35 +185,16 @@ fn every_pass_reports_timings() {
     r.wait_idle();
     let frame = r.pass_timings().back().expect("timings recorded").clone();
     let names: Vec<&str> = frame.iter().map(|t| t.name).collect();
-    assert_eq!(
-        names,
-        [
-            "shadow_cull",
-            "shadow_atlas",
-            "cull",
-            "depth_prepass",
-            "gbuffer",
-            "lighting",
-            "tonemap"
-        ]
-    );
+    assert_eq!(names, ["shadow_cull", "shadow_atlas", "cull", "depth_prepass", "gbuffer", "lighting", "tonemap"]);
     for t in &frame {
         assert!(t.cpu_ms > 0.0, "{} has a CPU time", t.name);
         if r.caps().timestamps {
-            assert!(
-                t.gpu_ms.is_some_and(|ms| ms >= 0.0),
-                "{} has a GPU time",
-                t.name
-            );
+            assert!(t.gpu_ms.is_some_and(|ms| ms >= 0.0), "{} has a GPU time", t.name);
         }
     }
     // The depth prepass may be switched off; the G-buffer then writes depth itself.
-    r.set_pass_enabled("depth_prepass", false)
-        .expect("optional pass");
-    assert!(
-        r.set_pass_enabled("lighting", false).is_err(),
-        "tonemap needs lighting's output"
-    );
+    r.set_pass_enabled("depth_prepass", false).expect("optional pass");
+    assert!(r.set_pass_enabled("lighting", false).is_err(), "tonemap needs lighting's output");
     r.render(&camera(), SIZE).expect("frame without prepass");
     r.wait_idle();
     assert_eq!(r.stats().visible_instances, 10);

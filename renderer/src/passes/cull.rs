@@ -29,19 +29,12 @@ pub struct CullPass {
 impl CullPass {
     /// The culling pass of the shadow cascades.
     pub fn shadow_cascades() -> Self {
-        Self {
-            shadow: true,
-            ..Self::default()
-        }
+        Self { shadow: true, ..Self::default() }
     }
 
     fn views<'a>(&self, frame: &'a FrameResources) -> Vec<CullView<'a>> {
         if self.shadow {
-            frame
-                .cascades
-                .iter()
-                .map(crate::frame::CascadeBuffers::view)
-                .collect()
+            frame.cascades.iter().map(crate::frame::CascadeBuffers::view).collect()
         } else {
             vec![frame.main_view()]
         }
@@ -50,56 +43,43 @@ impl CullPass {
     fn create_pipelines(ctx: &PrepareContext<'_>) -> Option<Pipelines> {
         let module = shader_module(ctx, "cull.wgsl")?;
         let c = wgpu::ShaderStages::COMPUTE;
-        let layout = ctx
-            .device
-            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("cull"),
-                entries: &[
-                    uniform_entry(0, c),
-                    storage_entry(1, c, true),
-                    storage_entry(2, c, true),
-                    storage_entry(3, c, false),
-                    storage_entry(4, c, true),
-                    storage_entry(5, c, false),
-                    storage_entry(6, c, false),
-                    storage_entry(7, c, false),
-                    uniform_entry(8, c),
-                ],
-            });
-        let pipeline_layout = ctx
-            .device
-            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("cull"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
+        let layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("cull"),
+            entries: &[
+                uniform_entry(0, c),
+                storage_entry(1, c, true),
+                storage_entry(2, c, true),
+                storage_entry(3, c, false),
+                storage_entry(4, c, true),
+                storage_entry(5, c, false),
+                storage_entry(6, c, false),
+                storage_entry(7, c, false),
+                uniform_entry(8, c),
+            ],
+        });
+        let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("cull"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
         let make = |entry: &str| {
-            ctx.device
-                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
+            ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
         };
-        Some(Pipelines {
-            cull: make("cull"),
-            compact: make("compact"),
-            layout,
-        })
+        Some(Pipelines { cull: make("cull"), compact: make("compact"), layout })
     }
 }
 
 /// Splits a 1D dispatch over x and y so it stays within the per-dimension limit.
 pub fn dispatch_size(items: u32, workgroup: u32, max_per_dimension: u32) -> (u32, u32) {
     let groups = items.div_ceil(workgroup).max(1);
-    if groups <= max_per_dimension {
-        (groups, 1)
-    } else {
-        (max_per_dimension, groups.div_ceil(max_per_dimension))
-    }
+    if groups <= max_per_dimension { (groups, 1) } else { (max_per_dimension, groups.div_ceil(max_per_dimension)) }
 }
 
 impl RenderPass for CullPass {
@@ -112,11 +92,7 @@ impl RenderPass for CullPass {
     }
 
     fn writes(&self) -> &'static [&'static str] {
-        if self.shadow {
-            &["shadow_draws"]
-        } else {
-            &["draws"]
-        }
+        if self.shadow { &["shadow_draws"] } else { &["draws"] }
     }
 
     fn optional(&self) -> bool {

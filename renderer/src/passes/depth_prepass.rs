@@ -28,19 +28,13 @@ impl RenderPass for DepthPrepass {
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
-        let bindings = self
-            .bindings
-            .get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
+        let bindings =
+            self.bindings.get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
         if self.pipelines.is_none()
             && let Some(module) = shader_module(ctx, "depth_prepass.wgsl")
         {
-            self.pipelines = Some(geometry_pipelines(
-                ctx.device,
-                bindings,
-                &module,
-                &[],
-                wgpu::CompareFunction::Greater,
-            ));
+            self.pipelines =
+                Some(geometry_pipelines(ctx.device, bindings, &module, &[], wgpu::CompareFunction::Greater));
         }
         bindings.prepare(ctx);
     }
@@ -56,20 +50,11 @@ impl RenderPass for DepthPrepass {
             color_attachments: &[],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(0.0),
-                    store: wgpu::StoreOp::Store,
-                }),
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
             ..Default::default()
         });
-        bindings.draw(
-            &mut pass,
-            scene,
-            frame,
-            caps,
-            [&pipelines[0], &pipelines[1]],
-        );
+        bindings.draw(&mut pass, scene, frame, caps, [&pipelines[0], &pipelines[1]]);
     }
 }

@@ -5,12 +5,7 @@
 use super::{GBUFFER_FORMATS, GeometryBindings, geometry_pipelines, shader_module};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
 
-pub const GBUFFER_TARGETS: [&str; 4] = [
-    "gbuffer_albedo",
-    "gbuffer_normal",
-    "gbuffer_orm",
-    "gbuffer_emissive",
-];
+pub const GBUFFER_TARGETS: [&str; 4] = ["gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive"];
 
 #[derive(Default)]
 pub struct GBufferPass {
@@ -28,31 +23,19 @@ impl RenderPass for GBufferPass {
     }
 
     fn writes(&self) -> &'static [&'static str] {
-        &[
-            "gbuffer_albedo",
-            "gbuffer_normal",
-            "gbuffer_orm",
-            "gbuffer_emissive",
-            "depth",
-        ]
+        &["gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive", "depth"]
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
-        let bindings = self
-            .bindings
-            .get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
+        let bindings =
+            self.bindings.get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
         if self.pipelines.is_none()
             && let Some(module) = shader_module(ctx, "gbuffer.wgsl")
         {
             let targets: Vec<Option<wgpu::ColorTargetState>> =
                 GBUFFER_FORMATS.iter().map(|f| Some((*f).into())).collect();
-            self.pipelines = Some(geometry_pipelines(
-                ctx.device,
-                bindings,
-                &module,
-                &targets,
-                wgpu::CompareFunction::GreaterEqual,
-            ));
+            self.pipelines =
+                Some(geometry_pipelines(ctx.device, bindings, &module, &targets, wgpu::CompareFunction::GreaterEqual));
         }
         bindings.prepare(ctx);
     }
@@ -62,15 +45,8 @@ impl RenderPass for GBufferPass {
             return;
         };
         let (scene, frame, caps) = (ctx.scene, ctx.frame, ctx.caps);
-        let depth_load = if (ctx.written_before)("depth") {
-            wgpu::LoadOp::Load
-        } else {
-            wgpu::LoadOp::Clear(0.0)
-        };
-        let views: Vec<wgpu::TextureView> = GBUFFER_TARGETS
-            .iter()
-            .map(|t| ctx.targets.view(t).clone())
-            .collect();
+        let depth_load = if (ctx.written_before)("depth") { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(0.0) };
+        let views: Vec<wgpu::TextureView> = GBUFFER_TARGETS.iter().map(|t| ctx.targets.view(t).clone()).collect();
         let depth = ctx.targets.view("depth").clone();
         let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = views
             .iter()
@@ -91,20 +67,11 @@ impl RenderPass for GBufferPass {
             color_attachments: &attachments,
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: depth_load,
-                    store: wgpu::StoreOp::Store,
-                }),
+                depth_ops: Some(wgpu::Operations { load: depth_load, store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
             ..Default::default()
         });
-        bindings.draw(
-            &mut pass,
-            scene,
-            frame,
-            caps,
-            [&pipelines[0], &pipelines[1]],
-        );
+        bindings.draw(&mut pass, scene, frame, caps, [&pipelines[0], &pipelines[1]]);
     }
 }

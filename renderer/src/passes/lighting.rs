@@ -1,71 +1,78 @@
 //! Deferred lighting: one fullscreen triangle reads depth, the G-buffer and the shadow atlas
-//! and writes linear HDR radiance (see `shaders/lighting.wgsl`), or a debug view of one channel.
+//! and the sky LUTs, and writes linear HDR radiance with the sky behind geometry (see
+//! `shaders/lighting.wgsl`), or a debug view of one channel.
 
 use super::{
-    GBUFFER_FORMATS, HDR_FORMAT, buffer_binding, fullscreen_pipeline, gbuffer::GBUFFER_TARGETS,
-    shader_module, storage_entry, texture_entry, uniform_entry,
+    GBUFFER_FORMATS, HDR_FORMAT, buffer_binding, fullscreen_pipeline, gbuffer::GBUFFER_TARGETS, shader_module,
+    storage_entry, texture_entry, uniform_entry,
 };
 use crate::graph::{PassContext, PrepareContext, RenderPass};
 
 struct Pipeline {
-    layouts: [wgpu::BindGroupLayout; 3],
+    layouts: [wgpu::BindGroupLayout; 4],
     pipeline: wgpu::RenderPipeline,
     shadow_sampler: wgpu::Sampler,
+    lut_sampler: wgpu::Sampler,
 }
 
 #[derive(Default)]
 pub struct LightingPass {
     pipeline: Option<Pipeline>,
-    groups: Option<([wgpu::BindGroup; 3], (u64, u64, u64))>,
+    groups: Option<([wgpu::BindGroup; 4], (u64, u64, u64))>,
 }
 
 impl LightingPass {
     fn create(ctx: &PrepareContext<'_>) -> Option<Pipeline> {
         let module = shader_module(ctx, "lighting.wgsl")?;
         let f = wgpu::ShaderStages::FRAGMENT;
-        let scene_layout = ctx
-            .device
-            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("lighting scene"),
-                entries: &[uniform_entry(0, f), storage_entry(1, f, true)],
-            });
+        let scene_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lighting scene"),
+            entries: &[uniform_entry(0, f), storage_entry(1, f, true)],
+        });
         let unfilterable = wgpu::TextureSampleType::Float { filterable: false };
         let d2 = wgpu::TextureViewDimension::D2;
         let mut entries = vec![texture_entry(0, unfilterable, d2)];
         for i in 0..GBUFFER_FORMATS.len() as u32 {
             entries.push(texture_entry(1 + i, unfilterable, d2));
         }
-        let gbuffer_layout =
-            ctx.device
-                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some("gbuffer"),
-                    entries: &entries,
-                });
-        let shadow_layout = ctx
+        let gbuffer_layout = ctx
             .device
-            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("lighting shadow"),
-                entries: &[
-                    uniform_entry(0, f),
-                    texture_entry(
-                        1,
-                        wgpu::TextureSampleType::Depth,
-                        wgpu::TextureViewDimension::D2Array,
-                    ),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 2,
-                        visibility: f,
-                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                        count: None,
-                    },
-                    texture_entry(3, unfilterable, wgpu::TextureViewDimension::D2Array),
-                ],
-            });
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("gbuffer"), entries: &entries });
+        let shadow_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lighting shadow"),
+            entries: &[
+                uniform_entry(0, f),
+                texture_entry(1, wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2Array),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: f,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+                texture_entry(3, unfilterable, wgpu::TextureViewDimension::D2Array),
+            ],
+        });
+        let filterable = wgpu::TextureSampleType::Float { filterable: true };
+        let environment_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lighting environment"),
+            entries: &[
+                uniform_entry(0, f),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: f,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+                texture_entry(2, filterable, d2),
+                texture_entry(3, filterable, d2),
+                texture_entry(4, filterable, d2),
+            ],
+        });
         let pipeline = fullscreen_pipeline(
             ctx.device,
             "lighting",
             &module,
-            &[&scene_layout, &gbuffer_layout, &shadow_layout],
+            &[&scene_layout, &gbuffer_layout, &shadow_layout, &environment_layout],
             HDR_FORMAT,
         );
         let shadow_sampler = ctx.device.create_sampler(&wgpu::SamplerDescriptor {
@@ -79,9 +86,10 @@ impl LightingPass {
             ..Default::default()
         });
         Some(Pipeline {
-            layouts: [scene_layout, gbuffer_layout, shadow_layout],
+            layouts: [scene_layout, gbuffer_layout, shadow_layout, environment_layout],
             pipeline,
             shadow_sampler,
+            lut_sampler: crate::sky::lut_sampler(ctx.device),
         })
     }
 }
@@ -92,15 +100,7 @@ impl RenderPass for LightingPass {
     }
 
     fn reads(&self) -> &'static [&'static str] {
-        &[
-            "frame",
-            "scene",
-            "depth",
-            "gbuffer_albedo",
-            "gbuffer_normal",
-            "gbuffer_orm",
-            "gbuffer_emissive",
-        ]
+        &["frame", "scene", "depth", "gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive"]
     }
 
     fn writes(&self) -> &'static [&'static str] {
@@ -112,21 +112,14 @@ impl RenderPass for LightingPass {
             self.pipeline = Self::create(ctx);
         }
         let Some(p) = &self.pipeline else { return };
-        let key = (
-            ctx.frame.generation,
-            ctx.scene.lights_table.generation(),
-            ctx.targets.generation,
-        );
+        let key = (ctx.frame.generation, ctx.scene.lights_table.generation(), ctx.targets.generation);
         if self.groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
         let scene_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("lighting scene"),
             layout: &p.layouts[0],
-            entries: &[
-                buffer_binding(0, &ctx.frame.frame_uniform),
-                buffer_binding(1, ctx.scene.lights_table.buffer()),
-            ],
+            entries: &[buffer_binding(0, &ctx.frame.frame_uniform), buffer_binding(1, ctx.scene.lights_table.buffer())],
         });
         let mut entries = vec![wgpu::BindGroupEntry {
             binding: 0,
@@ -149,21 +142,25 @@ impl RenderPass for LightingPass {
             layout: &p.layouts[2],
             entries: &[
                 buffer_binding(0, &ctx.frame.shadow_uniform),
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(atlas),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&p.shadow_sampler),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(atlas),
-                },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(atlas) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&p.shadow_sampler) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(atlas) },
             ],
         });
-        self.groups = Some(([scene_group, gbuffer_group, shadow_group], key));
+        let sky = &ctx.frame.sky;
+        let view = |binding, view| wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) };
+        let environment_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lighting environment"),
+            layout: &p.layouts[3],
+            entries: &[
+                buffer_binding(0, &sky.uniform),
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&p.lut_sampler) },
+                view(2, &sky.transmittance.view),
+                view(3, &sky.multi_scattering.view),
+                view(4, &sky.sky_view.view),
+            ],
+        });
+        self.groups = Some(([scene_group, gbuffer_group, shadow_group, environment_group], key));
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
@@ -175,10 +172,7 @@ impl RenderPass for LightingPass {
             view: &hdr,
             depth_slice: None,
             resolve_target: None,
-            ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                store: wgpu::StoreOp::Store,
-            },
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
         })];
         let mut pass = ctx.begin_render_pass(wgpu::RenderPassDescriptor {
             label: Some("lighting"),
@@ -189,6 +183,7 @@ impl RenderPass for LightingPass {
         pass.set_bind_group(0, &groups[0], &[]);
         pass.set_bind_group(1, &groups[1], &[]);
         pass.set_bind_group(2, &groups[2], &[]);
+        pass.set_bind_group(3, &groups[3], &[]);
         pass.draw(0..3, 0..1);
     }
 }

@@ -7,6 +7,7 @@ pub mod depth_prepass;
 pub mod gbuffer;
 pub mod lighting;
 pub mod shadow_atlas;
+pub mod sky_lut;
 pub mod tonemap;
 
 use std::num::NonZeroU32;
@@ -40,11 +41,7 @@ pub fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::Bind
     }
 }
 
-pub fn storage_entry(
-    binding: u32,
-    visibility: wgpu::ShaderStages,
-    read_only: bool,
-) -> wgpu::BindGroupLayoutEntry {
+pub fn storage_entry(binding: u32, visibility: wgpu::ShaderStages, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
@@ -65,33 +62,23 @@ pub fn texture_entry(
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type,
-            view_dimension: dimension,
-            multisampled: false,
-        },
+        ty: wgpu::BindingType::Texture { sample_type, view_dimension: dimension, multisampled: false },
         count: None,
     }
 }
 
 pub fn buffer_binding(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry {
-        binding,
-        resource: buffer.as_entire_binding(),
-    }
+    wgpu::BindGroupEntry { binding, resource: buffer.as_entire_binding() }
 }
 
 /// Loads a validated shader for the active tier. A failure here is a bug in a shipped shader
 /// (they are validated by tests); it is logged with its location and the pass is skipped.
 pub fn shader_module(ctx: &PrepareContext<'_>, name: &str) -> Option<wgpu::ShaderModule> {
     match ctx.shaders.load_validated(name, ctx.defines()) {
-        Ok(text) => Some(
-            ctx.device
-                .create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(name),
-                    source: wgpu::ShaderSource::Wgsl(text.into()),
-                }),
-        ),
+        Ok(text) => Some(ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(name),
+            source: wgpu::ShaderSource::Wgsl(text.into()),
+        })),
         Err(e) => {
             log::error!("shader {name}: {e}");
             None
@@ -139,17 +126,11 @@ impl GeometryBindings {
             });
         } else {
             for i in 0..PORTABLE_ARRAYS as u32 {
-                entries.push(texture_entry(
-                    2 + i,
-                    float,
-                    wgpu::TextureViewDimension::D2Array,
-                ));
+                entries.push(texture_entry(2 + i, float, wgpu::TextureViewDimension::D2Array));
             }
         }
-        let group1 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("materials"),
-            entries: &entries,
-        });
+        let group1 = device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("materials"), entries: &entries });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("material sampler"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -160,11 +141,7 @@ impl GeometryBindings {
             anisotropy_clamp: 8,
             ..Default::default()
         });
-        Self {
-            layouts: [group0, group1],
-            sampler,
-            groups: None,
-        }
+        Self { layouts: [group0, group1], sampler, groups: None }
     }
 
     /// Builds the bind groups for the camera's view.
@@ -201,16 +178,11 @@ impl GeometryBindings {
         let views = scene.textures.views();
         let mut entries = vec![
             buffer_binding(0, scene.materials_table.buffer()),
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Sampler(&self.sampler),
-            },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
         ];
         if scene.textures.is_bindless() {
-            entries.push(wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::TextureViewArray(&views),
-            });
+            entries
+                .push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureViewArray(&views) });
         } else {
             for (i, view) in views.iter().enumerate() {
                 entries.push(wgpu::BindGroupEntry {
@@ -245,15 +217,7 @@ impl GeometryBindings {
         caps: &crate::device::Capabilities,
         pipelines: [&wgpu::RenderPipeline; 2],
     ) {
-        self.draw_view(
-            pass,
-            ctx_scene,
-            frame,
-            0,
-            frame.main_view(),
-            caps,
-            pipelines,
-        );
+        self.draw_view(pass, ctx_scene, frame, 0, frame.main_view(), caps, pipelines);
     }
 
     /// Like [`Self::draw`] for view `index` of [`Self::prepare_views`].
@@ -277,16 +241,11 @@ impl GeometryBindings {
         pass.set_bind_group(0, group0, &[]);
         pass.set_bind_group(1, group1, &[]);
         pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
-        pass.set_index_buffer(
-            ctx_scene.index_pool.buffer.slice(..),
-            wgpu::IndexFormat::Uint32,
-        );
+        pass.set_index_buffer(ctx_scene.index_pool.buffer.slice(..), wgpu::IndexFormat::Uint32);
         let sections = ctx_scene.section_capacity();
         for (double_sided, pipeline) in pipelines.into_iter().enumerate() {
             pass.set_pipeline(pipeline);
-            let offset = double_sided as u64
-                * u64::from(frame.section_capacity)
-                * crate::frame::DRAW_COMMAND_BYTES;
+            let offset = double_sided as u64 * u64::from(frame.section_capacity) * crate::frame::DRAW_COMMAND_BYTES;
             if caps.indirect_count {
                 pass.multi_draw_indexed_indirect_count(
                     view.draw_commands,
@@ -347,14 +306,7 @@ pub fn geometry_pipelines(
     targets: &[Option<wgpu::ColorTargetState>],
     depth_compare: wgpu::CompareFunction,
 ) -> [wgpu::RenderPipeline; 2] {
-    geometry_pipelines_biased(
-        device,
-        bindings,
-        module,
-        targets,
-        depth_compare,
-        wgpu::DepthBiasState::default(),
-    )
+    geometry_pipelines_biased(device, bindings, module, targets, depth_compare, wgpu::DepthBiasState::default())
 }
 
 /// [`geometry_pipelines`] with a rasteriser depth bias (shadow casters).
@@ -369,11 +321,7 @@ pub fn geometry_pipelines_biased(
     let layout = bindings.pipeline_layout(device);
     let make = |cull_mode: Option<wgpu::Face>| {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(if cull_mode.is_some() {
-                "geometry single-sided"
-            } else {
-                "geometry double-sided"
-            }),
+            label: Some(if cull_mode.is_some() { "geometry single-sided" } else { "geometry double-sided" }),
             layout: Some(&layout),
             vertex: wgpu::VertexState {
                 module,
@@ -387,11 +335,7 @@ pub fn geometry_pipelines_biased(
                 compilation_options: Default::default(),
                 targets,
             }),
-            primitive: wgpu::PrimitiveState {
-                cull_mode,
-                front_face: wgpu::FrontFace::Ccw,
-                ..Default::default()
-            },
+            primitive: wgpu::PrimitiveState { cull_mode, front_face: wgpu::FrontFace::Ccw, ..Default::default() },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),

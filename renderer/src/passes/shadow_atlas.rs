@@ -29,9 +29,8 @@ impl RenderPass for ShadowAtlasPass {
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
-        let bindings = self
-            .bindings
-            .get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
+        let bindings =
+            self.bindings.get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
         if self.pipelines.is_none()
             && let Some(module) = shader_module(ctx, "depth_prepass.wgsl")
         {
@@ -41,19 +40,10 @@ impl RenderPass for ShadowAtlasPass {
                 &module,
                 &[],
                 wgpu::CompareFunction::Less,
-                wgpu::DepthBiasState {
-                    constant: 0,
-                    slope_scale: 1.5,
-                    clamp: 0.0,
-                },
+                wgpu::DepthBiasState { constant: 0, slope_scale: 1.5, clamp: 0.0 },
             ));
         }
-        let views: Vec<_> = ctx
-            .frame
-            .cascades
-            .iter()
-            .map(crate::frame::CascadeBuffers::view)
-            .collect();
+        let views: Vec<_> = ctx.frame.cascades.iter().map(crate::frame::CascadeBuffers::view).collect();
         bindings.prepare_views(ctx, &views);
     }
 
@@ -62,34 +52,18 @@ impl RenderPass for ShadowAtlasPass {
             return;
         };
         let (scene, frame, caps) = (ctx.scene, ctx.frame, ctx.caps);
-        for (index, (cascade, layer)) in frame
-            .cascades
-            .iter()
-            .zip(&frame.shadow_atlas.layer_views)
-            .enumerate()
-        {
+        for (index, (cascade, layer)) in frame.cascades.iter().zip(&frame.shadow_atlas.layer_views).enumerate() {
             let mut pass = ctx.begin_render_pass(wgpu::RenderPassDescriptor {
                 label: Some("shadow cascade"),
                 color_attachments: &[],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: layer,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
                 ..Default::default()
             });
-            bindings.draw_view(
-                &mut pass,
-                scene,
-                frame,
-                index,
-                cascade.view(),
-                caps,
-                [&pipelines[0], &pipelines[1]],
-            );
+            bindings.draw_view(&mut pass, scene, frame, index, cascade.view(), caps, [&pipelines[0], &pipelines[1]]);
         }
     }
 }

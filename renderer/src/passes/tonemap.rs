@@ -1,8 +1,6 @@
 //! Tonemapping: HDR radiance times exposure through ACES fitted into the sRGB output target.
 
-use super::{
-    OUTPUT_FORMAT, buffer_binding, fullscreen_pipeline, shader_module, texture_entry, uniform_entry,
-};
+use super::{OUTPUT_FORMAT, buffer_binding, fullscreen_pipeline, shader_module, texture_entry, uniform_entry};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
 
 struct Pipeline {
@@ -34,33 +32,21 @@ impl RenderPass for TonemapPass {
             let Some(module) = shader_module(ctx, "tonemap.wgsl") else {
                 return;
             };
-            let frame_layout =
-                ctx.device
-                    .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                        label: Some("tonemap frame"),
-                        entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT)],
-                    });
-            let hdr_layout =
-                ctx.device
-                    .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                        label: Some("tonemap input"),
-                        entries: &[texture_entry(
-                            0,
-                            wgpu::TextureSampleType::Float { filterable: false },
-                            wgpu::TextureViewDimension::D2,
-                        )],
-                    });
-            let pipeline = fullscreen_pipeline(
-                ctx.device,
-                "tonemap",
-                &module,
-                &[&frame_layout, &hdr_layout],
-                OUTPUT_FORMAT,
-            );
-            self.pipeline = Some(Pipeline {
-                layouts: [frame_layout, hdr_layout],
-                pipeline,
+            let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("tonemap frame"),
+                entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT)],
             });
+            let hdr_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("tonemap input"),
+                entries: &[texture_entry(
+                    0,
+                    wgpu::TextureSampleType::Float { filterable: false },
+                    wgpu::TextureViewDimension::D2,
+                )],
+            });
+            let pipeline =
+                fullscreen_pipeline(ctx.device, "tonemap", &module, &[&frame_layout, &hdr_layout], OUTPUT_FORMAT);
+            self.pipeline = Some(Pipeline { layouts: [frame_layout, hdr_layout], pipeline });
         }
         let Some(p) = &self.pipeline else { return };
         let key = (ctx.frame.generation, ctx.targets.generation);
@@ -92,10 +78,7 @@ impl RenderPass for TonemapPass {
             view: &output,
             depth_slice: None,
             resolve_target: None,
-            ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                store: wgpu::StoreOp::Store,
-            },
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
         })];
         let mut pass = ctx.begin_render_pass(wgpu::RenderPassDescriptor {
             label: Some("tonemap"),

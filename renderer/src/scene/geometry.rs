@@ -73,23 +73,10 @@ impl Pool {
         let usage = usage | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
         let mut alloc = RangeAllocator::default();
         alloc.grow(initial);
-        Self {
-            label,
-            usage,
-            stride,
-            buffer: Self::create(device, label, usage, stride, initial),
-            alloc,
-            generation: 0,
-        }
+        Self { label, usage, stride, buffer: Self::create(device, label, usage, stride, initial), alloc, generation: 0 }
     }
 
-    fn create(
-        device: &wgpu::Device,
-        label: &str,
-        usage: wgpu::BufferUsages,
-        stride: u64,
-        len: u32,
-    ) -> wgpu::Buffer {
+    fn create(device: &wgpu::Device, label: &str, usage: wgpu::BufferUsages, stride: u64, len: u32) -> wgpu::Buffer {
         device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: stride * u64::from(len.max(1)),
@@ -99,12 +86,7 @@ impl Pool {
     }
 
     /// Allocates `len` elements, growing (with a GPU copy) when needed, and uploads `data`.
-    pub fn insert(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        data: &[u8],
-    ) -> Range<u32> {
+    pub fn insert(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8]) -> Range<u32> {
         let len = (data.len() as u64 / self.stride) as u32;
         let range = loop {
             if let Some(r) = self.alloc.allocate(len) {
@@ -113,16 +95,9 @@ impl Pool {
             let old_capacity = self.alloc.capacity();
             let new_capacity = (old_capacity.saturating_mul(2)).max(old_capacity + len);
             let buffer = Self::create(device, self.label, self.usage, self.stride, new_capacity);
-            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("pool grow"),
-            });
-            encoder.copy_buffer_to_buffer(
-                &self.buffer,
-                0,
-                &buffer,
-                0,
-                self.stride * u64::from(old_capacity),
-            );
+            let mut encoder =
+                device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pool grow") });
+            encoder.copy_buffer_to_buffer(&self.buffer, 0, &buffer, 0, self.stride * u64::from(old_capacity));
             queue.submit([encoder.finish()]);
             self.buffer = buffer;
             self.generation += 1;

@@ -12,16 +12,13 @@ mod textures;
 
 use glam::{Mat4, Vec3};
 
-use crate::assets::{
-    AlphaMode, LightDesc, LightKind, MaterialDesc, MeshData, TextureData, TextureRef, WrapMode,
-};
+use crate::assets::{AlphaMode, LightDesc, LightKind, MaterialDesc, MeshData, TextureData, TextureRef, WrapMode};
 use crate::gpu_types::{
-    GpuInstance, GpuLight, GpuMaterial, GpuSection, GpuTextureSlot, INACTIVE_SECTION, NO_TEXTURE,
-    PackedVertex,
+    GpuInstance, GpuLight, GpuMaterial, GpuSection, GpuTextureSlot, INACTIVE_SECTION, NO_TEXTURE, PackedVertex,
 };
 use crate::handles::{
-    LightId, LightMarker, MaterialId, MaterialMarker, MeshId, MeshMarker, ObjectId, ObjectMarker,
-    SlotMap, StaleHandle, TextureId, TextureMarker,
+    LightId, LightMarker, MaterialId, MaterialMarker, MeshId, MeshMarker, ObjectId, ObjectMarker, SlotMap, StaleHandle,
+    TextureId, TextureMarker,
 };
 pub use table::FlushReport;
 use table::GpuTable;
@@ -164,15 +161,12 @@ fn wrap_bits(mode: WrapMode) -> u32 {
 
 impl Scene {
     pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue, bindless: bool) -> Self {
-        let mut materials_table =
-            GpuTable::new(device, "materials", wgpu::BufferUsages::STORAGE, 64);
+        let mut materials_table = GpuTable::new(device, "materials", wgpu::BufferUsages::STORAGE, 64);
         let textures = TextureStore::new(device, queue, bindless);
-        let default_material =
-            materials_table.push(Self::pack_material_static(&MaterialDesc::default(), &[]));
+        let default_material = materials_table.push(Self::pack_material_static(&MaterialDesc::default(), &[]));
         let mut lights_table = GpuTable::new(device, "lights", wgpu::BufferUsages::STORAGE, 16);
         lights_table.push(bytemuck::Zeroable::zeroed());
-        let mut bucket_offsets =
-            GpuTable::new(device, "bucket offsets", wgpu::BufferUsages::STORAGE, 64);
+        let mut bucket_offsets = GpuTable::new(device, "bucket offsets", wgpu::BufferUsages::STORAGE, 64);
         bucket_offsets.push(0);
         let mut sections = GpuTable::new(device, "sections", wgpu::BufferUsages::STORAGE, 32);
         sections.push(GpuSection::default());
@@ -197,20 +191,8 @@ impl Scene {
             free_material_slots: Vec::new(),
             lights_table,
             lights_dirty: true,
-            vertex_pool: geometry::Pool::new(
-                device,
-                "vertex pool",
-                wgpu::BufferUsages::VERTEX,
-                32,
-                1 << 16,
-            ),
-            index_pool: geometry::Pool::new(
-                device,
-                "index pool",
-                wgpu::BufferUsages::INDEX,
-                4,
-                1 << 18,
-            ),
+            vertex_pool: geometry::Pool::new(device, "vertex pool", wgpu::BufferUsages::VERTEX, 32, 1 << 16),
+            index_pool: geometry::Pool::new(device, "index pool", wgpu::BufferUsages::INDEX, 4, 1 << 18),
             textures,
             default_material,
             hidden_groups: 0,
@@ -242,10 +224,7 @@ impl Scene {
     }
 
     pub fn insert_mesh(&mut self, mesh: &MeshData) -> Result<MeshId, SceneError> {
-        mesh.validate().map_err(|reason| SceneError::Invalid {
-            what: "mesh",
-            reason,
-        })?;
+        mesh.validate().map_err(|reason| SceneError::Invalid { what: "mesh", reason })?;
         let white = glam::Vec4::ONE;
         let vertices: Vec<PackedVertex> = (0..mesh.positions.len())
             .map(|i| {
@@ -260,12 +239,8 @@ impl Scene {
             .collect();
         let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertices);
         let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
-        let vertex_range = self
-            .vertex_pool
-            .insert(&self.device, &self.queue, vertex_bytes);
-        let index_range = self
-            .index_pool
-            .insert(&self.device, &self.queue, index_bytes);
+        let vertex_range = self.vertex_pool.insert(&self.device, &self.queue, vertex_bytes);
+        let index_range = self.index_pool.insert(&self.device, &self.queue, index_bytes);
         self.pending_upload_bytes += (vertex_bytes.len() + index_bytes.len()) as u64;
         let sections = mesh
             .sections
@@ -296,8 +271,7 @@ impl Scene {
             return slot;
         }
         let slot = self.sections.push(record);
-        self.bucket_instances
-            .resize(self.sections.len() as usize * 2, 0);
+        self.bucket_instances.resize(self.sections.len() as usize * 2, 0);
         self.buckets_dirty = true;
         slot
     }
@@ -305,10 +279,7 @@ impl Scene {
     pub fn remove_mesh(&mut self, id: MeshId) -> Result<(), SceneError> {
         let record = self.meshes.get(id)?;
         if record.users > 0 {
-            return Err(SceneError::InUse {
-                what: format!("mesh '{}'", record.label),
-                users: record.users,
-            });
+            return Err(SceneError::InUse { what: format!("mesh '{}'", record.label), users: record.users });
         }
         let record = self.meshes.remove(id)?;
         self.vertex_pool.release(record.vertices);
@@ -321,61 +292,35 @@ impl Scene {
     }
 
     pub fn insert_texture(&mut self, texture: &TextureData) -> Result<TextureId, SceneError> {
-        texture.validate().map_err(|reason| SceneError::Invalid {
-            what: "texture",
-            reason,
-        })?;
+        texture.validate().map_err(|reason| SceneError::Invalid { what: "texture", reason })?;
         let before = self.textures.bytes;
         let reference = self.textures.insert(&self.device, &self.queue, texture);
         self.pending_upload_bytes += self.textures.bytes - before;
-        let wrap_flags =
-            wrap_bits(texture.sampler.wrap_u) | (wrap_bits(texture.sampler.wrap_v) << 2);
-        Ok(self.textures_by_id.insert(TextureRecord {
-            reference,
-            wrap_flags,
-            users: 0,
-        }))
+        let wrap_flags = wrap_bits(texture.sampler.wrap_u) | (wrap_bits(texture.sampler.wrap_v) << 2);
+        Ok(self.textures_by_id.insert(TextureRecord { reference, wrap_flags, users: 0 }))
     }
 
     pub fn remove_texture(&mut self, id: TextureId) -> Result<(), SceneError> {
         let record = self.textures_by_id.get(id)?;
         if record.users > 0 {
-            return Err(SceneError::InUse {
-                what: format!("{id:?}"),
-                users: record.users,
-            });
+            return Err(SceneError::InUse { what: format!("{id:?}"), users: record.users });
         }
         let record = self.textures_by_id.remove(id)?;
         self.textures.remove(record.reference);
         Ok(())
     }
 
-    fn pack_material_static(
-        desc: &MaterialDesc,
-        refs: &[Option<(u32, u32, TextureRef)>],
-    ) -> GpuMaterial {
-        let mut textures = [GpuTextureSlot {
-            row0: [1.0, 0.0, 0.0, f32::from_bits(NO_TEXTURE)],
-            row1: [0.0, 1.0, 0.0, 0.0],
-        }; 5];
+    fn pack_material_static(desc: &MaterialDesc, refs: &[Option<(u32, u32, TextureRef)>]) -> GpuMaterial {
+        let mut textures =
+            [GpuTextureSlot { row0: [1.0, 0.0, 0.0, f32::from_bits(NO_TEXTURE)], row1: [0.0, 1.0, 0.0, 0.0] }; 5];
         for (slot, entry) in refs.iter().enumerate().take(5) {
             if let Some((reference, wrap, tex)) = entry {
                 let t = tex.transform;
                 let (s, c) = t.rotation_rad.sin_cos();
                 // KHR_texture_transform: T * R * S with R = [c s; -s c].
                 textures[slot] = GpuTextureSlot {
-                    row0: [
-                        c * t.scale.x,
-                        s * t.scale.y,
-                        t.offset.x,
-                        f32::from_bits(*reference),
-                    ],
-                    row1: [
-                        -s * t.scale.x,
-                        c * t.scale.y,
-                        t.offset.y,
-                        f32::from_bits(*wrap),
-                    ],
+                    row0: [c * t.scale.x, s * t.scale.y, t.offset.x, f32::from_bits(*reference)],
+                    row1: [-s * t.scale.x, c * t.scale.y, t.offset.y, f32::from_bits(*wrap)],
                 };
             }
         }
@@ -387,12 +332,7 @@ impl Scene {
         GpuMaterial {
             base_color: desc.base_color.into(),
             emissive: (desc.emissive * desc.emissive_strength).extend(0.0).into(),
-            params: [
-                desc.metallic,
-                desc.roughness,
-                desc.normal_scale,
-                desc.occlusion_strength,
-            ],
+            params: [desc.metallic, desc.roughness, desc.normal_scale, desc.occlusion_strength],
             alpha: [cutoff, if desc.double_sided { 1.0 } else { 0.0 }, 0.0, 0.0],
             textures,
             _pad: [0.0; 8],
@@ -435,11 +375,7 @@ impl Scene {
             None => self.materials_table.push(packed),
         };
         self.retain_textures(&desc, 1);
-        Ok(self.materials.insert(MaterialRecord {
-            desc,
-            slot,
-            users: 0,
-        }))
+        Ok(self.materials.insert(MaterialRecord { desc, slot, users: 0 }))
     }
 
     /// Replaces a material's parameters; objects using it see the change next frame.
@@ -454,12 +390,8 @@ impl Scene {
         self.materials.get_mut(id)?.desc = desc;
         if sidedness_changed {
             // Instances move between single- and double-sided draw buckets.
-            let users: Vec<ObjectId> = self
-                .objects
-                .iter()
-                .filter(|(_, o)| o.materials.contains(&id))
-                .map(|(h, _)| h)
-                .collect();
+            let users: Vec<ObjectId> =
+                self.objects.iter().filter(|(_, o)| o.materials.contains(&id)).map(|(h, _)| h).collect();
             for object in users {
                 self.rebuild_instances(object)?;
             }
@@ -474,10 +406,7 @@ impl Scene {
     pub fn remove_material(&mut self, id: MaterialId) -> Result<(), SceneError> {
         let record = self.materials.get(id)?;
         if record.users > 0 {
-            return Err(SceneError::InUse {
-                what: format!("material '{}'", record.desc.label),
-                users: record.users,
-            });
+            return Err(SceneError::InUse { what: format!("material '{}'", record.desc.label), users: record.users });
         }
         let record = self.materials.remove(id)?;
         self.retain_textures(&record.desc, -1);
@@ -485,10 +414,7 @@ impl Scene {
         Ok(())
     }
 
-    fn material_slot_and_sidedness(
-        &self,
-        id: Option<MaterialId>,
-    ) -> Result<(u32, bool), SceneError> {
+    fn material_slot_and_sidedness(&self, id: Option<MaterialId>) -> Result<(u32, bool), SceneError> {
         match id {
             Some(id) => {
                 let r = self.materials.get(id)?;
@@ -498,10 +424,7 @@ impl Scene {
         }
     }
 
-    fn instance_records(
-        &self,
-        object: &ObjectRecord,
-    ) -> Result<Vec<(u32, GpuInstance)>, SceneError> {
+    fn instance_records(&self, object: &ObjectRecord) -> Result<Vec<(u32, GpuInstance)>, SceneError> {
         let mesh = self.meshes.get(object.mesh)?;
         mesh.sections
             .iter()
@@ -510,26 +433,14 @@ impl Scene {
                 let material = object.materials.get(i).or(object.materials.last()).copied();
                 let (slot, double_sided) = self.material_slot_and_sidedness(material)?;
                 let bucket = section * 2 + u32::from(double_sided);
-                Ok((
-                    bucket,
-                    GpuInstance::new(
-                        object.world_from_local,
-                        mesh.local_sphere,
-                        bucket,
-                        slot,
-                        object.groups,
-                    ),
-                ))
+                Ok((bucket, GpuInstance::new(object.world_from_local, mesh.local_sphere, bucket, slot, object.groups)))
             })
             .collect()
     }
 
     pub fn insert_object(&mut self, desc: ObjectDesc) -> Result<ObjectId, SceneError> {
         if !desc.world_from_local.is_finite() {
-            return Err(SceneError::Invalid {
-                what: "object",
-                reason: "non-finite transform".into(),
-            });
+            return Err(SceneError::Invalid { what: "object", reason: "non-finite transform".into() });
         }
         for m in &desc.materials {
             self.materials.get(*m)?;
@@ -610,25 +521,15 @@ impl Scene {
 
     /// Moves a Movable object. For Static and Stationary objects this is a no-op with one
     /// logged warning per object.
-    pub fn update_object_transform(
-        &mut self,
-        id: ObjectId,
-        world_from_local: Mat4,
-    ) -> Result<(), SceneError> {
+    pub fn update_object_transform(&mut self, id: ObjectId, world_from_local: Mat4) -> Result<(), SceneError> {
         if !world_from_local.is_finite() {
-            return Err(SceneError::Invalid {
-                what: "transform",
-                reason: "non-finite matrix".into(),
-            });
+            return Err(SceneError::Invalid { what: "transform", reason: "non-finite matrix".into() });
         }
         let object = self.objects.get_mut(id)?;
         if object.movability != Movability::Movable {
             if !object.warned_static {
                 object.warned_static = true;
-                log::warn!(
-                    "{id:?} is {:?}; its transform update is ignored",
-                    object.movability
-                );
+                log::warn!("{id:?} is {:?}; its transform update is ignored", object.movability);
             }
             return Ok(());
         }
@@ -636,23 +537,13 @@ impl Scene {
         let sphere = self.meshes.get(object.mesh)?.local_sphere;
         for &slot in &object.instances {
             if let Some(inst) = self.instances.get_mut(slot) {
-                *inst = GpuInstance::new(
-                    world_from_local,
-                    sphere,
-                    inst.bucket,
-                    inst.material,
-                    object.groups,
-                );
+                *inst = GpuInstance::new(world_from_local, sphere, inst.bucket, inst.material, object.groups);
             }
         }
         Ok(())
     }
 
-    pub fn set_object_movability(
-        &mut self,
-        id: ObjectId,
-        movability: Movability,
-    ) -> Result<(), SceneError> {
+    pub fn set_object_movability(&mut self, id: ObjectId, movability: Movability) -> Result<(), SceneError> {
         let object = self.objects.get_mut(id)?;
         object.movability = movability;
         object.warned_static = false;
@@ -708,19 +599,14 @@ impl Scene {
 
     pub fn insert_light(&mut self, desc: LightDesc, movability: Movability) -> LightId {
         self.lights_dirty = true;
-        self.lights.insert(LightRecord {
-            desc,
-            movability,
-            warned: false,
-        })
+        self.lights.insert(LightRecord { desc, movability, warned: false })
     }
 
     /// Updates a light. Static lights ignore every change and Stationary lights ignore a new
     /// position or direction (one warning each); Movable lights take everything.
     pub fn set_light(&mut self, id: LightId, desc: LightDesc) -> Result<(), SceneError> {
         let record = self.lights.get_mut(id)?;
-        let moved =
-            record.desc.position != desc.position || record.desc.direction != desc.direction;
+        let moved = record.desc.position != desc.position || record.desc.direction != desc.direction;
         let refuse = match record.movability {
             Movability::Static => true,
             Movability::Stationary => moved,
@@ -768,14 +654,21 @@ impl Scene {
     /// The first shadow-casting directional light: its index in the packed GPU light array
     /// and the direction its light travels. Loops over lights only (a handful).
     pub fn shadow_casting_light(&self) -> Option<(u32, Vec3)> {
-        self.lights
-            .iter()
-            .enumerate()
-            .find_map(|(index, (_, light))| {
-                (matches!(light.desc.kind, LightKind::Directional { .. })
-                    && light.desc.casts_shadows)
-                    .then_some((index as u32, light.desc.direction))
-            })
+        self.lights.iter().enumerate().find_map(|(index, (_, light))| {
+            (matches!(light.desc.kind, LightKind::Directional { .. }) && light.desc.casts_shadows)
+                .then_some((index as u32, light.desc.direction))
+        })
+    }
+
+    /// The sun of the sky: the first shadow-casting directional light's index, travel
+    /// direction and colour times illuminance (lux).
+    pub fn sun_light(&self) -> Option<(u32, Vec3, Vec3)> {
+        let (index, direction) = self.shadow_casting_light()?;
+        let (_, light) = self.lights.iter().nth(index as usize)?;
+        match light.desc.kind {
+            LightKind::Directional { illuminance_lux } => Some((index, direction, light.desc.color * illuminance_lux)),
+            _ => None,
+        }
     }
 
     pub fn light_count(&self) -> u32 {
@@ -797,15 +690,11 @@ impl Scene {
 
     /// Uploads everything that changed since the last flush.
     pub(crate) fn flush(&mut self) -> FlushReport {
-        let mut report = FlushReport {
-            bytes: std::mem::take(&mut self.pending_upload_bytes),
-            writes: 0,
-        };
+        let mut report = FlushReport { bytes: std::mem::take(&mut self.pending_upload_bytes), writes: 0 };
         if self.buckets_dirty {
             self.buckets_dirty = false;
             // Prefix sums over buckets: O(sections), only on frames that add or remove objects.
-            self.bucket_offsets
-                .resize(self.bucket_instances.len() as u32, 0);
+            self.bucket_offsets.resize(self.bucket_instances.len() as u32, 0);
             let mut offset = 0;
             for (bucket, &count) in self.bucket_instances.iter().enumerate() {
                 if self.bucket_offsets.get(bucket as u32) != Some(&offset) {
@@ -816,11 +705,7 @@ impl Scene {
         }
         if self.lights_dirty {
             self.lights_dirty = false;
-            let packed: Vec<GpuLight> = self
-                .lights
-                .iter()
-                .map(|(_, l)| pack_light(&l.desc))
-                .collect();
+            let packed: Vec<GpuLight> = self.lights.iter().map(|(_, l)| pack_light(&l.desc)).collect();
             for (i, light) in packed.iter().enumerate() {
                 if i as u32 >= self.lights_table.len() {
                     self.lights_table.push(*light);
@@ -850,24 +735,11 @@ impl Scene {
 fn pack_light(desc: &LightDesc) -> GpuLight {
     let (kind, intensity, range, cones) = match desc.kind {
         LightKind::Directional { illuminance_lux } => (0.0, illuminance_lux, 0.0, (0.0, 0.0)),
-        LightKind::Point {
-            intensity_cd,
-            range_m,
-        } => (1.0, intensity_cd, range_m, (-2.0, 1.0)),
-        LightKind::Spot {
-            intensity_cd,
-            range_m,
-            inner_cone_rad,
-            outer_cone_rad,
-        } => {
+        LightKind::Point { intensity_cd, range_m } => (1.0, intensity_cd, range_m, (-2.0, 1.0)),
+        LightKind::Spot { intensity_cd, range_m, inner_cone_rad, outer_cone_rad } => {
             let cos_outer = outer_cone_rad.cos();
             let cos_inner = inner_cone_rad.min(outer_cone_rad - 1e-3).cos();
-            (
-                2.0,
-                intensity_cd,
-                range_m,
-                (cos_outer, 1.0 / (cos_inner - cos_outer).max(1e-4)),
-            )
+            (2.0, intensity_cd, range_m, (cos_outer, 1.0 / (cos_inner - cos_outer).max(1e-4)))
         }
     };
     let color = desc.color * intensity;
@@ -875,11 +747,6 @@ fn pack_light(desc: &LightDesc) -> GpuLight {
         position_range: desc.position.extend(range.max(1e-3)).into(),
         direction_kind: desc.direction.normalize_or(Vec3::NEG_Y).extend(kind).into(),
         color_intensity: color.extend(0.0).into(),
-        cone_groups: [
-            cones.0,
-            cones.1,
-            f32::from_bits(desc.groups as u32),
-            f32::from_bits((desc.groups >> 32) as u32),
-        ],
+        cone_groups: [cones.0, cones.1, f32::from_bits(desc.groups as u32), f32::from_bits((desc.groups >> 32) as u32)],
     }
 }

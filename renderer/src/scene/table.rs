@@ -37,23 +37,13 @@ impl std::ops::AddAssign for FlushReport {
 }
 
 impl<T: Pod> GpuTable<T> {
-    pub fn new(
-        device: &wgpu::Device,
-        label: &'static str,
-        usage: wgpu::BufferUsages,
-        initial: u32,
-    ) -> Self {
+    pub fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages, initial: u32) -> Self {
         let capacity = initial.max(1);
         Self {
             label,
             usage: usage | wgpu::BufferUsages::COPY_DST,
             mirror: Vec::new(),
-            buffer: Self::create(
-                device,
-                label,
-                usage | wgpu::BufferUsages::COPY_DST,
-                capacity,
-            ),
+            buffer: Self::create(device, label, usage | wgpu::BufferUsages::COPY_DST, capacity),
             capacity,
             dirty: Vec::new(),
             dirty_flags: Vec::new(),
@@ -62,12 +52,7 @@ impl<T: Pod> GpuTable<T> {
         }
     }
 
-    fn create(
-        device: &wgpu::Device,
-        label: &str,
-        usage: wgpu::BufferUsages,
-        capacity: u32,
-    ) -> wgpu::Buffer {
+    fn create(device: &wgpu::Device, label: &str, usage: wgpu::BufferUsages, capacity: u32) -> wgpu::Buffer {
         device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: u64::from(capacity) * std::mem::size_of::<T>() as u64,
@@ -174,11 +159,7 @@ impl<T: Pod> GpuTable<T> {
         self.dirty.clear();
         for (start, end) in runs {
             let data = &self.mirror[start as usize..=end as usize];
-            queue.write_buffer(
-                &self.buffer,
-                u64::from(start) * stride,
-                bytemuck::cast_slice(data),
-            );
+            queue.write_buffer(&self.buffer, u64::from(start) * stride, bytemuck::cast_slice(data));
             report.bytes += stride * u64::from(end - start + 1);
             report.writes += 1;
         }

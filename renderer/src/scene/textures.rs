@@ -15,8 +15,7 @@ const ARRAY_SIZES: [u32; 4] = [256, 512, 1024, 2048];
 pub const PORTABLE_ARRAYS: usize = 8;
 
 fn mip_chain(data: &TextureData, size: Option<u32>) -> Vec<RgbaImage> {
-    let base = RgbaImage::from_raw(data.width, data.height, data.rgba8.clone())
-        .unwrap_or_else(|| RgbaImage::new(1, 1));
+    let base = RgbaImage::from_raw(data.width, data.height, data.rgba8.clone()).unwrap_or_else(|| RgbaImage::new(1, 1));
     let base = match size {
         Some(s) if base.width() != s || base.height() != s => {
             image::imageops::resize(&base, s, s, FilterType::Triangle)
@@ -45,22 +44,12 @@ fn format_for(space: ColorSpace) -> wgpu::TextureFormat {
     }
 }
 
-fn write_level(
-    queue: &wgpu::Queue,
-    texture: &wgpu::Texture,
-    level: u32,
-    layer: u32,
-    img: &RgbaImage,
-) {
+fn write_level(queue: &wgpu::Queue, texture: &wgpu::Texture, level: u32, layer: u32, img: &RgbaImage) {
     queue.write_texture(
         wgpu::TexelCopyTextureInfo {
             texture,
             mip_level: level,
-            origin: wgpu::Origin3d {
-                x: 0,
-                y: 0,
-                z: layer,
-            },
+            origin: wgpu::Origin3d { x: 0, y: 0, z: layer },
             aspect: wgpu::TextureAspect::All,
         },
         img.as_raw(),
@@ -69,11 +58,7 @@ fn write_level(
             bytes_per_row: Some(4 * img.width()),
             rows_per_image: Some(img.height()),
         },
-        wgpu::Extent3d {
-            width: img.width(),
-            height: img.height(),
-            depth_or_array_layers: 1,
-        },
+        wgpu::Extent3d { width: img.width(), height: img.height(), depth_or_array_layers: 1 },
     );
 }
 
@@ -86,14 +71,8 @@ struct LayerArray {
 }
 
 enum Storage {
-    Bindless {
-        views: Vec<Option<wgpu::TextureView>>,
-        default_view: wgpu::TextureView,
-    },
-    Arrays {
-        arrays: Vec<Option<LayerArray>>,
-        default_view: wgpu::TextureView,
-    },
+    Bindless { views: Vec<Option<wgpu::TextureView>>, default_view: wgpu::TextureView },
+    Arrays { arrays: Vec<Option<LayerArray>>, default_view: wgpu::TextureView },
 }
 
 /// All material textures of a scene.
@@ -113,11 +92,7 @@ impl TextureStore {
                 label: Some("default texture"),
                 // Two layers for the array flavour: the GL backend infers a view's dimension
                 // from the layer count.
-                size: wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: if layers { 2 } else { 1 },
-                },
+                size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: if layers { 2 } else { 1 } },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -138,39 +113,22 @@ impl TextureStore {
             })
         };
         let storage = if bindless {
-            Storage::Bindless {
-                views: Vec::new(),
-                default_view: make_default(false),
-            }
+            Storage::Bindless { views: Vec::new(), default_view: make_default(false) }
         } else {
-            Storage::Arrays {
-                arrays: (0..PORTABLE_ARRAYS).map(|_| None).collect(),
-                default_view: make_default(true),
-            }
+            Storage::Arrays { arrays: (0..PORTABLE_ARRAYS).map(|_| None).collect(), default_view: make_default(true) }
         };
         let max_size = device.limits().max_texture_dimension_2d;
-        Self {
-            storage,
-            max_size,
-            generation: 0,
-            bytes: 0,
-        }
+        Self { storage, max_size, generation: 0, bytes: 0 }
     }
 
     /// Uploads a texture and returns the reference materials use.
-    pub fn insert(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        data: &TextureData,
-    ) -> u32 {
+    pub fn insert(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &TextureData) -> u32 {
         self.generation += 1;
         let max_size = self.max_size;
         match &mut self.storage {
             Storage::Bindless { views, .. } => {
                 let scale = (f64::from(max_size) / f64::from(data.width.max(data.height))).min(1.0);
-                let target =
-                    (scale < 1.0).then(|| (f64::from(data.width.max(data.height)) * scale) as u32);
+                let target = (scale < 1.0).then(|| (f64::from(data.width.max(data.height)) * scale) as u32);
                 let levels = mip_chain(data, target);
                 let texture = device.create_texture(&wgpu::TextureDescriptor {
                     label: Some(&data.label),
@@ -191,10 +149,7 @@ impl TextureStore {
                     self.bytes += img.as_raw().len() as u64;
                 }
                 let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-                let slot = views
-                    .iter()
-                    .position(Option::is_none)
-                    .unwrap_or(views.len());
+                let slot = views.iter().position(Option::is_none).unwrap_or(views.len());
                 if slot == views.len() {
                     views.push(None);
                 }
@@ -203,22 +158,12 @@ impl TextureStore {
             }
             Storage::Arrays { arrays, .. } => {
                 let longest = data.width.max(data.height);
-                let size_index = ARRAY_SIZES
-                    .iter()
-                    .position(|&s| s >= longest)
-                    .unwrap_or(ARRAY_SIZES.len() - 1);
+                let size_index = ARRAY_SIZES.iter().position(|&s| s >= longest).unwrap_or(ARRAY_SIZES.len() - 1);
                 let size = ARRAY_SIZES[size_index].min(max_size);
-                let array_index =
-                    size_index * 2 + usize::from(data.color_space == ColorSpace::Linear);
+                let array_index = size_index * 2 + usize::from(data.color_space == ColorSpace::Linear);
                 let levels = mip_chain(data, Some(size));
                 let array = arrays[array_index].get_or_insert_with(|| {
-                    LayerArray::new(
-                        device,
-                        size,
-                        levels.len() as u32,
-                        format_for(data.color_space),
-                        2,
-                    )
+                    LayerArray::new(device, size, levels.len() as u32, format_for(data.color_space), 2)
                 });
                 let layer = match array.used.iter().position(|u| !u) {
                     Some(l) => l as u32,
@@ -258,24 +203,12 @@ impl TextureStore {
     /// arrays (portable tier).
     pub fn views(&self) -> Vec<&wgpu::TextureView> {
         match &self.storage {
-            Storage::Bindless {
-                views,
-                default_view,
-            } => (0..MAX_BINDLESS_TEXTURES as usize)
-                .map(|i| {
-                    views
-                        .get(i)
-                        .and_then(Option::as_ref)
-                        .unwrap_or(default_view)
-                })
+            Storage::Bindless { views, default_view } => (0..MAX_BINDLESS_TEXTURES as usize)
+                .map(|i| views.get(i).and_then(Option::as_ref).unwrap_or(default_view))
                 .collect(),
-            Storage::Arrays {
-                arrays,
-                default_view,
-            } => arrays
-                .iter()
-                .map(|a| a.as_ref().map_or(default_view, |a| &a.view))
-                .collect(),
+            Storage::Arrays { arrays, default_view } => {
+                arrays.iter().map(|a| a.as_ref().map_or(default_view, |a| &a.view)).collect()
+            }
         }
     }
 
@@ -285,56 +218,32 @@ impl TextureStore {
 }
 
 impl LayerArray {
-    fn new(
-        device: &wgpu::Device,
-        size: u32,
-        mips: u32,
-        format: wgpu::TextureFormat,
-        layers: u32,
-    ) -> Self {
+    fn new(device: &wgpu::Device, size: u32, mips: u32, format: wgpu::TextureFormat, layers: u32) -> Self {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("material texture array"),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: layers,
-            },
+            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: layers },
             mip_level_count: mips,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_DST
-                | wgpu::TextureUsages::COPY_SRC,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
-        Self {
-            texture,
-            view,
-            size,
-            mips,
-            used: vec![false; layers as usize],
-        }
+        Self { texture, view, size, mips, used: vec![false; layers as usize] }
     }
 
     /// Doubles the layer count, copying existing layers on the GPU; returns the first new layer.
-    fn grow(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        format: wgpu::TextureFormat,
-    ) -> u32 {
+    fn grow(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> u32 {
         let old_layers = self.used.len() as u32;
         let limit = device.limits().max_texture_array_layers;
         let new_layers = (old_layers * 2).min(limit).max(old_layers + 1);
         let bigger = Self::new(device, self.size, self.mips, format, new_layers);
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("texture array grow"),
-        });
+        let mut encoder =
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("texture array grow") });
         for level in 0..self.mips {
             let s = (self.size >> level).max(1);
             encoder.copy_texture_to_texture(
@@ -350,11 +259,7 @@ impl LayerArray {
                     origin: wgpu::Origin3d::ZERO,
                     aspect: wgpu::TextureAspect::All,
                 },
-                wgpu::Extent3d {
-                    width: s,
-                    height: s,
-                    depth_or_array_layers: old_layers,
-                },
+                wgpu::Extent3d { width: s, height: s, depth_or_array_layers: old_layers },
             );
         }
         queue.submit([encoder.finish()]);
