@@ -20,6 +20,8 @@ pub enum Command {
     Render(crate::render_cmd::RenderArgs),
     /// Import glTF/OBJ files into a project's scene and save it.
     Import(crate::import_cmd::ImportArgs),
+    /// Run an editor script headlessly (exit 0 passed, 1 assertion failed, 2 script error).
+    Script(crate::script_cmd::ScriptArgs),
 }
 
 /// A `WIDTHxHEIGHT` pixel size.
@@ -53,10 +55,14 @@ fn init_logging() {
 /// Runs the command line; every error is printed once as `error: ...`.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    init_logging();
+    // The GUI installs its own logger (it feeds the console panel).
+    if cli.command.is_some() {
+        init_logging();
+    }
     let result = match cli.command {
         Some(Command::Render(args)) => crate::render_cmd::run(&args),
         Some(Command::Import(args)) => crate::import_cmd::run(&args),
+        Some(Command::Script(args)) => return crate::script_cmd::run(&args),
         None => crate::gui::run(cli.project),
     };
     match result {

@@ -9,3 +9,5 @@ pub mod core;
 pub mod gui;
 pub mod import_cmd;
 pub mod render_cmd;
+pub mod script;
+pub mod script_cmd;

@@ -36,8 +36,8 @@ pub struct Editor {
     pub camera: OrbitCamera,
     /// Unsaved changes since the last save or load.
     pub dirty: bool,
-    /// Commands executed, when recording (Tools > Record script).
-    pub recording: Option<Vec<EditorCommand>>,
+    /// Script steps of the commands executed while recording (Tools > Record script).
+    pub recording: Option<Vec<crate::script::Step>>,
     pub last_sync: SyncReport,
     pub limits: ImportLimits,
     /// What the last import brought in.
@@ -198,6 +198,53 @@ impl Editor {
         any.then_some((lo, hi))
     }
 
+    /// The outliner path of an entity: names from the root joined by `/`; a name shared by
+    /// earlier siblings gets an index (`Cube[1]` is the second sibling named Cube).
+    pub fn entity_path(&self, id: u64) -> Option<String> {
+        let mut e = self.world.entity(id)?;
+        let mut parts = Vec::new();
+        loop {
+            let name = self.world.name(e);
+            let parent = self.world.parent(e);
+            let siblings = parent.map_or_else(|| self.world.roots(), |p| self.world.children(p));
+            let position = siblings.iter().position(|s| *s == e).unwrap_or(0);
+            let earlier = siblings[..position].iter().filter(|s| self.world.name(**s) == name).count();
+            parts.push(if earlier == 0 { name } else { format!("{name}[{earlier}]") });
+            match parent {
+                Some(p) => e = p,
+                None => break,
+            }
+        }
+        parts.reverse();
+        Some(parts.join("/"))
+    }
+
+    /// The entity at an outliner path (see [`Self::entity_path`]).
+    pub fn find_path(&self, path: &str) -> Option<u64> {
+        let mut candidates = self.world.roots();
+        let mut found = None;
+        for part in path.split('/') {
+            let (name, index) = match part.strip_suffix(']').and_then(|p| p.rsplit_once('[')) {
+                Some((n, i)) => (n, i.parse::<usize>().ok()?),
+                None => (part, 0),
+            };
+            let e = *candidates.iter().filter(|c| self.world.name(**c) == name).nth(index)?;
+            found = Some(e);
+            candidates = self.world.children(e);
+        }
+        found.and_then(|e| self.world.id_of(e))
+    }
+
+    /// Starts recording commands as script steps.
+    pub fn start_recording(&mut self) {
+        self.recording = Some(Vec::new());
+    }
+
+    /// Stops recording and returns the script of what was done.
+    pub fn stop_recording(&mut self) -> crate::script::Script {
+        crate::script::Script { size: (256, 256), steps: self.recording.take().unwrap_or_default() }
+    }
+
     /// Puts the viewport camera where the camera entity named `name` is; `None` if there is none.
     pub fn look_through(&mut self, name: &str) -> Option<()> {
         let e = self
@@ -276,8 +323,11 @@ impl Editor {
 
     /// Runs one command. Errors are returned (the GUI shows them as toasts), never panics.
     pub fn execute(&mut self, command: EditorCommand) -> Result<()> {
-        if let Some(rec) = &mut self.recording {
-            rec.push(command.clone());
+        if self.recording.is_some() {
+            let steps = crate::script::step_from_command(self, &command);
+            if let Some(rec) = &mut self.recording {
+                rec.extend(steps);
+            }
         }
         match command {
             EditorCommand::NewProject { path } => {

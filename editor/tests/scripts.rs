@@ -1,0 +1,106 @@
+//! Runs every script in `tests/scripts/`. A script must pass, unless its header says
+//! `// expect-fail: step N (Name)` (an assertion must fail there, exit code 1) or
+//! `// expect-error: step N (Name)` (a script error there, exit code 2). Scripts that use the
+//! shared test data are skipped with a printed reason when it is absent.
+
+use std::path::{Path, PathBuf};
+
+use editor::core::Editor;
+use editor::script::{LoadedScript, Outcome, run_script};
+use renderer::{AdapterPreference, GpuContext, Renderer};
+
+fn scripts_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/scripts")
+}
+
+fn editor() -> Option<Editor> {
+    match GpuContext::new_headless(AdapterPreference::Cpu) {
+        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping: {e}");
+            None
+        }
+        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
+    }
+}
+
+fn expectation(text: &str, key: &str) -> Option<String> {
+    text.lines().find_map(|l| l.trim().strip_prefix(&format!("// {key}: ")).map(str::to_owned))
+}
+
+#[test]
+fn every_script_behaves_as_its_header_says() {
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/testdata");
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(scripts_dir())
+        .expect("tests/scripts exists")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ron") && !p.to_string_lossy().ends_with(".scene.ron"))
+        .collect();
+    entries.sort();
+    assert!(entries.len() >= 4, "the scripts folder has its scripts");
+    // Scripts create their projects under target/scripts; start from a clean slate.
+    let _ = std::fs::remove_dir_all(Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/scripts"));
+    let mut problems = Vec::new();
+    for path in entries {
+        let text = std::fs::read_to_string(&path).expect("read script");
+        if text.contains("shared/testdata") && !shared.is_dir() {
+            println!("skipping {}: {} is absent", path.display(), shared.display());
+            continue;
+        }
+        let Some(mut ed) = editor() else { return };
+        let script = LoadedScript::parse(&path, &text).expect("script parses");
+        let mut log = Vec::new();
+        let outcome = run_script(&mut ed, &script, &mut log);
+        println!("{}", String::from_utf8_lossy(&log));
+        let fail = expectation(&text, "expect-fail");
+        let error = expectation(&text, "expect-error");
+        let ok = match (&outcome, &fail, &error) {
+            (Outcome::Passed { .. }, None, None) => true,
+            (Outcome::Failed { message }, Some(at), None) | (Outcome::Error { message }, None, Some(at)) => {
+                message.contains(at.as_str()) && message.starts_with(&path.display().to_string())
+            }
+            _ => false,
+        };
+        if !ok {
+            problems.push(format!("{}: {outcome:?} (expected fail {fail:?}, error {error:?})", path.display()));
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn cli_exit_codes_follow_the_outcome() {
+    if editor().is_none() {
+        return;
+    }
+    // Copies of the scripts in a private folder, so their projects do not race the other test.
+    let private = std::env::temp_dir().join(format!("editor-script-cli-{}/tests/scripts", std::process::id()));
+    std::fs::create_dir_all(&private).expect("temp dir");
+    for name in ["failing_assertion.fail.ron", "bad_entity.fail.ron"] {
+        std::fs::copy(scripts_dir().join(name), private.join(name)).expect("copy script");
+    }
+    let run = |name: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_editor"))
+            .args(["script"])
+            .arg(private.join(name))
+            .env("RENDERER_ADAPTER", "cpu")
+            .env("RUST_LOG", "error")
+            .output()
+            .expect("run editor")
+    };
+    let failed = run("failing_assertion.fail.ron");
+    assert_eq!(failed.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&failed.stderr);
+    assert!(
+        stderr
+            .contains("failing_assertion.fail.ron:7:5: step 3 (AssertCount): assertion failed: 1 entities, expected 5"),
+        "{stderr}"
+    );
+    let bad = run("bad_entity.fail.ron");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no entity at path 'Nowhere/Thing'"));
+    let missing = run("no-such-script.ron");
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("cannot read the script"));
+}
