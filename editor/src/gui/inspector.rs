@@ -194,7 +194,7 @@ fn components_ui(
 ) {
     ui.horizontal(|ui| {
         ui.label("Name");
-        let resp = ui.text_edit_singleline(&mut r.name);
+        let resp = ui.add(egui::TextEdit::singleline(&mut r.name).desired_width(ui.available_width() - 80.0));
         t.track(&resp.accessible_name("Name"));
         t.track(&ui.checkbox(&mut r.visible, "Visible"));
     });

@@ -25,7 +25,7 @@ fn run(editor: &mut Editor, command: EditorCommand) -> bool {
 
 /// Undo / redo / save shortcuts (redo is consumed before undo: it has more modifiers).
 pub fn shortcuts(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
-    if ctx.egui_wants_keyboard_input() {
+    if ctx.text_edit_focused() {
         return;
     }
     let (redo, undo, save) = ctx.input_mut(|i| {
@@ -126,7 +126,7 @@ fn path_dialog_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) 
             let r =
                 ui.add(egui::TextEdit::singleline(&mut dialog.text).desired_width(420.0).hint_text("/path/to/folder"));
             r.request_focus();
-            submit |= r.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
+            submit |= ui.input(|i| i.key_pressed(Key::Enter));
             if ui.button("Browse…").clicked() {
                 match files::browse(dialog.action) {
                     Some(p) => dialog.text = p.display().to_string(),

@@ -102,7 +102,7 @@ pub fn entity_menu_ui(ui: &mut egui::Ui, editor: &mut Editor, parent: Option<u64
 }
 
 fn shortcuts(ui: &egui::Ui, editor: &mut Editor, state: &mut OutlinerState) {
-    if ui.ctx().egui_wants_keyboard_input() || state.renaming.is_some() {
+    if ui.ctx().text_edit_focused() || state.renaming.is_some() {
         return;
     }
     let (delete, duplicate, rename) = ui.input(|i| {

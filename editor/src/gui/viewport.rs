@@ -65,12 +65,20 @@ fn grid_ui(painter: &egui::Painter, vp: &ViewProjection, camera: &OrbitCamera) {
     for i in -n..=n {
         let major = (i + (cx / step).round() as i32) % 10 == 0;
         let off = i as f32 * step;
-        let alpha = if major { 70 } else { 30 };
+        let alpha = if major { 40 } else { 16 };
         let stroke = Stroke::new(1.0, Color32::from_white_alpha(alpha));
         let x = cx + off;
         let z = cz + off;
-        let x_stroke = if x.abs() < step * 0.5 { Stroke::new(1.5, Color32::from_rgb(70, 120, 240)) } else { stroke };
-        let z_stroke = if z.abs() < step * 0.5 { Stroke::new(1.5, Color32::from_rgb(230, 70, 70)) } else { stroke };
+        let x_stroke = if x.abs() < step * 0.5 {
+            Stroke::new(1.0, Color32::from_rgba_unmultiplied(70, 120, 240, 140))
+        } else {
+            stroke
+        };
+        let z_stroke = if z.abs() < step * 0.5 {
+            Stroke::new(1.0, Color32::from_rgba_unmultiplied(230, 70, 70, 140))
+        } else {
+            stroke
+        };
         line_3d(painter, vp, Vec3::new(x, 0.0, cz - half), Vec3::new(x, 0.0, cz + half), x_stroke);
         line_3d(painter, vp, Vec3::new(cx - half, 0.0, z), Vec3::new(cx + half, 0.0, z), z_stroke);
     }
@@ -155,7 +163,7 @@ fn camera_input(
 }
 
 fn shortcuts(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
-    if state.flying || ui.ctx().egui_wants_keyboard_input() {
+    if state.flying || ui.ctx().text_edit_focused() {
         return;
     }
     ui.input(|i| {
