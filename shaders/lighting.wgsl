@@ -1,7 +1,7 @@
 // Deferred lighting: reconstructs world position from reverse-Z depth, applies every light with
 // the Cook-Torrance BRDF (lux for directional, candela for point and spot with a windowed range
 // falloff), cascaded shadows for the shadowed directional light, the sun attenuated by the
-// atmosphere, plus a hemisphere ambient, and writes linear HDR radiance with the physically based
+// atmosphere, plus image-based ambient from the sky (or a hemisphere ambient), and writes linear HDR radiance with the physically based
 // sky (or the hemisphere colours) behind geometry. Also renders debug views.
 #import "common/camera.inc.wgsl"
 #import "common/scene.inc.wgsl"
@@ -9,6 +9,7 @@
 #import "common/fullscreen.inc.wgsl"
 #import "common/shadow.inc.wgsl"
 #import "common/atmosphere.inc.wgsl"
+#import "common/ibl.inc.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -23,6 +24,11 @@
 @group(3) @binding(2) var transmittance_lut: texture_2d<f32>;
 @group(3) @binding(3) var multi_scattering_lut: texture_2d<f32>;
 @group(3) @binding(4) var sky_view_lut: texture_2d<f32>;
+@group(3) @binding(5) var specular_cube: texture_cube<f32>;
+@group(3) @binding(6) var irradiance_cube: texture_cube<f32>;
+@group(3) @binding(7) var brdf_lut: texture_2d<f32>;
+// Mips of the specular cubemap (renderer::environment::SPECULAR_MIPS).
+const SPECULAR_MIPS: f32 = 6.0;
 
 // The sky LUTs side by side, times the sun's illuminance (debug view 12).
 fn sky_luts_debug(uv: vec2<f32>) -> vec3<f32> {
@@ -68,6 +74,9 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
         return vec4<f32>(sky_luts_debug(in.uv), 1.0);
     }
     if (depth <= 0.0) {
+        if (frame.debug.x == 13u && atmosphere.config.z != 0u) {
+            return vec4<f32>(textureSampleLevel(specular_cube, lut_sampler, -v, 0.0).rgb * frame.camera_position.w, 1.0);
+        }
         if (frame.debug.x != 0u && frame.debug.x != 6u) {
             return vec4<f32>(0.0, 0.0, 0.0, 1.0);
         }
@@ -131,15 +140,35 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
         radiance = radiance + brdf(n, v, l, albedo, metallic, roughness, normal_f0.w) * light_color * attenuation;
     }
 
-    // Hemisphere ambient: diffuse from the sky/ground blend along the normal, a rough specular
-    // term from the reflected direction.
     let n_dot_v = max(dot(n, v), 1e-4);
     let f0 = mix(vec3<f32>(normal_f0.w), albedo, metallic);
-    let fresnel = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_dot_v, 5.0);
     let r = reflect(-v, n);
-    let ambient_diffuse = sky_color(n) * albedo * (1.0 - metallic);
-    let ambient_specular = mix(sky_color(r), sky_color(n), roughness * roughness) * fresnel;
-    radiance = radiance + (ambient_diffuse * (vec3<f32>(1.0) - fresnel) + ambient_specular) * ao;
+    var ambient = vec3<f32>(0.0);
+    if (atmosphere.config.z != 0u) {
+        // Image-based ambient from the sky: irradiance cubemap for diffuse, split-sum
+        // specular (prefiltered cubemap by roughness times the BRDF LUT), with specular
+        // occlusion derived from the material's ambient occlusion.
+        let rough = clamp(roughness, 0.0, 1.0);
+        let brdf_ab = textureSampleLevel(brdf_lut, lut_sampler, vec2<f32>(n_dot_v, rough), 0.0).rg;
+        let fresnel = f0 + (max(vec3<f32>(1.0 - rough), f0) - f0) * pow(1.0 - n_dot_v, 5.0);
+        let irradiance = textureSampleLevel(irradiance_cube, lut_sampler, n, 0.0).rgb;
+        let prefiltered = textureSampleLevel(specular_cube, lut_sampler, r, rough * (SPECULAR_MIPS - 1.0)).rgb;
+        let diffuse = irradiance * albedo * (1.0 - metallic) * (vec3<f32>(1.0) - fresnel);
+        let specular = prefiltered * (f0 * brdf_ab.x + brdf_ab.y);
+        ambient = diffuse * ao + specular * specular_occlusion(n_dot_v, ao, rough);
+    } else {
+        // Hemisphere ambient: diffuse from the sky/ground blend along the normal, a rough
+        // specular term from the reflected direction.
+        let fresnel = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_dot_v, 5.0);
+        let ambient_diffuse = sky_color(n) * albedo * (1.0 - metallic);
+        let ambient_specular = mix(sky_color(r), sky_color(n), roughness * roughness) * fresnel;
+        ambient = (ambient_diffuse * (vec3<f32>(1.0) - fresnel) + ambient_specular) * ao;
+    }
+    ambient = ambient * frame.ambient_sky.w;
+    if (frame.debug.x == 13u) {
+        return vec4<f32>(ambient * frame.camera_position.w, 1.0);
+    }
+    radiance = radiance + ambient;
     if (frame.debug.x == 11u) {
         return vec4<f32>(vec3<f32>(shadow_debug), 1.0);
     }

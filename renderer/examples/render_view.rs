@@ -14,6 +14,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "normals" => DebugView::Normals,
         "depth" => DebugView::Depth,
         "sky" => DebugView::SkyLuts,
+        "ambient" => DebugView::Ambient,
         _ => DebugView::Lit,
     };
     let quality = match args.get(2).map_or("high", String::as_str) {

@@ -5,6 +5,7 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 
+use crate::environment::EnvironmentResources;
 use crate::gpu_types::{GpuCullStats, GpuFrame, GpuShadow};
 use crate::shadow::CASCADES;
 use crate::sky::SkyResources;
@@ -132,8 +133,12 @@ pub struct FrameResources {
     pub shadow_atlas: ShadowAtlas,
     /// The atmosphere uniform and the sky LUTs.
     pub sky: SkyResources,
+    /// Image-based ambient maps made from the sky.
+    pub environment: EnvironmentResources,
     /// Changes whenever a buffer or texture above is replaced.
     pub generation: u64,
+    /// Set in the CPU-driven baseline: the main view's culling was done on the CPU.
+    pub cpu_draws: Option<crate::baseline::CpuDraws>,
     readback: StatsReadback,
 }
 
@@ -173,7 +178,9 @@ impl FrameResources {
             }),
             shadow_atlas: ShadowAtlas::new(device, 16),
             sky: SkyResources::new(device),
+            environment: EnvironmentResources::new(device),
             generation: 0,
+            cpu_draws: None,
             readback: StatsReadback::new(device),
         };
         this.ensure_capacity(device, 1024, 64);

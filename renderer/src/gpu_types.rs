@@ -158,6 +158,7 @@ pub struct GpuFrame {
     pub viewport: [f32; 4],
     /// Hidden group mask lo/hi, instance slot count, light count.
     pub counts: [u32; 4],
+    /// Hemisphere sky radiance, w ambient intensity.
     pub ambient_sky: [f32; 4],
     pub ambient_ground: [f32; 4],
     /// Debug view index, tier (1 full), unused, unused.
@@ -204,7 +205,7 @@ pub struct GpuAtmosphere {
     pub sun_direction: [f32; 4],
     /// Sun colour times illuminance in lux (above the atmosphere), w sun disk drawn (1/0).
     pub sun_illuminance: [f32; 4],
-    /// Sky enabled (1/0), sun light index (u32::MAX: none), unused, unused.
+    /// Sky enabled (1/0), sun light index (u32::MAX: none), image-based ambient (1/0), unused.
     pub config: [u32; 4],
 }
 

@@ -25,9 +25,11 @@
 //! `RENDERER_TIER=portable` forces the portable tier.
 
 pub mod assets;
+pub mod baseline;
 pub mod camera;
 pub mod demo;
 pub mod device;
+pub mod environment;
 pub mod feature_scenes;
 pub mod frame;
 pub mod gpu_types;

@@ -11,7 +11,7 @@ use crate::gpu_types::{GpuAtmosphere, GpuFrame, GpuShadow};
 use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
 use crate::passes::{
     self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass, depth_prepass::DepthPrepass,
-    gbuffer::GBufferPass, lighting::LightingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass,
+    gbuffer::GBufferPass, ibl::IblPass, lighting::LightingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass,
     tonemap::TonemapPass,
 };
 use crate::scene::Scene;
@@ -43,10 +43,13 @@ pub enum DebugView {
     /// The sky LUTs: sky view (top), transmittance (bottom left), multiple scattering
     /// (bottom right), times the sun's illuminance.
     SkyLuts,
+    /// The ambient term alone (image-based from the sky, else the hemisphere), with the
+    /// prefiltered specular cubemap as the background.
+    Ambient,
 }
 
 impl DebugView {
-    pub const ALL: [Self; 12] = [
+    pub const ALL: [Self; 13] = [
         Self::Lit,
         Self::Albedo,
         Self::Normals,
@@ -59,6 +62,7 @@ impl DebugView {
         Self::ShadowCascades,
         Self::Shadow,
         Self::SkyLuts,
+        Self::Ambient,
     ];
 
     fn shader_index(self) -> u32 {
@@ -75,6 +79,7 @@ impl DebugView {
             Self::ShadowCascades => 10,
             Self::Shadow => 11,
             Self::SkyLuts => 12,
+            Self::Ambient => 13,
         }
     }
 }
@@ -90,16 +95,23 @@ pub struct RenderSettings {
     pub shadows: ShadowSettings,
     /// Physically based sky of the sun (the first shadow-casting directional light).
     pub sky: SkySettings,
+    /// Multiplier of the ambient light: image-based from the sky, or the hemisphere colours
+    /// when the sky is off.
+    pub ambient_intensity: f32,
+    /// Benchmark baseline: cull on the CPU and draw each visible instance with its own call.
+    pub cpu_driven: bool,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
+            cpu_driven: false,
             ambient_sky: glam::Vec3::new(0.32, 0.45, 0.7) * 0.4,
             ambient_ground: glam::Vec3::new(0.2, 0.17, 0.14) * 0.3,
             debug_view: DebugView::Lit,
             shadows: ShadowSettings::default(),
             sky: SkySettings::default(),
+            ambient_intensity: 1.0,
         }
     }
 }
@@ -121,6 +133,12 @@ pub struct FrameStats {
     /// Indirect draw calls the CPU recorded (2 per geometry pass, whatever the scene).
     pub draw_calls: u32,
     pub cpu_frame_ms_x1000: u64,
+    /// CPU time of the scene flush (dirty-range uploads), microseconds.
+    pub flush_us: u64,
+    /// CPU time of preparing and recording every pass, microseconds.
+    pub encode_us: u64,
+    /// CPU time of finishing, submitting and collecting results, microseconds.
+    pub submit_us: u64,
 }
 
 impl FrameStats {
@@ -175,6 +193,7 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         Box::new(CullPass::shadow_cascades()),
         Box::new(ShadowAtlasPass::default()),
         Box::new(SkyLutPass::default()),
+        Box::new(IblPass::default()),
         Box::new(CullPass::default()),
         Box::new(DepthPrepass::default()),
         Box::new(GBufferPass::default()),
@@ -264,7 +283,7 @@ impl Renderer {
             frustum_planes: planes.map(Into::into),
             viewport: [size.0 as f32, size.1 as f32, 1.0 / size.0 as f32, 1.0 / size.1 as f32],
             counts: [hidden as u32, (hidden >> 32) as u32, self.scene.instance_slots(), self.scene.light_count()],
-            ambient_sky: s.ambient_sky.extend(1.0).into(),
+            ambient_sky: s.ambient_sky.extend(s.ambient_intensity.max(0.0)).into(),
             ambient_ground: s.ambient_ground.extend(1.0).into(),
             debug: [
                 s.debug_view.shader_index(),
@@ -287,15 +306,27 @@ impl Renderer {
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();
         let upload = self.scene.flush();
+        let flushed = Instant::now();
         self.frame.ensure_capacity(&device, self.scene.instance_slots(), self.scene.section_capacity());
         self.graph.resize(&device, size);
         let uniform = self.frame_uniform(camera, size);
-        let mut uniform_bytes = 0;
+        let mut cpu_bytes = 0;
+        if self.settings.cpu_driven {
+            let mut draws = self.frame.cpu_draws.take().unwrap_or_default();
+            let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
+            crate::baseline::cpu_cull(&self.scene, clip_from_world, self.scene.hidden_groups(), &mut draws);
+            queue.write_buffer(&self.frame.visible_instances, 0, bytemuck::cast_slice(&draws.visible));
+            cpu_bytes = draws.visible.len() as u64 * 4;
+            self.frame.cpu_draws = Some(draws);
+        } else {
+            self.frame.cpu_draws = None;
+        }
+        let mut uniform_bytes = cpu_bytes;
         if self.last_uniform.is_none_or(|last| bytemuck::bytes_of(&last) != bytemuck::bytes_of(&uniform)) {
             // Written only when the view, settings or hidden groups change.
             queue.write_buffer(&self.frame.frame_uniform, 0, bytemuck::bytes_of(&uniform));
             self.last_uniform = Some(uniform);
-            uniform_bytes = std::mem::size_of::<GpuFrame>() as u64;
+            uniform_bytes += std::mem::size_of::<GpuFrame>() as u64;
         }
 
         let uniform_writes = u32::from(uniform_bytes > 0);
@@ -316,6 +347,7 @@ impl Renderer {
             &mut encoder,
             &self.profiler,
         );
+        let encoded = Instant::now();
         let readback = self.frame.record_stats_copy(&mut encoder);
         self.profiler.resolve_queries(&mut encoder);
         queue.submit([encoder.finish()]);
@@ -336,7 +368,11 @@ impl Renderer {
         } else {
             0
         };
-        self.stats.cpu_frame_ms_x1000 = (start.elapsed().as_secs_f64() * 1e6) as u64;
+        let end = Instant::now();
+        self.stats.cpu_frame_ms_x1000 = (end.duration_since(start).as_secs_f64() * 1e6) as u64;
+        self.stats.flush_us = flushed.duration_since(start).as_micros() as u64;
+        self.stats.encode_us = encoded.duration_since(flushed).as_micros() as u64;
+        self.stats.submit_us = end.duration_since(encoded).as_micros() as u64;
         Ok(self.stats)
     }
 
@@ -395,7 +431,10 @@ impl Renderer {
             light_index: Some(i),
         });
         let enabled = self.settings.sky.enabled && self.graph.is_enabled("sky_lut");
-        let uniform = sky::atmosphere_uniform(&self.settings.sky, enabled, &sun, camera.position.y);
+        // Image-based ambient needs the maps: without the pass the hemisphere is used.
+        let image_based = enabled && self.graph.is_enabled("ibl");
+        let mut uniform = sky::atmosphere_uniform(&self.settings.sky, enabled, &sun, camera.position.y);
+        uniform.config[2] = u32::from(image_based);
         if self.last_atmosphere.is_some_and(|last| bytemuck::bytes_of(&last) == bytemuck::bytes_of(&uniform)) {
             return false;
         }
@@ -410,6 +449,11 @@ impl Renderer {
         if let Some(stats) = self.frame.poll_stats() {
             self.stats.visible_instances = stats.visible_instances;
             self.stats.draw_commands = stats.single_sided_draws + stats.double_sided_draws;
+        }
+        if let Some(cpu) = &self.frame.cpu_draws {
+            // The baseline culled on the CPU: its counts are known now.
+            self.stats.visible_instances = cpu.visible.len() as u32;
+            self.stats.draw_commands = cpu.visible.len() as u32;
         }
         if let Some(timings) = timings {
             self.pending_gpu.push_back((self.frame_index, timings));

@@ -19,6 +19,7 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("common/fullscreen.inc.wgsl", include_str!("../../shaders/common/fullscreen.inc.wgsl")),
     ("common/shadow.inc.wgsl", include_str!("../../shaders/common/shadow.inc.wgsl")),
     ("common/atmosphere.inc.wgsl", include_str!("../../shaders/common/atmosphere.inc.wgsl")),
+    ("common/ibl.inc.wgsl", include_str!("../../shaders/common/ibl.inc.wgsl")),
     ("common/geometry.inc.wgsl", include_str!("../../shaders/common/geometry.inc.wgsl")),
     ("cull.wgsl", include_str!("../../shaders/cull.wgsl")),
     ("depth_prepass.wgsl", include_str!("../../shaders/depth_prepass.wgsl")),
@@ -26,6 +27,8 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("lighting.wgsl", include_str!("../../shaders/lighting.wgsl")),
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
     ("sky_lut.wgsl", include_str!("../../shaders/sky_lut.wgsl")),
+    ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
+    ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
 ];
 
 /// An error in a shader, located in its original file.

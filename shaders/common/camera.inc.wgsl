@@ -9,6 +9,7 @@ struct Frame {
     viewport: vec4<f32>,
     // hidden groups lo, hi, instance slot count, light count.
     counts: vec4<u32>,
+    // hemisphere sky radiance, w ambient intensity.
     ambient_sky: vec4<f32>,
     ambient_ground: vec4<f32>,
     // debug view, tier, unused, unused.

@@ -12,15 +12,9 @@ type Builder = fn(&mut Scene) -> Result<Camera, SceneError>;
 const SCENES: &[(&str, Builder)] = &[
     ("demo", demo::build_demo_scene),
     ("materials", demo::build_material_scene),
-    ("light_directional", |s| {
-        demo::build_light_scene(s, LightCase::Directional)
-    }),
-    ("light_point", |s| {
-        demo::build_light_scene(s, LightCase::Point)
-    }),
-    ("light_spot", |s| {
-        demo::build_light_scene(s, LightCase::Spot)
-    }),
+    ("light_directional", |s| demo::build_light_scene(s, LightCase::Directional)),
+    ("light_point", |s| demo::build_light_scene(s, LightCase::Point)),
+    ("light_spot", |s| demo::build_light_scene(s, LightCase::Spot)),
 ];
 
 fn render(build: Builder, portable: bool) -> Option<(image::RgbaImage, Renderer)> {
@@ -86,9 +80,6 @@ fn lights_and_materials_are_visible() {
     assert!(mean > 40.0 && mean < 220.0, "mean luminance {mean}");
     assert!(var.sqrt() > 20.0, "image has contrast (σ = {})", var.sqrt());
     // The spot light is green: the floor under it has more green than red.
-    let greenish = image
-        .pixels()
-        .filter(|p| i32::from(p[1]) > i32::from(p[0]) + 25)
-        .count();
+    let greenish = image.pixels().filter(|p| i32::from(p[1]) > i32::from(p[0]) + 25).count();
     assert!(greenish > 200, "green spot light visible ({greenish} px)");
 }

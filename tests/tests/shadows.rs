@@ -55,11 +55,7 @@ fn check_tier(portable: bool) {
     r.settings.shadows.quality = ShadowQuality::High;
     r.settings.debug_view = DebugView::ShadowCascades;
     let image = render(&mut r, &camera);
-    if let Err(e) = check_golden(
-        &format!("shadow_cascades_{tier}"),
-        &image,
-        &Tolerance::default(),
-    ) {
+    if let Err(e) = check_golden(&format!("shadow_cascades_{tier}"), &image, &Tolerance::default()) {
         failures.push(e);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -77,9 +73,7 @@ fn shadow_goldens_portable_tier() {
 
 /// Penumbra width across a row of the shadow factor: pixels strictly between lit and dark.
 fn penumbra_pixels(image: &image::RgbaImage, y: u32) -> usize {
-    (0..image.width())
-        .filter(|&x| (40..215).contains(&image.get_pixel(x, y)[0]))
-        .count()
+    (0..image.width()).filter(|&x| (40..215).contains(&image.get_pixel(x, y)[0])).count()
 }
 
 #[test]
@@ -92,16 +86,9 @@ fn pcss_penumbra_widens_away_from_the_contact() {
     let hard = render(&mut r, &camera);
     r.settings.shadows.quality = ShadowQuality::Ultra;
     let soft = render(&mut r, &camera);
-    let count = |image: &image::RgbaImage| {
-        (0..SIZE.1)
-            .map(|y| penumbra_pixels(image, y))
-            .sum::<usize>()
-    };
+    let count = |image: &image::RgbaImage| (0..SIZE.1).map(|y| penumbra_pixels(image, y)).sum::<usize>();
     let (hard_px, soft_px) = (count(&hard), count(&soft));
-    assert!(
-        soft_px > hard_px * 2,
-        "PCSS has wider penumbrae than 1-tap PCF: {soft_px} vs {hard_px} px"
-    );
+    assert!(soft_px > hard_px * 2, "PCSS has wider penumbrae than 1-tap PCF: {soft_px} vs {hard_px} px");
 }
 
 /// Mean ΔE between `after` and `before` shifted by `dx` pixels, over the interior.
@@ -156,14 +143,8 @@ fn shadow_edges_hold_still_under_sub_texel_camera_motion() {
         return;
     };
     println!("snapped {snapped:?}, unsnapped {unsnapped:?}");
-    assert!(
-        snapped.0 < 0.3 && snapped.1 < 0.002,
-        "shadow edges moved with snapping: {snapped:?}"
-    );
-    assert!(
-        snapped.0 < unsnapped.0,
-        "snapping is what holds them: {snapped:?} vs {unsnapped:?}"
-    );
+    assert!(snapped.0 < 0.3 && snapped.1 < 0.002, "shadow edges moved with snapping: {snapped:?}");
+    assert!(snapped.0 < unsnapped.0, "snapping is what holds them: {snapped:?} vs {unsnapped:?}");
 }
 
 #[test]
@@ -172,10 +153,7 @@ fn shadow_passes_toggle_off() {
         return;
     };
     let shadowed = render(&mut r, &camera);
-    assert!(
-        r.set_pass_enabled("shadow_cull", false).is_err(),
-        "the atlas needs the cascade culling"
-    );
+    assert!(r.set_pass_enabled("shadow_cull", false).is_err(), "the atlas needs the cascade culling");
     r.set_pass_enabled("shadow_atlas", false).expect("optional");
     r.set_pass_enabled("shadow_cull", false).expect("optional");
     let unshadowed = render(&mut r, &camera);

@@ -1,9 +1,10 @@
 //! Physically based sky tests in both tiers: goldens at noon and at sunset, sunset warmer than
 //! noon, the LUTs rebuilt only when the sun or the atmosphere changes (a steady frame records
-//! no sky pass), and the hemisphere fallback when the sky is off.
+//! no sky pass), and the hemisphere fallback when the sky is off; image-based ambient from the
+//! sky: a golden of the ambient term, its intensity setting and its pass toggle.
 
 use renderer::feature_scenes::build_sky_scene;
-use renderer::{Camera, Renderer};
+use renderer::{Camera, DebugView, Renderer};
 use workspace_tests::{Tolerance, check_golden, cpu_renderer};
 
 const SIZE: (u32, u32) = (256, 256);
@@ -47,6 +48,13 @@ fn check_tier(portable: bool) {
             return;
         };
         let image = render(&mut r, &camera);
+        if name == "noon" {
+            r.settings.debug_view = DebugView::Ambient;
+            let ambient = render(&mut r, &camera);
+            if let Err(e) = check_golden(&format!("ibl_ambient_noon_{tier}"), &ambient, &Tolerance::default()) {
+                failures.push(e);
+            }
+        }
         if let Err(e) = check_golden(&format!("sky_{name}_{tier}"), &image, &Tolerance::default()) {
             failures.push(e);
         }
@@ -113,9 +121,47 @@ fn sky_off_falls_back_to_the_hemisphere() {
     r.settings.sky.enabled = false;
     let hemisphere = render(&mut r, &camera);
     r.settings.sky.enabled = true;
+    assert!(r.set_pass_enabled("sky_lut", false).is_err(), "the environment pass reads the LUTs");
+    r.set_pass_enabled("ibl", false).expect("optional");
     r.set_pass_enabled("sky_lut", false).expect("optional");
     let pass_off = render(&mut r, &camera);
     let (a, b) = (mean_rgb(&with_sky, 0, 40), mean_rgb(&hemisphere, 0, 40));
     assert!((a[2] - b[2]).abs() > 5.0 || (a[0] - b[0]).abs() > 5.0, "{a:?} vs {b:?}");
     assert_eq!(hemisphere.as_raw(), pass_off.as_raw(), "disabling the pass is the same fallback");
+}
+
+/// Mean luminance of the rows below the horizon (the ground and the objects).
+fn ground_luminance(image: &image::RgbaImage) -> f32 {
+    let [r, g, b] = mean_rgb(image, 200, 256);
+    0.2126 * r + 0.7152 * g + 0.0722 * b
+}
+
+#[test]
+fn image_based_ambient_follows_its_intensity_and_pass_toggle() {
+    let Some((mut r, camera)) = sky_renderer(true, NOON_DEG) else {
+        return;
+    };
+    r.settings.debug_view = DebugView::Ambient;
+    let normal = ground_luminance(&render(&mut r, &camera));
+    let ran = |r: &Renderer, name: &str| r.pass_timings().back().is_some_and(|f| f.iter().any(|t| t.name == name));
+    render(&mut r, &camera);
+    assert!(!ran(&r, "ibl"), "a steady frame records no environment pass");
+    r.settings.ambient_intensity = 0.0;
+    let off = ground_luminance(&render(&mut r, &camera));
+    r.settings.ambient_intensity = 2.0;
+    let double = ground_luminance(&render(&mut r, &camera));
+    assert!(normal > 20.0, "the sky lights the ground: {normal}");
+    assert!(off < 1.0, "intensity 0 removes the ambient: {off}");
+    assert!(double > normal * 1.2, "intensity 2 brightens it: {double} vs {normal}");
+    r.settings.ambient_intensity = 1.0;
+    r.set_pass_enabled("ibl", false).expect("optional");
+    let hemisphere = ground_luminance(&render(&mut r, &camera));
+    assert!(
+        (hemisphere - normal).abs() > 2.0,
+        "without the maps the hemisphere ambient is used: {hemisphere} vs {normal}"
+    );
+    r.set_pass_enabled("ibl", true).expect("back on");
+    r.render(&camera, SIZE).expect("render");
+    r.wait_idle();
+    assert!(ran(&r, "ibl"), "turned back on, the maps are rebuilt");
 }

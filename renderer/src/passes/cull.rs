@@ -144,6 +144,10 @@ impl RenderPass for CullPass {
         let (Some(pipelines), Some((groups, _))) = (&self.pipelines, &self.bind_groups) else {
             return;
         };
+        if self.name() == "cull" && ctx.frame.cpu_draws.is_some() {
+            // CPU-driven baseline: the main view was culled on the CPU.
+            return;
+        }
         let views = self.views(ctx.frame);
         for view in &views {
             ctx.encoder.clear_buffer(view.bucket_counts, 0, None);

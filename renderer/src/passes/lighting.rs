@@ -1,5 +1,5 @@
 //! Deferred lighting: one fullscreen triangle reads depth, the G-buffer and the shadow atlas
-//! and the sky LUTs, and writes linear HDR radiance with the sky behind geometry (see
+//! the sky LUTs and the image-based ambient maps, and writes linear HDR radiance with the sky behind geometry (see
 //! `shaders/lighting.wgsl`), or a debug view of one channel.
 
 use super::{
@@ -66,6 +66,9 @@ impl LightingPass {
                 texture_entry(2, filterable, d2),
                 texture_entry(3, filterable, d2),
                 texture_entry(4, filterable, d2),
+                texture_entry(5, filterable, wgpu::TextureViewDimension::Cube),
+                texture_entry(6, filterable, wgpu::TextureViewDimension::Cube),
+                texture_entry(7, filterable, d2),
             ],
         });
         let pipeline = fullscreen_pipeline(
@@ -158,6 +161,9 @@ impl RenderPass for LightingPass {
                 view(2, &sky.transmittance.view),
                 view(3, &sky.multi_scattering.view),
                 view(4, &sky.sky_view.view),
+                view(5, &ctx.frame.environment.specular.cube_view),
+                view(6, &ctx.frame.environment.irradiance.cube_view),
+                view(7, &ctx.frame.environment.brdf_lut.view),
             ],
         });
         self.groups = Some(([scene_group, gbuffer_group, shadow_group, environment_group], key));

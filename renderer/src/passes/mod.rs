@@ -5,6 +5,7 @@
 pub mod cull;
 pub mod depth_prepass;
 pub mod gbuffer;
+pub mod ibl;
 pub mod lighting;
 pub mod shadow_atlas;
 pub mod sky_lut;
@@ -217,6 +218,25 @@ impl GeometryBindings {
         caps: &crate::device::Capabilities,
         pipelines: [&wgpu::RenderPipeline; 2],
     ) {
+        if let (Some(cpu), Some((group0, group1, _))) = (&frame.cpu_draws, &self.groups) {
+            // CPU-driven baseline: one draw call per visible instance.
+            let Some(group0) = group0.first() else { return };
+            pass.set_bind_group(0, group0, &[]);
+            pass.set_bind_group(1, group1, &[]);
+            pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
+            pass.set_index_buffer(ctx_scene.index_pool.buffer.slice(..), wgpu::IndexFormat::Uint32);
+            for (draws, pipeline) in cpu.draws.iter().zip(pipelines) {
+                pass.set_pipeline(pipeline);
+                for d in draws {
+                    pass.draw_indexed(
+                        d.first_index..d.first_index + d.index_count,
+                        d.base_vertex,
+                        d.visible_index..d.visible_index + 1,
+                    );
+                }
+            }
+            return;
+        }
         self.draw_view(pass, ctx_scene, frame, 0, frame.main_view(), caps, pipelines);
     }
 

@@ -74,6 +74,11 @@ impl<T: Pod> GpuTable<T> {
         self.generation
     }
 
+    /// The CPU mirror of every slot.
+    pub fn as_slice(&self) -> &[T] {
+        &self.mirror
+    }
+
     pub fn get(&self, slot: u32) -> Option<&T> {
         self.mirror.get(slot as usize)
     }

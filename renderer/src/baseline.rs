@@ -1,0 +1,59 @@
+//! The CPU-driven baseline (for benchmarks): the CPU tests every instance's bounding sphere
+//! against the frustum and the hidden groups, uploads the visible list, and the geometry
+//! passes issue one `draw_indexed` per visible instance. It produces the same image as the
+//! GPU-driven path; its CPU cost grows with the scene, which is what it is there to show.
+
+use glam::{Mat4, Vec4};
+
+use crate::camera::frustum_planes;
+use crate::gpu_types::{GpuSection, INACTIVE_SECTION};
+use crate::scene::Scene;
+
+/// One draw of one visible instance.
+#[derive(Clone, Copy, Debug)]
+pub struct CpuDraw {
+    pub first_index: u32,
+    pub index_count: u32,
+    pub base_vertex: i32,
+    /// Position of the instance in the uploaded visible list (drawn as `first..first+1`).
+    pub visible_index: u32,
+}
+
+/// The CPU culling result of one frame.
+#[derive(Debug, Default)]
+pub struct CpuDraws {
+    /// Draws of single-sided and double-sided instances.
+    pub draws: [Vec<CpuDraw>; 2],
+    pub visible: Vec<u32>,
+}
+
+/// Culls every instance on the CPU.
+pub fn cpu_cull(scene: &Scene, clip_from_world: Mat4, hidden_groups: u64, out: &mut CpuDraws) {
+    let planes: [Vec4; 6] = frustum_planes(clip_from_world);
+    out.visible.clear();
+    out.draws[0].clear();
+    out.draws[1].clear();
+    let sections: &[GpuSection] = scene.sections.as_slice();
+    for (index, inst) in scene.instances.as_slice().iter().enumerate() {
+        if inst.bucket == INACTIVE_SECTION {
+            continue;
+        }
+        let groups = u64::from(inst.groups_lo) | (u64::from(inst.groups_hi) << 32);
+        if groups & hidden_groups != 0 {
+            continue;
+        }
+        let [x, y, z, r] = inst.bounding_sphere;
+        if planes.iter().any(|p| p.x * x + p.y * y + p.z * z + p.w < -r) {
+            continue;
+        }
+        let Some(section) = sections.get((inst.bucket >> 1) as usize) else { continue };
+        let visible_index = out.visible.len() as u32;
+        out.visible.push(index as u32);
+        out.draws[(inst.bucket & 1) as usize].push(CpuDraw {
+            first_index: section.first_index,
+            index_count: section.index_count,
+            base_vertex: section.base_vertex,
+            visible_index,
+        });
+    }
+}
