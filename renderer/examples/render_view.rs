@@ -1,7 +1,8 @@
 //! Renders the demo scene with a chosen debug view and shadow quality to a PNG, for looking at
 //! passes by eye: `cargo run -p renderer --example render_view -- OUT.png [VIEW] [QUALITY] [WxH] [shadow:DIST|sky:ELEVATION_DEG]`
 //! (VIEW: lit, cascades, shadow, ...; QUALITY: low, medium, high, ultra, off); FRAMES=N
-//! renders N frames and prints median per-pass times.
+//! renders N frames and prints median per-pass times (REBUILD_SKY=1 rebuilds the sky LUTs and
+//! the environment maps every frame, to time them).
 
 use renderer::{AdapterPreference, DebugView, GpuContext, Renderer, ShadowQuality, demo};
 
@@ -45,9 +46,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         demo::build_demo_scene(&mut r.scene)?
     };
     let frames: usize = std::env::var("FRAMES").ok().and_then(|f| f.parse().ok()).unwrap_or(1);
-    for _ in 1..frames {
+    // REBUILD_SKY=1 nudges the atmosphere every frame so the sky and environment passes run
+    // (and get timed) in every frame instead of only when the sun changes.
+    let rebuild_sky = std::env::var_os("REBUILD_SKY").is_some();
+    for frame in 1..frames {
+        if rebuild_sky {
+            r.settings.sky.mie_scale = 1.0 + (frame % 2) as f32 * 1e-3;
+        }
         r.render(&camera, size)?;
         r.wait_idle();
+    }
+    if rebuild_sky {
+        r.settings.sky.mie_scale = 1.0 + (frames % 2) as f32 * 1e-3;
     }
     let image = r.render_to_image(&camera, size)?;
     image.save(out)?;
@@ -59,13 +69,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let Some(last) = timings.back() else {
         return Ok(());
     };
-    for (i, pass) in last.iter().enumerate() {
+    for pass in last {
         let median = |values: &mut Vec<f64>| {
             values.sort_by(f64::total_cmp);
             values.get(values.len() / 2).copied()
         };
-        let mut gpu: Vec<f64> = timings.iter().filter_map(|f| f.get(i)?.gpu_ms).collect();
-        let mut cpu: Vec<f64> = timings.iter().filter_map(|f| Some(f.get(i)?.cpu_ms)).collect();
+        let mut gpu: Vec<f64> = timings.iter().filter_map(|f| f.iter().find(|t| t.name == pass.name)?.gpu_ms).collect();
+        let mut cpu: Vec<f64> =
+            timings.iter().filter_map(|f| Some(f.iter().find(|t| t.name == pass.name)?.cpu_ms)).collect();
         println!(
             "{:>14} gpu {:>8} ms  cpu {:>7} ms  ({} frames)",
             pass.name,

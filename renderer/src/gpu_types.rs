@@ -35,8 +35,11 @@ impl GpuInstance {
         let rows = world_from_local.transpose();
         let normal = Mat4::from_mat3(glam::Mat3::from_mat4(world_from_local).inverse().transpose()).transpose();
         let centre = world_from_local.transform_point3(local_sphere.0);
-        let (scale, _, _) = world_from_local.to_scale_rotation_translation();
-        let radius = local_sphere.1 * scale.abs().max_element();
+        // The longest basis vector bounds how much the sphere can grow (cheaper than a decomposition).
+        let scale_sq = world_from_local.x_axis.truncate().length_squared()
+            .max(world_from_local.y_axis.truncate().length_squared())
+            .max(world_from_local.z_axis.truncate().length_squared());
+        let radius = local_sphere.1 * scale_sq.sqrt();
         Self {
             world_from_local_rows: [rows.x_axis.into(), rows.y_axis.into(), rows.z_axis.into()],
             normal_rows: [normal.x_axis.into(), normal.y_axis.into(), normal.z_axis.into()],

@@ -11,10 +11,15 @@
 //! ([`shadow`]: PSSM splits, bounding spheres snapped to texels) and write their uniforms when
 //! they changed; run the [`graph::RenderGraph`]: `shadow_cull` (the culling compute once per
 //! cascade with that cascade's planes), `shadow_atlas` (the same indirect draws into a
-//! `Depth32Float` array, forward Z), `cull` (compute: every instance's bounding sphere
+//! `Depth32Float` array, forward Z), `sky_lut` and `ibl` (only when the sun or the atmosphere
+//! changed, see [`sky`] and [`environment`]: Hillaire's transmittance, multiple-scattering and
+//! sky-view LUTs, then the prefiltered specular and irradiance cubemaps and the BRDF LUT; a
+//! steady frame records neither), `cull` (compute: every instance's bounding sphere
 //! against the frustum and the hidden groups, compacted into `DrawIndexedIndirect` commands,
 //! one per mesh section and sidedness), `depth_prepass` (reverse-Z), `gbuffer`, `lighting`
-//! (Cook-Torrance with physical light units, cascaded PCF/PCSS shadows) and `tonemap` (ACES,
+//! (Cook-Torrance with physical light units, cascaded PCF/PCSS shadows, the sun attenuated by
+//! the atmosphere, image-based ambient with specular occlusion, the sky behind geometry) and
+//! `tonemap` (ACES,
 //! exposure from EV100) into an sRGB output texture. Geometry passes draw with `multi_draw_indexed_indirect_count` in
 //! the full tier and `multi_draw_indexed_indirect` with zero instance counts in the portable
 //! tier, so the CPU records the same handful of commands whether there are ten objects or a
@@ -27,6 +32,7 @@
 pub mod assets;
 pub mod baseline;
 pub mod camera;
+pub mod debug_view;
 pub mod demo;
 pub mod device;
 pub mod environment;

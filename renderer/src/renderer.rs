@@ -5,6 +5,7 @@ use std::collections::VecDeque;
 use std::time::Instant;
 
 use crate::camera::{Camera, frustum_planes};
+pub use crate::debug_view::DebugView;
 use crate::device::{Capabilities, GpuContext, Tier};
 use crate::frame::FrameResources;
 use crate::gpu_types::{GpuAtmosphere, GpuFrame, GpuShadow};
@@ -21,68 +22,6 @@ use crate::sky::{self, SkySettings};
 
 /// How many frames of pass timings are kept.
 pub const TIMING_HISTORY: usize = 300;
-
-/// What the viewport shows.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum DebugView {
-    #[default]
-    Lit,
-    Albedo,
-    Normals,
-    Roughness,
-    Metallic,
-    Occlusion,
-    /// Each drawn instance in its own colour: what survived culling.
-    Culling,
-    Emissive,
-    Depth,
-    /// The lit image tinted by shadow cascade (red, green, blue, yellow).
-    ShadowCascades,
-    /// The directional light's shadow factor alone.
-    Shadow,
-    /// The sky LUTs: sky view (top), transmittance (bottom left), multiple scattering
-    /// (bottom right), times the sun's illuminance.
-    SkyLuts,
-    /// The ambient term alone (image-based from the sky, else the hemisphere), with the
-    /// prefiltered specular cubemap as the background.
-    Ambient,
-}
-
-impl DebugView {
-    pub const ALL: [Self; 13] = [
-        Self::Lit,
-        Self::Albedo,
-        Self::Normals,
-        Self::Roughness,
-        Self::Metallic,
-        Self::Occlusion,
-        Self::Culling,
-        Self::Emissive,
-        Self::Depth,
-        Self::ShadowCascades,
-        Self::Shadow,
-        Self::SkyLuts,
-        Self::Ambient,
-    ];
-
-    fn shader_index(self) -> u32 {
-        match self {
-            Self::Lit => 0,
-            Self::Albedo => 1,
-            Self::Normals => 2,
-            Self::Roughness => 3,
-            Self::Metallic => 4,
-            Self::Occlusion => 5,
-            Self::Culling => 7,
-            Self::Emissive => 8,
-            Self::Depth => 9,
-            Self::ShadowCascades => 10,
-            Self::Shadow => 11,
-            Self::SkyLuts => 12,
-            Self::Ambient => 13,
-        }
-    }
-}
 
 /// Environment of the frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
