@@ -8,6 +8,8 @@ pub mod cli;
 pub mod core;
 pub mod gui;
 pub mod import_cmd;
+pub mod profile_cmd;
+pub mod profile_trace;
 pub mod render_cmd;
 pub mod script;
 pub mod script_cmd;

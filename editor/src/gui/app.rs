@@ -58,6 +58,8 @@ struct Shell {
     next_repaint: Option<Instant>,
     title: String,
     render_errors: u32,
+    /// Extra frames rendered after a change so late GPU results (visible counts) arrive.
+    settle_frames: u8,
 }
 
 impl ApplicationHandler for App {
@@ -182,6 +184,7 @@ impl Shell {
             next_repaint: None,
             title: String::new(),
             render_errors: 0,
+            settle_frames: 0,
         })
     }
 
@@ -194,8 +197,10 @@ impl Shell {
         self.surface.configure(&self.editor.renderer.gpu.device, &self.config);
     }
 
-    /// Renders the 3D view when the camera, the size or the world changed.
+    /// Renders the 3D view when the camera, the size, the world or the hidden groups changed,
+    /// for a few frames after that, and every frame while the profiler panel is live.
     fn render_viewport(&mut self) {
+        let live = self.gui.panels.profiler.wants_live_frames();
         let vp = &mut self.gui.panels.viewport;
         if vp.rect.is_none() {
             return;
@@ -203,9 +208,17 @@ impl Shell {
         let size = vp.pixel_size;
         let changed = vp.rendered_camera != Some(self.editor.camera)
             || size != self.rendered_size
-            || !self.editor.world.journal().is_empty();
-        if !changed {
+            || !self.editor.world.journal().is_empty()
+            || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups();
+        if changed {
+            self.settle_frames = 3;
+        } else if live || self.settle_frames > 0 {
+            self.settle_frames = self.settle_frames.saturating_sub(1);
+        } else {
             return;
+        }
+        if live || self.settle_frames > 0 {
+            self.next_repaint = Some(Instant::now());
         }
         vp.rendered_camera = Some(self.editor.camera);
         self.rendered_size = size;
@@ -247,6 +260,7 @@ impl Shell {
         let raw_input = self.egui_state.take_egui_input(&self.window);
         let ctx = self.egui_state.egui_ctx().clone();
         self.gui.panels.viewport.rect = None;
+        self.gui.panels.profiler.shown = false;
         let (editor, gui) = (&mut self.editor, &mut self.gui);
         let full_output = ctx.run_ui(raw_input, |ui| super::shell_ui(ui, editor, gui));
         self.egui_state.handle_platform_output(&self.window, full_output.platform_output);

@@ -18,11 +18,12 @@ pub enum Tab {
     Groups,
     Console,
     Assets,
+    Profiler,
 }
 
 impl Tab {
-    pub const ALL: [Self; 6] =
-        [Self::Viewport, Self::Outliner, Self::Inspector, Self::Groups, Self::Console, Self::Assets];
+    pub const ALL: [Self; 7] =
+        [Self::Viewport, Self::Outliner, Self::Inspector, Self::Groups, Self::Console, Self::Assets, Self::Profiler];
 
     pub fn title(self) -> &'static str {
         match self {
@@ -32,6 +33,7 @@ impl Tab {
             Self::Groups => "Visibility Groups",
             Self::Console => "Console",
             Self::Assets => "Assets",
+            Self::Profiler => "Profiler",
         }
     }
 }
@@ -42,7 +44,7 @@ pub fn default_layout() -> DockState<Tab> {
     let tree = state.main_surface_mut();
     let [centre, _left] = tree.split_left(NodeIndex::root(), 0.18, vec![Tab::Outliner, Tab::Groups]);
     let [centre, _right] = tree.split_right(centre, 0.74, vec![Tab::Inspector]);
-    let [_centre, _bottom] = tree.split_below(centre, 0.74, vec![Tab::Console, Tab::Assets]);
+    let [_centre, _bottom] = tree.split_below(centre, 0.74, vec![Tab::Console, Tab::Assets, Tab::Profiler]);
     state
 }
 
@@ -96,7 +98,12 @@ impl TabViewer for Viewer<'_> {
             Tab::Viewport => super::viewport::viewport_ui(ui, editor, &mut p.viewport),
             Tab::Outliner => super::outliner::outliner_ui(ui, editor, &mut p.outliner),
             Tab::Inspector => super::inspector::inspector_ui(ui, editor, &mut p.inspector),
-            Tab::Groups => super::groups::groups_ui(ui, editor),
+            Tab::Groups => super::groups::groups_ui(ui, editor, &mut p.groups),
+            Tab::Profiler => {
+                if super::profiler::profiler_ui(ui, editor, &mut p.profiler) {
+                    p.viewport.rendered_camera = None;
+                }
+            }
             Tab::Console => super::console::console_ui(ui, &mut p.console),
             Tab::Assets => {
                 if let Some(file) = super::assets_panel::assets_ui(ui, editor) {

@@ -46,6 +46,17 @@ fn open_dialog(gui: &mut GuiState, action: PathAction) {
     gui.panels.files.dialog = Some(PathDialog { action, text: String::new() });
 }
 
+/// Brings a panel's tab to the front (adding it to the focused leaf if the layout lacks it).
+pub fn show_tab(gui: &mut GuiState, tab: super::dock::Tab) {
+    match gui.dock.find_tab(&tab) {
+        Some(path) => {
+            let _ = gui.dock.set_active_tab(path);
+            gui.dock.set_focused_node_and_surface(path.node_path());
+        }
+        None => gui.dock.push_to_focused_leaf(tab),
+    }
+}
+
 /// The menu bar.
 pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
     egui::MenuBar::new().ui(ui, |ui| {
@@ -104,6 +115,12 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
             }
         });
         ui.menu_button("Window", |ui| {
+            for tab in super::dock::Tab::ALL {
+                if ui.button(tab.title()).clicked() {
+                    show_tab(gui, tab);
+                }
+            }
+            ui.separator();
             if ui.button("Reset layout").clicked() {
                 gui.dock = super::dock::default_layout();
             }

@@ -14,6 +14,7 @@ pub mod material_ui;
 pub mod menu;
 pub mod outliner;
 pub mod picking;
+pub mod profiler;
 pub mod viewport;
 
 use std::path::{Path, PathBuf};
@@ -33,6 +34,8 @@ pub struct Panels {
     pub console: console::ConsoleState,
     pub toasts: console::Toasts,
     pub files: files::FilesState,
+    pub groups: groups::GroupsState,
+    pub profiler: profiler::ProfilerState,
 }
 
 /// Everything the shell keeps between frames.
@@ -53,6 +56,8 @@ impl GuiState {
                 console: console::ConsoleState::default(),
                 toasts: console::Toasts::default(),
                 files: files::FilesState::with_config_dir(config_dir),
+                groups: groups::GroupsState::default(),
+                profiler: profiler::ProfilerState::default(),
             },
         }
     }

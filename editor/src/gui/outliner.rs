@@ -26,6 +26,7 @@ struct Row {
     name: String,
     has_children: bool,
     visible: bool,
+    groups: u64,
 }
 
 /// Rows in hierarchy order, skipping collapsed subtrees; with a search, matching rows only.
@@ -47,6 +48,7 @@ fn rows(editor: &Editor, state: &OutlinerState) -> Vec<Row> {
                 name,
                 has_children: !children.is_empty(),
                 visible: editor.world.get::<ecs_bridge::Visible>(e).is_none_or(|v| v.0),
+                groups: editor.world.get::<ecs_bridge::Groups>(e).map_or(1, |g| g.0),
             });
         }
         if needle.is_empty() && state.collapsed.contains(&id) {
@@ -179,6 +181,24 @@ pub fn outliner_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut OutlinerS
     shortcuts(ui, editor, state);
 }
 
+/// One small dot per named group the entity is in, in the group's colour; hover names them.
+fn group_dots_ui(ui: &mut egui::Ui, editor: &Editor, groups: u64) {
+    let defs: Vec<&ecs_bridge::GroupDef> =
+        editor.world.group_defs().iter().filter(|(bit, _)| groups & (1u64 << **bit) != 0).map(|(_, d)| d).collect();
+    let (radius, gap) = (3.5, 2.0);
+    let width = (defs.len().max(1) as f32) * (2.0 * radius + gap);
+    let (rect, resp) = ui.allocate_exact_size(egui::vec2(width, ui.spacing().interact_size.y), Sense::hover());
+    for (i, def) in defs.iter().enumerate() {
+        let centre = egui::pos2(rect.left() + radius + i as f32 * (2.0 * radius + gap), rect.center().y);
+        let [r, g, b] = def.color;
+        ui.painter().circle_filled(centre, radius, egui::Color32::from_rgb(r, g, b));
+    }
+    if !defs.is_empty() {
+        let names: Vec<&str> = defs.iter().map(|d| d.name.as_str()).collect();
+        resp.on_hover_text(format!("Groups: {}", names.join(", ")));
+    }
+}
+
 fn row_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut OutlinerState, rows: &[Row], row: &Row) {
     let id = row.id;
     ui.horizontal(|ui| {
@@ -199,6 +219,7 @@ fn row_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut OutlinerState, row
         if ui.add(egui::Button::new(eye).frame(false).small()).on_hover_text("Show / hide").clicked() {
             run(editor, EditorCommand::SetVisible { ids: vec![id], visible: !row.visible });
         }
+        group_dots_ui(ui, editor, row.groups);
         if let Some((rid, text)) = &mut state.renaming
             && *rid == id
         {

@@ -142,7 +142,17 @@ pub fn ray_box(origin: Vec3, dir: Vec3, world_from_local: Mat4, lo: Vec3, hi: Ve
 
 /// The nearest entity under a ray and the distance to it; hidden entities are skipped.
 pub fn pick(editor: &Editor, origin: Vec3, dir: Vec3) -> Option<(u64, f32)> {
-    let hidden = editor.world.hidden_groups();
+    pick_skipping(editor, origin, dir, 0)
+}
+
+/// [`pick`] for click selection: entities in a locked group are skipped as well.
+pub fn pick_selectable(editor: &Editor, origin: Vec3, dir: Vec3) -> Option<(u64, f32)> {
+    pick_skipping(editor, origin, dir, super::groups::locked_mask(editor))
+}
+
+/// The nearest visible entity under a ray whose groups do not intersect `skip_groups`.
+fn pick_skipping(editor: &Editor, origin: Vec3, dir: Vec3, skip_groups: u64) -> Option<(u64, f32)> {
+    let hidden = editor.world.hidden_groups() | skip_groups;
     let mut best: Option<(u64, f32)> = None;
     for e in editor.world.hierarchy_order() {
         let visible = editor.world.get::<ecs_bridge::Visible>(e).is_none_or(|v| v.0);

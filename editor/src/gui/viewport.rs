@@ -241,7 +241,7 @@ pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportS
     {
         let (o, d) = vp.ray(p);
         let modifiers = ui.input(|i| i.modifiers);
-        let hit = picking::pick(editor, o, d).map(|(id, _)| id);
+        let hit = picking::pick_selectable(editor, o, d).map(|(id, _)| id);
         let mode = if modifiers.shift || modifiers.command || modifiers.ctrl {
             SelectMode::Toggle
         } else {

@@ -1,0 +1,50 @@
+//! `editor profile`: renders frames of a project headlessly, then writes their per-pass CPU
+//! and GPU times as a Chrome trace (Perfetto, chrome://tracing) and prints the means.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use clap::Args;
+
+use crate::cli::Size;
+use crate::core::Editor;
+
+#[derive(Debug, Args)]
+pub struct ProfileArgs {
+    /// Project folder to profile.
+    pub project: PathBuf,
+    /// Number of frames to capture (the renderer keeps the last 300).
+    #[arg(long, default_value_t = 120, value_parser = clap::value_parser!(u32).range(1..=300))]
+    pub frames: u32,
+    /// Output path of the Chrome trace JSON.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Frame size as WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720")]
+    pub size: Size,
+    /// Scene of the project (default: the project's default scene).
+    #[arg(long)]
+    pub scene: Option<String>,
+}
+
+pub fn run(args: &ProfileArgs) -> anyhow::Result<()> {
+    if !args.project.join(ecs_bridge::project::PROJECT_FILE).is_file() {
+        bail!("{} is not a project folder (no {} in it)", args.project.display(), ecs_bridge::project::PROJECT_FILE);
+    }
+    // Fail on an unwritable path before spending time on the GPU.
+    std::fs::File::create(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
+    let mut editor = Editor::new(crate::render_cmd::headless_renderer()?);
+    editor.open_project(&args.project, args.scene.as_deref())?;
+    let size = (args.size.width, args.size.height);
+    for _ in 0..args.frames {
+        editor.frame(size)?;
+    }
+    editor.renderer.wait_idle();
+    let history = editor.renderer.pass_timings();
+    let n = (args.frames as usize).min(history.len());
+    let frames: Vec<_> = history.iter().skip(history.len() - n).cloned().collect();
+    crate::profile_trace::write_chrome_trace(&args.out, &frames)?;
+    let gpu = if editor.renderer.caps().timestamps { "" } else { " (no GPU timestamps on this device)" };
+    println!("wrote {}: {}{gpu}", args.out.display(), crate::profile_trace::summary_line(&frames));
+    Ok(())
+}
