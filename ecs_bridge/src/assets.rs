@@ -150,6 +150,7 @@ pub fn builtin_mesh(name: &str) -> Option<renderer::MeshData> {
     Some(match name {
         "cube" => primitives::cube(1.0),
         "sphere" => primitives::sphere(0.5, 48, 24),
+        "sphere_low" => primitives::sphere(0.5, 12, 6),
         "plane" => primitives::plane(10.0, 10.0),
         _ => return None,
     })

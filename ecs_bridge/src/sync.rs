@@ -12,7 +12,9 @@ use glam::{Mat4, Vec3};
 use renderer::{LightDesc, MaterialId, Movability, ObjectDesc, Scene};
 
 use crate::assets::AssetLibrary;
-use crate::components::{Groups, Light, MaterialRef, MeshRef, MovabilityComponent, RenderLink, Transform, Visible};
+use crate::components::{
+    GlobalTransform, Groups, Light, MaterialRef, MeshRef, MovabilityComponent, RenderLink, Transform, Visible,
+};
 use crate::journal::ChangeKind;
 use crate::world::TrackedWorld;
 
@@ -150,20 +152,22 @@ impl SyncSystem {
         }
 
         // Propagate world transforms over changed subtrees, each entity once.
-        let mut moved: HashSet<hecs::Entity> = HashSet::new();
-        let mut kinds: HashMap<hecs::Entity, ChangeKind> = HashMap::new();
+        let mut moved: HashSet<hecs::Entity> = HashSet::with_capacity(changes.len());
+        let mut kinds: HashMap<hecs::Entity, ChangeKind> = HashMap::with_capacity(changes.len());
+        let mut stack = Vec::new();
         for (e, kind) in &changes {
             if !world.contains(*e) {
                 continue;
             }
-            kinds.insert(*e, *kind);
+            kinds.entry(*e).or_default().0 |= kind.0;
             if kind.intersects(ChangeKind::TRANSFORM | ChangeKind::PARENT | ChangeKind::SPAWNED) && !moved.contains(e) {
                 let parent_world = world.parent(*e).map_or(Mat4::IDENTITY, |p| world.compute_world_transform(p));
-                let mut stack = vec![(*e, parent_world)];
+                stack.push((*e, parent_world));
                 while let Some((x, parent)) = stack.pop() {
                     if !moved.insert(x) {
                         continue;
                     }
+                    kinds.entry(x).or_default().0 |= ChangeKind::TRANSFORM.0;
                     let local = world.get::<Transform>(x).map_or(Mat4::IDENTITY, |t| t.matrix());
                     let global = parent * local;
                     world.set_global_transform(x, global);
@@ -174,12 +178,9 @@ impl SyncSystem {
                 }
             }
         }
-        for e in &moved {
-            kinds.entry(*e).or_default().0 |= ChangeKind::TRANSFORM.0;
-        }
 
         let mut order: Vec<(hecs::Entity, ChangeKind)> = kinds.into_iter().collect();
-        order.sort_unstable_by_key(|(e, _)| world.id_of(*e));
+        order.sort_by_cached_key(|(e, _)| world.id_of(*e));
         for (e, kind) in order {
             self.apply_entity(e, kind, world, scene, assets, &mut report);
         }
@@ -195,17 +196,33 @@ impl SyncSystem {
         assets: &mut AssetLibrary,
         report: &mut SyncReport,
     ) {
-        let mut link = world.get::<RenderLink>(e).unwrap_or_default();
-        let global = world.global_transform(e);
-        let visible = world.get::<Visible>(e).is_none_or(|v| v.0);
-        let movability = world.get::<MovabilityComponent>(e).map_or(Movability::Movable, |m| m.0);
-        let groups = world.get::<Groups>(e).map_or(1, |g| g.0);
+        // One lookup for everything the common case (a moved object) needs.
+        let (mut link, global, visible, movability, groups) = {
+            let mut query = world.world().query_one::<(
+                Option<&RenderLink>,
+                Option<&GlobalTransform>,
+                Option<&Visible>,
+                Option<&MovabilityComponent>,
+                Option<&Groups>,
+            )>(e);
+            match query.as_mut().ok().and_then(|q| q.get()) {
+                Some((l, g, v, m, gr)) => (
+                    l.copied().unwrap_or_default(),
+                    g.map_or(Mat4::IDENTITY, |g| g.0),
+                    v.is_none_or(|v| v.0),
+                    m.map_or(Movability::Movable, |m| m.0),
+                    gr.map_or(1, |g| g.0),
+                ),
+                None => return,
+            }
+        };
+        let link_before = link;
 
-        // Objects.
-        let mesh = world.get::<MeshRef>(e);
+        // Objects. (The mesh reference is cloned only when the object is rebuilt.)
         let rebuild_object =
             kind.intersects(STRUCTURE) || (kind.contains(ChangeKind::TRANSFORM) && movability != Movability::Movable);
         if rebuild_object {
+            let mesh = world.get::<MeshRef>(e);
             if let Some(o) = link.object.take() {
                 let _ = scene.remove_object(o);
                 report.renderer_calls += 1;
@@ -267,7 +284,9 @@ impl SyncSystem {
                 (None, None) => {}
             }
         }
-        world.set_render_link(e, link);
+        if link != link_before {
+            world.set_render_link(e, link);
+        }
     }
 }
 

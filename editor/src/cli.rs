@@ -22,6 +22,8 @@ pub enum Command {
     Import(crate::import_cmd::ImportArgs),
     /// Run an editor script headlessly (exit 0 passed, 1 assertion failed, 2 script error).
     Script(crate::script_cmd::ScriptArgs),
+    /// Benchmark the frame at scale: GPU-driven against the CPU-driven baseline.
+    Bench(crate::bench_cmd::BenchArgs),
     /// Render frames of a project headlessly and write per-pass times as a Chrome trace JSON.
     Profile(crate::profile_cmd::ProfileArgs),
 }
@@ -65,6 +67,7 @@ pub fn main() -> ExitCode {
         Some(Command::Render(args)) => crate::render_cmd::run(&args),
         Some(Command::Import(args)) => crate::import_cmd::run(&args),
         Some(Command::Script(args)) => return crate::script_cmd::run(&args),
+        Some(Command::Bench(args)) => crate::bench_cmd::run(&args),
         Some(Command::Profile(args)) => crate::profile_cmd::run(&args),
         None => crate::gui::run(cli.project),
     };

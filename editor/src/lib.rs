@@ -4,6 +4,7 @@
 //! The binary's `main` calls [`cli::main`], which parses arguments with clap and runs one
 //! subcommand (`render`, `import`, ...), or opens the GUI.
 
+pub mod bench_cmd;
 pub mod cli;
 pub mod core;
 pub mod gui;

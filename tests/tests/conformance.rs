@@ -26,10 +26,7 @@ fn corpus() -> PathBuf {
 
 fn luminance_grid(image: &image::RgbaImage) -> Vec<f32> {
     let small = image::imageops::resize(image, 32, 32, image::imageops::FilterType::Triangle);
-    small
-        .pixels()
-        .map(|p| 0.2126 * f32::from(p[0]) + 0.7152 * f32::from(p[1]) + 0.0722 * f32::from(p[2]))
-        .collect()
+    small.pixels().map(|p| 0.2126 * f32::from(p[0]) + 0.7152 * f32::from(p[1]) + 0.0722 * f32::from(p[2])).collect()
 }
 
 /// Normalised cross-correlation of two equally long signals (1 = same pattern).
@@ -42,11 +39,7 @@ fn correlation(a: &[f32], b: &[f32]) -> f32 {
         da += (x - ma).powi(2);
         db += (y - mb).powi(2);
     }
-    if da < 1e-6 || db < 1e-6 {
-        if (da < 1e-6) == (db < 1e-6) { 1.0 } else { 0.0 }
-    } else {
-        num / (da * db).sqrt()
-    }
+    if da < 1e-6 || db < 1e-6 { if (da < 1e-6) == (db < 1e-6) { 1.0 } else { 0.0 } } else { num / (da * db).sqrt() }
 }
 
 #[derive(Default)]
@@ -76,9 +69,7 @@ fn asset_generator_models_import_and_render_recognisably() {
         let row = rows.entry(name.clone()).or_default();
         for model in folder["models"].as_array().expect("models") {
             row.models += 1;
-            let file = root
-                .join(&name)
-                .join(model["fileName"].as_str().expect("file name"));
+            let file = root.join(&name).join(model["fileName"].as_str().expect("file name"));
             let imported = match import_file(&file, &ImportLimits::default()) {
                 Ok(s) => s,
                 Err(ImportError::UnsupportedExtension { .. }) => {
@@ -99,14 +90,9 @@ fn asset_generator_models_import_and_render_recognisably() {
                 .map(|v| v as f32)
                 .collect();
             let image = render_model(&mut r, &file, imported, Vec3::new(eye[0], eye[1], eye[2]));
-            let sample_path = root
-                .join(&name)
-                .join(model["sampleImageName"].as_str().expect("sample"));
+            let sample_path = root.join(&name).join(model["sampleImageName"].as_str().expect("sample"));
             let Ok(sample) = image::open(&sample_path) else {
-                failures.push(format!(
-                    "{}: sample image unreadable",
-                    sample_path.display()
-                ));
+                failures.push(format!("{}: sample image unreadable", sample_path.display()));
                 continue;
             };
             let c = correlation(&luminance_grid(&image), &luminance_grid(&sample.to_rgba8()));
@@ -114,20 +100,11 @@ fn asset_generator_models_import_and_render_recognisably() {
                 row.passed += 1;
             }
             if row.worst.as_ref().is_none_or(|(w, _)| c < *w) {
-                row.worst = Some((
-                    c,
-                    file.file_name()
-                        .map(|n| n.to_string_lossy().into_owned())
-                        .unwrap_or_default(),
-                ));
+                row.worst = Some((c, file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()));
             }
             let _ = image.save(
-                artefact_dir("conformance/loose").join(format!(
-                    "{}.png",
-                    file.file_stem()
-                        .map(|s| s.to_string_lossy())
-                        .unwrap_or_default()
-                )),
+                artefact_dir("conformance/loose")
+                    .join(format!("{}.png", file.file_stem().map(|s| s.to_string_lossy()).unwrap_or_default())),
             );
         }
     }
@@ -139,31 +116,19 @@ fn asset_generator_models_import_and_render_recognisably() {
         total += row.models;
         passed += row.passed;
         imported += row.imported;
-        let worst = row
-            .worst
-            .as_ref()
-            .map_or_else(|| "-".into(), |(c, m)| format!("{c:.2} {m}"));
+        let worst = row.worst.as_ref().map_or_else(|| "-".into(), |(c, m)| format!("{c:.2} {m}"));
         table.push_str(&format!(
             "| {folder} | {} | {} | {} | {} | {worst} |\n",
             row.models, row.imported, row.expected_errors, row.passed
         ));
     }
-    table.push_str(&format!(
-        "| **total** | {total} | {imported} | | {passed} | |\n"
-    ));
+    table.push_str(&format!("| **total** | {total} | {imported} | | {passed} | |\n"));
     println!("{table}");
     let _ = std::fs::write(artefact_dir("conformance").join("loose.md"), &table);
-    assert!(
-        failures.is_empty(),
-        "unexpected import failures:\n{}",
-        failures.join("\n")
-    );
+    assert!(failures.is_empty(), "unexpected import failures:\n{}", failures.join("\n"));
     assert_eq!(r.gpu.error_count(), 0, "wgpu validation errors");
     let rate = passed as f32 / imported.max(1) as f32;
-    assert!(
-        rate >= 0.75,
-        "only {passed} of {imported} renders resemble their sample image"
-    );
+    assert!(rate >= 0.75, "only {passed} of {imported} renders resemble their sample image");
 }
 
 fn render_model(
@@ -173,28 +138,17 @@ fn render_model(
     eye: Vec3,
 ) -> image::RgbaImage {
     r.clear_scene().expect("clear");
+    // The sample viewer's conventions: one directional light, no sky behind the model.
+    r.settings.sky.enabled = false;
     let mut world = TrackedWorld::new();
     let path = file.to_string_lossy().into_owned();
     spawn_imported(&mut world, &imported, &path, "model", None).expect("spawn");
     let mut assets = AssetLibrary::new("/");
     assets.add_model(&path, Arc::new(imported));
     let report = SyncSystem::new().sync(&mut world, &mut r.scene, &mut assets);
-    assert!(
-        report.errors.is_empty(),
-        "{}: {:?}",
-        file.display(),
-        report.errors
-    );
-    r.scene.insert_light(
-        LightDesc::directional(-Vec3::ONE, Vec3::ONE, 3.0),
-        Movability::Static,
-    );
-    let camera = Camera {
-        position: eye,
-        target: Vec3::ZERO,
-        fov_y_rad: 45f32.to_radians(),
-        near_m: 0.01,
-        ..Camera::default()
-    };
+    assert!(report.errors.is_empty(), "{}: {:?}", file.display(), report.errors);
+    r.scene.insert_light(LightDesc::directional(-Vec3::ONE, Vec3::ONE, 3.0), Movability::Static);
+    let camera =
+        Camera { position: eye, target: Vec3::ZERO, fov_y_rad: 45f32.to_radians(), near_m: 0.01, ..Camera::default() };
     r.render_to_image(&camera, (SIZE, SIZE)).expect("render")
 }
