@@ -112,3 +112,54 @@ fn file_save_writes_the_scene() {
     assert!(text.contains("Sphere"), "the scene file holds the new sphere");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Runs the same setup on a fresh editor in a new project folder.
+fn recorded_setup(name: &str) -> Option<(Editor, std::path::PathBuf)> {
+    let mut ed = editor()?;
+    let dir = std::env::temp_dir().join(format!("editor-record-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("project");
+    create(&mut ed, CreateKind::Cube);
+    create(&mut ed, CreateKind::Sphere);
+    ed.execute(EditorCommand::Select { ids: vec![], mode: SelectMode::Replace }).expect("clear");
+    Some((ed, dir))
+}
+
+#[test]
+fn a_recorded_ui_session_replays_to_the_same_scene() {
+    let Some((mut ed, dir_a)) = recorded_setup("a") else { return };
+    ed.start_recording();
+    // Edits through the UI: select in the outliner, move in the inspector, delete via the menu.
+    let mut h = Harness::new_ui_state(
+        |ui, s: &mut (Editor, OutlinerState, InspectorState)| {
+            ui.horizontal(|ui| {
+                ui.vertical(|ui| outliner_ui(ui, &mut s.0, &mut s.1));
+                ui.vertical(|ui| inspector_ui(ui, &mut s.0, &mut s.2));
+            });
+        },
+        (ed, OutlinerState::default(), InspectorState::default()),
+    );
+    h.run();
+    h.get_by_label("Cube").click();
+    h.run();
+    h.get_by_label("Position X").set_value_accesskit(3.25);
+    h.run();
+    h.get_by_label("Sphere").click_secondary();
+    h.run();
+    h.get_by_label("Delete  (Del)").click();
+    h.run();
+    let (mut ed, _, _) = h.into_state();
+    let script = ed.stop_recording();
+    assert!(script.steps.len() >= 3, "recorded {:?}", script.steps);
+    ed.execute(EditorCommand::Save).expect("save a");
+
+    let Some((mut replay, dir_b)) = recorded_setup("b") else { return };
+    let loaded = editor::script::LoadedScript { path: dir_b.join("replay.ron"), script, step_positions: Vec::new() };
+    let outcome = editor::script::run_script(&mut replay, &loaded, &mut Vec::new());
+    assert!(matches!(outcome, editor::script::Outcome::Passed { .. }), "{outcome:?}");
+    replay.execute(EditorCommand::Save).expect("save b");
+    let a = std::fs::read_to_string(dir_a.join("scenes/main.scene.ron")).expect("scene a");
+    let b = std::fs::read_to_string(dir_b.join("scenes/main.scene.ron")).expect("scene b");
+    assert!(a.contains("3.25"), "the inspector edit is in the saved scene");
+    assert_eq!(a, b, "the replay saves the same scene");
+}

@@ -1,4 +1,4 @@
-//! The menu bar (File, Edit, Window), the global shortcuts (undo, redo, save), and the modal
+//! The menu bar (File, Edit, Tools, Window), the global shortcuts (undo, redo, save), and the modal
 //! dialogs: path entry, importing, the unsaved-changes question and the recovery offer.
 
 use egui::{Key, KeyboardShortcut, Modifiers};
@@ -114,6 +114,7 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
                 editor.frame_all();
             }
         });
+        ui.menu_button("Tools", |ui| tools_menu_ui(ui, editor));
         ui.menu_button("Window", |ui| {
             for tab in super::dock::Tab::ALL {
                 if ui.button(tab.title()).clicked() {
@@ -129,6 +130,34 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
             ui.weak(editor.title().replace('●', "*"));
         });
     });
+}
+
+/// Tools > Record script: records every command as script steps; stopping writes the script
+/// to `<project>/.editor/recorded-<unix time>.script.ron` (see docs/scripting.md).
+pub fn tools_menu_ui(ui: &mut egui::Ui, editor: &mut Editor) {
+    if editor.recording.is_none() {
+        if ui.button("Record script").clicked() {
+            editor.start_recording();
+            report(log::Level::Info, "recording commands as a script");
+        }
+        return;
+    }
+    let steps = editor.recording.as_ref().map_or(0, Vec::len);
+    if ui.button(format!("Stop recording and save ({steps} steps)")).clicked() {
+        let script = editor.stop_recording();
+        let dir = editor.project.as_ref().map_or_else(std::env::temp_dir, |p| p.root.join(".editor"));
+        let stamp = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+        let path = dir.join(format!("recorded-{stamp}.script.ron"));
+        let written = ron::ser::to_string_pretty(&script, ron::ser::PrettyConfig::new())
+            .map_err(|e| e.to_string())
+            .and_then(|text| {
+                std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(&path, text)).map_err(|e| e.to_string())
+            });
+        match written {
+            Ok(()) => report(log::Level::Info, &format!("recorded script written to {}", path.display())),
+            Err(e) => report(log::Level::Error, &format!("cannot write {}: {e}", path.display())),
+        }
+    }
 }
 
 fn path_dialog_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
