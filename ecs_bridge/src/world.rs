@@ -340,7 +340,7 @@ impl TrackedWorld {
         kind: ChangeKind,
     ) -> Result<(), WorldError> {
         self.exists(e)?;
-        let _ = self.world.insert_one(e, value);
+        self.write(e, value);
         self.record(e, kind);
         Ok(())
     }
@@ -399,11 +399,21 @@ impl TrackedWorld {
     }
 
     pub(crate) fn set_render_link(&mut self, e: hecs::Entity, link: RenderLink) {
-        let _ = self.world.insert_one(e, link);
+        self.write(e, link);
     }
 
     pub(crate) fn set_global_transform(&mut self, e: hecs::Entity, m: Mat4) {
-        let _ = self.world.insert_one(e, GlobalTransform(m));
+        self.write(e, GlobalTransform(m));
+    }
+
+    /// Overwrites a component in place when the entity has it (cheap), else inserts it
+    /// (an archetype move).
+    fn write<T: hecs::Component>(&mut self, e: hecs::Entity, value: T) {
+        if let Ok(mut slot) = self.world.get::<&mut T>(e) {
+            *slot = value;
+            return;
+        }
+        let _ = self.world.insert_one(e, value);
     }
 
     // ----- materials ------------------------------------------------------------------

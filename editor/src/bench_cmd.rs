@@ -138,11 +138,11 @@ fn build_world(objects: u32, shadows: bool) -> TrackedWorld {
     world
 }
 
-/// Looks over the field from one corner: a slice is visible, most objects are off screen.
-fn bench_camera(objects: u32) -> Camera {
-    let side = f64::from(objects).sqrt().ceil() as f32 * SPACING_M;
-    let target = Vec3::new(side * 0.5, 0.0, side * 0.5).min(Vec3::new(60.0, 0.0, 60.0));
-    Camera { position: Vec3::new(-8.0, 14.0, -8.0), target, near_m: 0.1, ..Camera::default() }
+/// Looks down on a patch of the field (about 90 m across): at large N most objects are off
+/// screen, and the visible count stays comparable between cases.
+fn bench_camera(_objects: u32) -> Camera {
+    let target = Vec3::new(40.0, 0.0, 40.0);
+    Camera { position: Vec3::new(40.0, 70.0, 10.0), target, near_m: 0.1, ..Camera::default() }
 }
 
 fn run_case(

@@ -36,7 +36,10 @@ impl GpuInstance {
         let normal = Mat4::from_mat3(glam::Mat3::from_mat4(world_from_local).inverse().transpose()).transpose();
         let centre = world_from_local.transform_point3(local_sphere.0);
         // The longest basis vector bounds how much the sphere can grow (cheaper than a decomposition).
-        let scale_sq = world_from_local.x_axis.truncate().length_squared()
+        let scale_sq = world_from_local
+            .x_axis
+            .truncate()
+            .length_squared()
             .max(world_from_local.y_axis.truncate().length_squared())
             .max(world_from_local.z_axis.truncate().length_squared());
         let radius = local_sphere.1 * scale_sq.sqrt();

@@ -131,6 +131,10 @@ impl<T: Pod> GpuTable<T> {
             while capacity < self.len() {
                 capacity = capacity.saturating_mul(2);
             }
+            // Never grow past what one binding may cover (lavapipe: 128 MiB, NVIDIA: 2 GiB).
+            let stride = std::mem::size_of::<T>() as u64;
+            let max_slots = (device.limits().max_storage_buffer_binding_size / stride).min(u64::from(u32::MAX)) as u32;
+            capacity = capacity.min(max_slots).max(self.len());
             self.buffer = Self::create(device, self.label, self.usage, capacity);
             self.capacity = capacity;
             self.generation += 1;
