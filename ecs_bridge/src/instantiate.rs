@@ -18,8 +18,8 @@ use crate::world::{TrackedWorld, WorldError};
 pub enum InstantiateError {
     #[error(transparent)]
     Import(#[from] ImportError),
-    #[error("{path}: copying into the project failed: {source}")]
-    Copy { path: PathBuf, source: std::io::Error },
+    #[error("{path}: copying into the project failed: {error}")]
+    Copy { path: PathBuf, error: std::io::Error },
     #[error(transparent)]
     World(#[from] WorldError),
 }
@@ -121,11 +121,11 @@ fn copy_into(files: &[PathBuf], model_dir: &Path, dest_dir: &Path) -> Result<u64
         let rel = file.strip_prefix(model_dir).unwrap_or(file.as_path());
         let dest = dest_dir.join(rel);
         if let Some(parent) = dest.parent() {
-            std::fs::create_dir_all(parent).map_err(|source| InstantiateError::Copy { path: dest.clone(), source })?;
+            std::fs::create_dir_all(parent).map_err(|error| InstantiateError::Copy { path: dest.clone(), error })?;
         }
         if file.canonicalize().ok() != dest.canonicalize().ok() {
             bytes +=
-                std::fs::copy(file, &dest).map_err(|source| InstantiateError::Copy { path: file.clone(), source })?;
+                std::fs::copy(file, &dest).map_err(|error| InstantiateError::Copy { path: file.clone(), error })?;
         }
     }
     Ok(bytes)

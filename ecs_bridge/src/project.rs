@@ -31,7 +31,7 @@ impl Project {
     /// Opens `root/project.ron`.
     pub fn open(root: &Path) -> Result<Self, FileError> {
         let path = root.join(PROJECT_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|source| FileError::Io { path: path.clone(), source })?;
+        let text = std::fs::read_to_string(&path).map_err(|error| FileError::Io { path: path.clone(), error })?;
         check_header(&path, &text, PROJECT_FORMAT, PROJECT_VERSION)?;
         let file: ProjectFile = ron::from_str(&text).map_err(|e| parse_error(&path, &e))?;
         Ok(Self { root: root.to_owned(), file })
@@ -44,7 +44,7 @@ impl Project {
             return Err(FileError::Invalid { path, message: "a project already exists here".into() });
         }
         for dir in ["scenes", "assets"] {
-            std::fs::create_dir_all(root.join(dir)).map_err(|source| FileError::Io { path: root.join(dir), source })?;
+            std::fs::create_dir_all(root.join(dir)).map_err(|error| FileError::Io { path: root.join(dir), error })?;
         }
         let project = Self {
             root: root.to_owned(),

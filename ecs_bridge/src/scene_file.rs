@@ -19,16 +19,17 @@ pub const SCENE_VERSION: u32 = 1;
 
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    // Errors are part of the message, not a `source`, so error chains print them once.
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     #[error("{path}:{line}:{column}: {message}")]
     Parse { path: PathBuf, line: usize, column: usize, message: String },
     #[error("{path}: written by a newer editor (format version {found}, this editor reads up to {supported})")]
     NewerVersion { path: PathBuf, found: u32, supported: u32 },
     #[error("{path}: not a {expected} file (format '{found}')")]
     WrongFormat { path: PathBuf, expected: &'static str, found: String },
-    #[error("{path}: {source}")]
-    World { path: PathBuf, source: WorldError },
+    #[error("{path}: {error}")]
+    World { path: PathBuf, error: WorldError },
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
 }
@@ -83,7 +84,7 @@ impl SceneFile {
                 log::warn!("{}: entity {} has a missing parent; it becomes a root", path.display(), record.id);
                 record.parent = None;
             }
-            world.spawn_record(&record).map_err(|source| FileError::World { path: path.to_owned(), source })?;
+            world.spawn_record(&record).map_err(|error| FileError::World { path: path.to_owned(), error })?;
         }
         Ok(world)
     }
@@ -102,7 +103,7 @@ impl SceneFile {
     }
 
     pub fn load(path: &Path) -> Result<Self, FileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.to_owned(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|error| FileError::Io { path: path.to_owned(), error })?;
         Self::parse(path, &text)
     }
 
@@ -153,7 +154,7 @@ struct Header {
 /// Writes `bytes` to a temporary file beside `path`, syncs it, then renames it over `path`,
 /// so a crash leaves either the old file or the new one, never half of one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    let io = |source| FileError::Io { path: path.to_owned(), source };
+    let io = |error| FileError::Io { path: path.to_owned(), error };
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io)?;
     }

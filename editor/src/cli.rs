@@ -51,9 +51,7 @@ impl std::str::FromStr for Size {
 }
 
 fn init_logging() {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn,renderer=info,editor=info"))
-        .format_timestamp(None)
-        .init();
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).format_timestamp(None).init();
 }
 
 /// Runs the command line; every error is printed once as `error: ...`.
