@@ -199,7 +199,11 @@ fn run_case(
     renderer.wait_idle();
     let timings = renderer.pass_timings();
     let recent: Vec<&Vec<renderer::graph::PassTiming>> = timings.iter().rev().take(args.frames as usize).collect();
-    let names: Vec<&'static str> = recent.first().map(|f| f.iter().map(|t| t.name).collect()).unwrap_or_default();
+    // On the baseline the `cull` pass records no GPU work, so it has no GPU time to report.
+    let names: Vec<&'static str> = recent
+        .first()
+        .map(|f| f.iter().map(|t| t.name).filter(|n| !(cpu_path && *n == "cull")).collect())
+        .unwrap_or_default();
     let gpu_passes: Vec<PassGpu> = names
         .iter()
         .map(|name| {
@@ -208,7 +212,10 @@ fn run_case(
             PassGpu { name: (*name).to_owned(), median_ms: (!values.is_empty()).then(|| summarize(values).median_ms) }
         })
         .collect();
-    let gpu_frame: Vec<f64> = recent.iter().filter_map(|f| f.iter().map(|t| t.gpu_ms).sum::<Option<f64>>()).collect();
+    let gpu_frame: Vec<f64> = recent
+        .iter()
+        .filter_map(|f| f.iter().filter(|t| names.contains(&t.name)).map(|t| t.gpu_ms).sum::<Option<f64>>())
+        .collect();
     uploaded.sort_unstable();
     let stats = renderer.stats();
     Ok(CaseReport {
