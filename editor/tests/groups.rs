@@ -129,11 +129,18 @@ fn locked_groups_cannot_be_picked() {
     let Some(mut ed) = editor() else { return };
     let cube = create_at(&mut ed, CreateKind::Cube, [0.0, 0.0, 0.0]);
     name_group(&mut ed, 0, "Sweep");
-    let (origin, dir) = (Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z);
-    assert_eq!(picking::pick_selectable(&ed, origin, dir).map(|h| h.0), Some(cube));
+    ed.frame_all();
+    // A click at the centre of the viewport: the GPU pick sees the cube.
+    let (size, centre) = ((64, 64), [32, 32]);
+    let gpu_hit = ed.pick_object_at(size, centre).expect("pick");
+    assert_eq!(gpu_hit, Some(cube));
+    let vp =
+        picking::ViewProjection::new(&ed.camera, egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(64.0, 64.0)));
+    let (origin, dir) = vp.ray(egui::pos2(32.0, 32.0));
+    assert_eq!(picking::resolve_click(&ed, gpu_hit, origin, dir), Some(cube));
     groups::edit_group(&mut ed, 0, |d| d.locked = true).expect("lock");
     assert_eq!(groups::locked_mask(&ed), 1);
-    assert_eq!(picking::pick_selectable(&ed, origin, dir), None, "locked: the click selects nothing");
+    assert_eq!(picking::resolve_click(&ed, gpu_hit, origin, dir), None, "locked: the click selects nothing");
     assert!(picking::pick(&ed, origin, dir).is_some(), "still a focus point for zooming");
     assert!(picking::ray_box(origin, dir, Mat4::IDENTITY, Vec3::splat(-0.5), Vec3::splat(0.5)).is_some());
 }

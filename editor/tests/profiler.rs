@@ -38,7 +38,12 @@ fn rendered(frames: usize) -> Option<Editor> {
     }
     ed.sync_now();
     ed.frame_all();
-    for _ in 0..frames {
+    // As in the viewport: the grid overlay on, and a click (GPU pick) in one frame.
+    ed.renderer.settings.grid = true;
+    for i in 0..frames {
+        if i == 1 {
+            ed.renderer.request_pick([80, 60]);
+        }
         ed.frame((160, 120)).expect("frame");
     }
     ed.renderer.wait_idle();
@@ -83,7 +88,7 @@ fn every_pass_reports_cpu_and_gpu_times() {
             }
         }
     }
-    // Passes that run on demand (sky LUTs, IBL) ran in the first frame at least.
+    // Passes that run on demand (sky LUTs, IBL in the first frame, picking on a click) ran at least once.
     for name in enabled {
         assert!(frames.iter().flatten().any(|t| t.name == name), "{name} never reported a time");
     }

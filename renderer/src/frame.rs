@@ -139,6 +139,10 @@ pub struct FrameResources {
     pub generation: u64,
     /// Set in the CPU-driven baseline: the main view's culling was done on the CPU.
     pub cpu_draws: Option<crate::baseline::CpuDraws>,
+    /// This frame's pick request (viewport pixel); the picking pass runs only when set.
+    pub pick_pixel: Option<[u32; 2]>,
+    /// Whether the editor overlay (ground grid) is drawn over the output.
+    pub grid: bool,
     readback: StatsReadback,
 }
 
@@ -181,6 +185,8 @@ impl FrameResources {
             environment: EnvironmentResources::new(device),
             generation: 0,
             cpu_draws: None,
+            pick_pixel: None,
+            grid: false,
             readback: StatsReadback::new(device),
         };
         this.ensure_capacity(device, 1024, 64);

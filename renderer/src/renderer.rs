@@ -4,6 +4,7 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
+use crate::ObjectId;
 use crate::camera::{Camera, frustum_planes};
 pub use crate::debug_view::DebugView;
 use crate::device::{Capabilities, GpuContext, Tier};
@@ -12,9 +13,10 @@ use crate::gpu_types::{GpuAtmosphere, GpuFrame, GpuShadow};
 use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
 use crate::passes::{
     self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass, depth_prepass::DepthPrepass,
-    gbuffer::GBufferPass, ibl::IblPass, lighting::LightingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass,
-    tonemap::TonemapPass,
+    gbuffer::GBufferPass, ibl::IblPass, lighting::LightingPass, overlay::OverlayPass, picking::PICK_FORMAT,
+    picking::PickingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass, tonemap::TonemapPass,
 };
+use crate::picking::{PickReadback, PickResult};
 use crate::scene::Scene;
 use crate::shader::ShaderSource;
 use crate::shadow::{self, ShadowSettings};
@@ -39,12 +41,15 @@ pub struct RenderSettings {
     pub ambient_intensity: f32,
     /// Benchmark baseline: cull on the CPU and draw each visible instance with its own call.
     pub cpu_driven: bool,
+    /// The editor's ground grid, depth-tested over the output (off for headless renders).
+    pub grid: bool,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
             cpu_driven: false,
+            grid: false,
             ambient_sky: glam::Vec3::new(0.32, 0.45, 0.7) * 0.4,
             ambient_ground: glam::Vec3::new(0.2, 0.17, 0.14) * 0.3,
             debug_view: DebugView::Lit,
@@ -111,6 +116,7 @@ pub struct Renderer {
     last_uniform: Option<GpuFrame>,
     last_shadow: Option<(GpuShadow, [GpuFrame; shadow::CASCADES], u64)>,
     last_atmosphere: Option<GpuAtmosphere>,
+    pick: PickReadback,
 }
 
 fn default_graph() -> Result<RenderGraph, GraphError> {
@@ -128,6 +134,12 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
     for (name, format) in passes::gbuffer::GBUFFER_TARGETS.iter().zip(GBUFFER_FORMATS) {
         targets.push(TargetDesc { name, format, usage: sampled, view_format: None });
     }
+    targets.push(TargetDesc {
+        name: "pick_id",
+        format: PICK_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_format: None,
+    });
     let passes: Vec<Box<dyn RenderPass>> = vec![
         Box::new(CullPass::shadow_cascades()),
         Box::new(ShadowAtlasPass::default()),
@@ -136,8 +148,10 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         Box::new(CullPass::default()),
         Box::new(DepthPrepass::default()),
         Box::new(GBufferPass::default()),
+        Box::new(PickingPass::default()),
         Box::new(LightingPass::default()),
         Box::new(TonemapPass::default()),
+        Box::new(OverlayPass::default()),
     ];
     RenderGraph::new(passes, targets)
 }
@@ -162,6 +176,7 @@ impl Renderer {
             last_uniform: None,
             last_shadow: None,
             last_atmosphere: None,
+            pick: PickReadback::new(&gpu.device),
             gpu,
         })
     }
@@ -275,6 +290,10 @@ impl Renderer {
             shadow_writes += 1;
         }
 
+        // A request while the picking pass is off is dropped (answered by nothing).
+        self.frame.pick_pixel = self.pick.take_for_frame(size).filter(|_| self.graph.is_enabled("picking"));
+        self.frame.grid = self.settings.grid && self.graph.is_enabled("overlay");
+
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let timings = self.graph.run(
             &device,
@@ -288,9 +307,13 @@ impl Renderer {
         );
         let encoded = Instant::now();
         let readback = self.frame.record_stats_copy(&mut encoder);
+        if let Some(pixel) = self.frame.pick_pixel {
+            self.pick.record_copy(&mut encoder, &self.graph.targets.get("pick_id").texture, pixel);
+        }
         self.profiler.resolve_queries(&mut encoder);
         queue.submit([encoder.finish()]);
         self.frame.after_submit(readback);
+        self.pick.after_submit();
         if let Err(e) = self.profiler.end_frame() {
             log::debug!("profiler: {e}");
         }
@@ -428,6 +451,44 @@ impl Renderer {
     }
 
     /// Blocks until the GPU is idle and every pending result (stats, timings) has arrived.
+    /// Asks what is drawn at `pixel` (top-left origin, in the pixels of the frames rendered);
+    /// the answer comes from [`Self::poll_pick`] after the next frame. The GPU picking pass
+    /// runs only in frames that carry a request.
+    pub fn request_pick(&mut self, pixel: [u32; 2]) {
+        self.pick.request(pixel);
+    }
+
+    /// Whether a pick is waiting for a frame or for its readback (keep rendering until not).
+    pub fn pick_pending(&self) -> bool {
+        self.pick.pending()
+    }
+
+    /// The answer to the latest pick request once it has been read back; never blocks.
+    pub fn poll_pick(&mut self) -> Option<PickResult> {
+        let _ = self.gpu.device.poll(wgpu::PollType::Poll);
+        let (pixel, id) = self.pick.poll()?;
+        let object = id.checked_sub(1).and_then(|slot| self.scene.object_of_instance(slot));
+        Some(PickResult { pixel, object })
+    }
+
+    /// Renders a frame with a pick at `pixel` and waits for the answer (tests, scripts).
+    pub fn pick_now(
+        &mut self,
+        camera: &Camera,
+        size: (u32, u32),
+        pixel: [u32; 2],
+    ) -> Result<Option<ObjectId>, RenderError> {
+        // A pick of an earlier frame still in flight is answered first.
+        while self.pick.pending() && self.poll_pick().is_none() {
+            self.render(camera, size)?;
+            self.wait_idle();
+        }
+        self.request_pick(pixel);
+        self.render(camera, size)?;
+        self.wait_idle();
+        Ok(self.poll_pick().and_then(|r| r.object))
+    }
+
     pub fn wait_idle(&mut self) {
         let _ = self.gpu.device.poll(wgpu::PollType::wait_indefinitely());
         self.collect_results(None);

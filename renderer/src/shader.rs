@@ -28,7 +28,8 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
     ("sky_lut.wgsl", include_str!("../../shaders/sky_lut.wgsl")),
     ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
-    ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
+    ("picking.wgsl", include_str!("../../shaders/picking.wgsl")),
+    ("overlay_grid.wgsl", include_str!("../../shaders/overlay_grid.wgsl")),
 ];
 
 /// An error in a shader, located in its original file.

@@ -164,6 +164,23 @@ impl Editor {
         Ok(self.renderer.render(&camera, size)?)
     }
 
+    /// The entity whose renderer object is `object` (a scan, done once per click).
+    pub fn entity_of_object(&self, object: renderer::ObjectId) -> Option<u64> {
+        let world = self.world.world();
+        let mut query = world.query::<&ecs_bridge::RenderLink>();
+        let entity = query.iter().find(|(_, link)| link.object == Some(object)).map(|(e, _)| e)?;
+        self.world.id_of(entity)
+    }
+
+    /// GPU pick: the entity drawn at `pixel` (top-left origin) of a `size` viewport frame,
+    /// rendered now and read back (tests and scripts; the GUI polls asynchronously).
+    pub fn pick_object_at(&mut self, size: (u32, u32), pixel: [u32; 2]) -> Result<Option<u64>> {
+        self.sync_now();
+        let camera = self.camera.camera();
+        let object = self.renderer.pick_now(&camera, size, pixel)?;
+        Ok(object.and_then(|o| self.entity_of_object(o)))
+    }
+
     /// Renders and reads back one frame.
     pub fn screenshot(&mut self, size: (u32, u32)) -> Result<image::RgbaImage> {
         self.sync_now();

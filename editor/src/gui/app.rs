@@ -206,7 +206,11 @@ impl Shell {
             return;
         }
         let size = vp.pixel_size;
-        let changed = vp.rendered_camera != Some(self.editor.camera)
+        let grid_changed = self.editor.renderer.settings.grid != vp.show_grid;
+        self.editor.renderer.settings.grid = vp.show_grid;
+        let changed = grid_changed
+            || self.editor.renderer.pick_pending()
+            || vp.rendered_camera != Some(self.editor.camera)
             || size != self.rendered_size
             || !self.editor.world.journal().is_empty()
             || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups();

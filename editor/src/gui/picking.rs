@@ -1,6 +1,8 @@
 //! Viewport geometry on the CPU: projecting world points to the viewport rect, rays through
-//! the cursor, and picking (ray against each entity's world bounds; nearest hit wins).
-//! The GPU picking pass of the design is not built yet; this stands in for it.
+//! the cursor, and ray picking against each entity's world bounds (nearest hit wins). Click
+//! selection of meshes goes through the renderer's GPU picking pass
+//! ([`Editor::pick_object_at`]); the bounds picking here serves lights (which draw nothing),
+//! zoom-to-cursor and drop points.
 
 use std::collections::HashMap;
 use std::sync::OnceLock;
@@ -142,16 +144,25 @@ pub fn ray_box(origin: Vec3, dir: Vec3, world_from_local: Mat4, lo: Vec3, hi: Ve
 
 /// The nearest entity under a ray and the distance to it; hidden entities are skipped.
 pub fn pick(editor: &Editor, origin: Vec3, dir: Vec3) -> Option<(u64, f32)> {
-    pick_skipping(editor, origin, dir, 0)
+    pick_skipping(editor, origin, dir, 0, false)
 }
 
-/// [`pick`] for click selection: entities in a locked group are skipped as well.
-pub fn pick_selectable(editor: &Editor, origin: Vec3, dir: Vec3) -> Option<(u64, f32)> {
-    pick_skipping(editor, origin, dir, super::groups::locked_mask(editor))
+/// What a click selects, given the entity the GPU pick found under the cursor: that entity
+/// unless it is in a locked group, else the nearest selectable light whose bounds the ray
+/// `(origin, dir)` through the click hits (lights draw nothing the GPU pick could see).
+pub fn resolve_click(editor: &Editor, gpu_hit: Option<u64>, origin: Vec3, dir: Vec3) -> Option<u64> {
+    let locked = super::groups::locked_mask(editor);
+    let selectable = |id: &u64| {
+        editor
+            .world
+            .entity(*id)
+            .is_some_and(|e| editor.world.get::<ecs_bridge::Groups>(e).map_or(1, |g| g.0) & locked == 0)
+    };
+    gpu_hit.filter(selectable).or_else(|| pick_skipping(editor, origin, dir, locked, true).map(|(id, _)| id))
 }
 
 /// The nearest visible entity under a ray whose groups do not intersect `skip_groups`.
-fn pick_skipping(editor: &Editor, origin: Vec3, dir: Vec3, skip_groups: u64) -> Option<(u64, f32)> {
+fn pick_skipping(editor: &Editor, origin: Vec3, dir: Vec3, skip_groups: u64, lights_only: bool) -> Option<(u64, f32)> {
     let hidden = editor.world.hidden_groups() | skip_groups;
     let mut best: Option<(u64, f32)> = None;
     for e in editor.world.hierarchy_order() {
@@ -162,7 +173,7 @@ fn pick_skipping(editor: &Editor, origin: Vec3, dir: Vec3, skip_groups: u64) -> 
         }
         let has_mesh = editor.world.get::<MeshRef>(e).is_some();
         let has_light = editor.world.get::<ecs_bridge::Light>(e).is_some();
-        if !has_mesh && !has_light {
+        if (!has_mesh || lights_only) && !has_light {
             continue;
         }
         let (lo, hi) = local_box(editor, e);

@@ -1,6 +1,8 @@
 //! The Viewport panel: the renderer's output as an egui image, orbit / pan / zoom-to-cursor /
-//! fly camera controls, click selection (CPU picking), grid, axis gizmo, selection outlines,
-//! the transform gizmo, and file drops that import under the cursor.
+//! fly camera controls, click selection through the renderer's GPU picking pass (read back
+//! asynchronously; lights by their bounds), the grid toggle (the renderer draws the grid,
+//! depth-tested), axis gizmo, selection outlines, the transform gizmo, and file drops that
+//! import under the cursor.
 
 use std::path::PathBuf;
 
@@ -27,6 +29,14 @@ pub struct ViewportState {
     /// Camera as last rendered (the loop compares it to decide whether to render).
     pub rendered_camera: Option<OrbitCamera>,
     flying: bool,
+    /// A click waiting for the GPU pick: how it selects and the ray through it (for lights).
+    pending_pick: Option<PendingPick>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct PendingPick {
+    mode: SelectMode,
+    ray: (Vec3, Vec3),
 }
 
 impl ViewportState {
@@ -52,35 +62,6 @@ fn line_3d(painter: &egui::Painter, vp: &ViewProjection, a: Vec3, b: Vec3, strok
     };
     if let (Some(pa), Some(pb)) = (vp.project(a), vp.project(b)) {
         painter.line_segment([pa, pb], stroke);
-    }
-}
-
-fn grid_ui(painter: &egui::Painter, vp: &ViewProjection, camera: &OrbitCamera) {
-    let height = camera.eye().y.abs().max(camera.distance_m * 0.3);
-    let step = 10f32.powf((height / 4.0).log10().floor()).max(0.01);
-    let n = 40;
-    let half = step * n as f32;
-    let cx = (camera.target.x / step).round() * step;
-    let cz = (camera.target.z / step).round() * step;
-    for i in -n..=n {
-        let major = (i + (cx / step).round() as i32) % 10 == 0;
-        let off = i as f32 * step;
-        let alpha = if major { 40 } else { 16 };
-        let stroke = Stroke::new(1.0, Color32::from_white_alpha(alpha));
-        let x = cx + off;
-        let z = cz + off;
-        let x_stroke = if x.abs() < step * 0.5 {
-            Stroke::new(1.0, Color32::from_rgba_unmultiplied(70, 120, 240, 140))
-        } else {
-            stroke
-        };
-        let z_stroke = if z.abs() < step * 0.5 {
-            Stroke::new(1.0, Color32::from_rgba_unmultiplied(230, 70, 70, 140))
-        } else {
-            stroke
-        };
-        line_3d(painter, vp, Vec3::new(x, 0.0, cz - half), Vec3::new(x, 0.0, cz + half), x_stroke);
-        line_3d(painter, vp, Vec3::new(cx - half, 0.0, z), Vec3::new(cx + half, 0.0, z), z_stroke);
     }
 }
 
@@ -205,6 +186,25 @@ fn toolbar_ui(ui: &mut egui::Ui, editor: &Editor, state: &mut ViewportState) {
     });
 }
 
+/// Applies the GPU pick of the last click once it has been read back: the mesh drawn under
+/// the cursor, else a light whose bounds the ray hits; locked groups are never selected.
+fn finish_pick(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
+    let Some(pending) = state.pending_pick else { return };
+    let Some(result) = editor.renderer.poll_pick() else {
+        // The window loop renders while a pick is pending; keep polling.
+        ui.ctx().request_repaint();
+        return;
+    };
+    state.pending_pick = None;
+    let (o, d) = pending.ray;
+    let gpu_hit = result.object.and_then(|object| editor.entity_of_object(object));
+    let hit = picking::resolve_click(editor, gpu_hit, o, d);
+    let ids = hit.into_iter().collect::<Vec<_>>();
+    if !(ids.is_empty() && pending.mode == SelectMode::Toggle) {
+        let _ = editor.execute(EditorCommand::Select { ids, mode: pending.mode });
+    }
+}
+
 /// The Viewport panel.
 pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
     toolbar_ui(ui, editor, state);
@@ -223,9 +223,6 @@ pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportS
         }
     }
     let vp = ViewProjection::new(&editor.camera, rect);
-    if state.show_grid {
-        grid_ui(&painter, &vp, &editor.camera);
-    }
     outline_ui(&painter, &vp, editor);
     let gizmo_owns = state.gizmo.gizmo_ui(ui, &response, editor, &vp);
     if !gizmo_owns {
@@ -239,19 +236,18 @@ pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportS
         && !gizmo_owns
         && let Some(p) = response.interact_pointer_pos()
     {
-        let (o, d) = vp.ray(p);
         let modifiers = ui.input(|i| i.modifiers);
-        let hit = picking::pick_selectable(editor, o, d).map(|(id, _)| id);
         let mode = if modifiers.shift || modifiers.command || modifiers.ctrl {
             SelectMode::Toggle
         } else {
             SelectMode::Replace
         };
-        let ids = hit.into_iter().collect::<Vec<_>>();
-        if !(ids.is_empty() && mode == SelectMode::Toggle) {
-            let _ = editor.execute(EditorCommand::Select { ids, mode });
-        }
+        let ppp = ui.ctx().pixels_per_point();
+        let local = (p - rect.min) * ppp;
+        editor.renderer.request_pick([local.x.max(0.0) as u32, local.y.max(0.0) as u32]);
+        state.pending_pick = Some(PendingPick { mode, ray: vp.ray(p) });
     }
+    finish_pick(ui, editor, state);
     // Files dropped on the window import under the cursor's ground point.
     let dropped: Vec<PathBuf> = ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
     if !dropped.is_empty() {

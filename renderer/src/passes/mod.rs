@@ -7,6 +7,8 @@ pub mod depth_prepass;
 pub mod gbuffer;
 pub mod ibl;
 pub mod lighting;
+pub mod overlay;
+pub mod picking;
 pub mod shadow_atlas;
 pub mod sky_lut;
 pub mod tonemap;
@@ -289,6 +291,17 @@ pub fn fullscreen_pipeline(
     layouts: &[&wgpu::BindGroupLayout],
     format: wgpu::TextureFormat,
 ) -> wgpu::RenderPipeline {
+    fullscreen_pipeline_to(device, label, module, layouts, format.into())
+}
+
+/// [`fullscreen_pipeline`] into a target with its own blend state (overlays).
+pub fn fullscreen_pipeline_to(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    layouts: &[&wgpu::BindGroupLayout],
+    target: wgpu::ColorTargetState,
+) -> wgpu::RenderPipeline {
     let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().copied().map(Some).collect();
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
@@ -308,7 +321,7 @@ pub fn fullscreen_pipeline(
             module,
             entry_point: Some("fs_main"),
             compilation_options: Default::default(),
-            targets: &[Some(format.into())],
+            targets: &[Some(target)],
         }),
         primitive: wgpu::PrimitiveState::default(),
         depth_stencil: None,
@@ -338,6 +351,24 @@ pub fn geometry_pipelines_biased(
     depth_compare: wgpu::CompareFunction,
     bias: wgpu::DepthBiasState,
 ) -> [wgpu::RenderPipeline; 2] {
+    let depth = wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(depth_compare),
+        stencil: wgpu::StencilState::default(),
+        bias,
+    };
+    geometry_pipelines_with_depth(device, bindings, module, targets, depth)
+}
+
+/// The two geometry pipelines with any depth state (e.g. read-only depth for picking).
+pub fn geometry_pipelines_with_depth(
+    device: &wgpu::Device,
+    bindings: &GeometryBindings,
+    module: &wgpu::ShaderModule,
+    targets: &[Option<wgpu::ColorTargetState>],
+    depth: wgpu::DepthStencilState,
+) -> [wgpu::RenderPipeline; 2] {
     let layout = bindings.pipeline_layout(device);
     let make = |cull_mode: Option<wgpu::Face>| {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -356,13 +387,7 @@ pub fn geometry_pipelines_biased(
                 targets,
             }),
             primitive: wgpu::PrimitiveState { cull_mode, front_face: wgpu::FrontFace::Ccw, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(depth_compare),
-                stencil: wgpu::StencilState::default(),
-                bias,
-            }),
+            depth_stencil: Some(depth.clone()),
             multisample: wgpu::MultisampleState::default(),
             multiview_mask: None,
             cache: None,

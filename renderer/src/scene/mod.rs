@@ -463,6 +463,12 @@ impl Scene {
         Ok(self.objects.insert(record))
     }
 
+    /// The object that owns GPU instance `slot` (what the picking pass reports). A scan over
+    /// the objects, done once per click, so no per-frame reverse map is maintained.
+    pub fn object_of_instance(&self, slot: u32) -> Option<ObjectId> {
+        self.objects.iter().find(|(_, o)| o.instances.contains(&slot)).map(|(id, _)| id)
+    }
+
     fn place_instances(&mut self, packed: &[(u32, GpuInstance)]) -> Vec<u32> {
         packed
             .iter()
