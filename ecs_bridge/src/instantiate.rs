@@ -132,7 +132,8 @@ fn copy_into(files: &[PathBuf], model_dir: &Path, dest_dir: &Path) -> Result<u64
 }
 
 /// Imports `file` into `project`: copies it under `assets/<stem>/` (unless it already is in
-/// the project), then spawns it into `world` under `parent`.
+/// the project), then spawns it into `world` under `parent`. The same as
+/// [`prepare_import`] followed by [`finish_import`].
 pub fn import_into_project(
     project: &Project,
     world: &mut TrackedWorld,
@@ -141,7 +142,33 @@ pub fn import_into_project(
     parent: Option<hecs::Entity>,
     limits: &ImportLimits,
 ) -> Result<ImportSummary, InstantiateError> {
-    let start = Instant::now();
+    let prepared = prepare_import(project, file, limits)?;
+    finish_import(world, assets, prepared, parent)
+}
+
+/// A model read, decoded and copied into the project, not yet in any world.
+#[derive(Debug)]
+pub struct PreparedImport {
+    imported: ImportedScene,
+    asset_path: String,
+    started: Instant,
+}
+
+impl PreparedImport {
+    /// Project-relative path the model was copied to.
+    pub fn asset_path(&self) -> &str {
+        &self.asset_path
+    }
+}
+
+/// The slow half of an import, safe on a worker thread (it touches no world): parses the
+/// model, decodes its images and copies it with every file it read into the project.
+pub fn prepare_import(
+    project: &Project,
+    file: &Path,
+    limits: &ImportLimits,
+) -> Result<PreparedImport, InstantiateError> {
+    let started = Instant::now();
     let imported = import_file(file, limits)?;
     let asset_path = match project.relative(file) {
         Some(rel) => rel,
@@ -160,6 +187,18 @@ pub fn import_into_project(
             format!("{folder}/{name}")
         }
     };
+    Ok(PreparedImport { imported, asset_path, started })
+}
+
+/// The quick half of an import, on the thread that owns the world: adds the materials,
+/// spawns the entities under `parent` and hands the model to the asset library.
+pub fn finish_import(
+    world: &mut TrackedWorld,
+    assets: &mut AssetLibrary,
+    prepared: PreparedImport,
+    parent: Option<hecs::Entity>,
+) -> Result<ImportSummary, InstantiateError> {
+    let PreparedImport { imported, asset_path, started } = prepared;
     let root_name =
         Path::new(&asset_path).file_stem().map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned());
     let (root, entities) = spawn_imported(world, &imported, &asset_path, &root_name, parent)?;
@@ -170,7 +209,7 @@ pub fn import_into_project(
         materials: imported.materials.len(),
         textures: imported.textures.len(),
         file_bytes: imported.stats.bytes_read,
-        duration: start.elapsed(),
+        duration: started.elapsed(),
         image_decode: imported.stats.image_decode_time,
         asset_path: asset_path.clone(),
         warnings: imported.warnings.clone(),

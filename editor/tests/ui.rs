@@ -163,3 +163,52 @@ fn a_recorded_ui_session_replays_to_the_same_scene() {
     assert!(a.contains("3.25"), "the inspector edit is in the saved scene");
     assert_eq!(a, b, "the replay saves the same scene");
 }
+
+/// The shared test models, or `None` (with the reason printed) where `../shared` is absent.
+fn shared_model(name: &str) -> Option<std::path::PathBuf> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/testdata/models/gltf").join(name);
+    if path.exists() {
+        Some(path)
+    } else {
+        eprintln!("skipping: {} is absent", path.display());
+        None
+    }
+}
+
+#[test]
+fn a_dropped_model_imports_on_a_worker_thread_under_the_cursor() {
+    let Some(mut ed) = editor() else { return };
+    let Some(model) = shared_model("BoxTextured.glb") else { return };
+    let dir = std::env::temp_dir().join(format!("editor-ui-drop-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    let mut gui = GuiState::new(None);
+    // As the viewport does for a drop: the file and the ground point under the cursor.
+    gui.panels.viewport.dropped.push((model.clone(), Some([2.0, 0.0, -1.0])));
+    gui.panels.viewport.dropped.push((dir.join("notes.txt"), None));
+    let mut h = Harness::builder()
+        .with_size([1280.0, 720.0])
+        .with_accessibility_check(false)
+        .build_ui_state(|ui, s: &mut (Editor, GuiState)| shell_ui(ui, &mut s.0, &mut s.1), (ed, gui));
+    h.run_steps(2);
+    let started = std::time::Instant::now();
+    while h.state().0.last_import.is_none() {
+        assert!(started.elapsed().as_secs() < 60, "the import finishes");
+        // The window stays responsive and shows progress while the worker runs.
+        if h.state().1.panels.files.running.is_some() {
+            assert!(h.query_by_label_contains("BoxTextured.glb").is_some(), "the progress window names the file");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.run_steps(1);
+    }
+    let (ed, gui) = h.state();
+    assert!(gui.panels.files.running.is_none() && gui.panels.files.imports.is_empty());
+    let root = ed.world.entity(ed.selection[0]).expect("the import's root is selected");
+    let t = ed.world.get::<ecs_bridge::Transform>(root).expect("transform");
+    assert_eq!(t.translation, glam::Vec3::new(2.0, 0.0, -1.0), "placed at the drop point");
+    assert_eq!(ed.undo.undo_label(), Some("Import BoxTextured.glb"));
+    assert!(dir.join("assets/BoxTextured/BoxTextured.glb").exists(), "copied into the project");
+    // The text file was refused: only the model's entities exist.
+    assert_eq!(ed.last_import.as_ref().map(|s| s.entities), Some(ed.world.len() as usize));
+    let _ = std::fs::remove_dir_all(&dir);
+}

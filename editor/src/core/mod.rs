@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use ecs_bridge::import::ImportLimits;
-use ecs_bridge::instantiate::import_into_project;
+use ecs_bridge::instantiate::{PreparedImport, finish_import, prepare_import};
 use ecs_bridge::{AssetLibrary, EntityRecord, MaterialDef, Project, SceneFile, SyncReport, SyncSystem, TrackedWorld};
 use glam::Vec3;
 use renderer::{FrameStats, Renderer};
@@ -569,9 +569,41 @@ impl Editor {
     }
 
     fn import(&mut self, file: &Path, parent: Option<u64>, position: Option<[f32; 3]>) -> Result<()> {
+        let prepared = self.import_job(file)?.run()?;
+        // `execute` recorded this command already.
+        let recording = self.recording.take();
+        let result = self.finish_import(file, prepared, parent, position);
+        self.recording = recording;
+        result
+    }
+
+    /// The slow part of importing `file` as a job that may run on another thread (it reads
+    /// and decodes the model and copies it into the project); pass its result to
+    /// [`Self::finish_import`]. Fails at once without an open project.
+    pub fn import_job(&self, file: &Path) -> Result<ImportJob> {
         let project = self.project.clone().ok_or_else(|| anyhow!("open or create a project before importing"))?;
+        Ok(ImportJob { project, file: file.to_path_buf(), limits: self.limits.clone() })
+    }
+
+    /// Spawns a prepared import under `parent` at `position` as one undoable step (the
+    /// `Import` command does both halves at once).
+    pub fn finish_import(
+        &mut self,
+        file: &Path,
+        prepared: PreparedImport,
+        parent: Option<u64>,
+        position: Option<[f32; 3]>,
+    ) -> Result<()> {
+        if self.recording.is_some() {
+            // Imports run through here from the GUI's worker; record them like the command.
+            let command = EditorCommand::Import { file: file.to_path_buf(), parent, position };
+            let steps = crate::script::step_from_command(self, &command);
+            if let Some(rec) = &mut self.recording {
+                rec.extend(steps);
+            }
+        }
         let parent_e = parent.and_then(|p| self.world.entity(p));
-        let summary = import_into_project(&project, &mut self.world, &mut self.assets, file, parent_e, &self.limits)?;
+        let summary = finish_import(&mut self.world, &mut self.assets, prepared, parent_e)?;
         for w in &summary.warnings {
             log::warn!("{}: {w}", file.display());
         }
@@ -656,4 +688,23 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The thread-safe half of an import ([`Editor::import_job`]).
+#[derive(Debug, Clone)]
+pub struct ImportJob {
+    project: Project,
+    file: PathBuf,
+    limits: ImportLimits,
+}
+
+impl ImportJob {
+    pub fn file(&self) -> &Path {
+        &self.file
+    }
+
+    /// Reads, decodes and copies the model into the project (seconds for a large file).
+    pub fn run(&self) -> Result<PreparedImport> {
+        Ok(prepare_import(&self.project, &self.file, &self.limits)?)
+    }
 }

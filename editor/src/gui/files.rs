@@ -54,9 +54,10 @@ pub struct FilesState {
     /// Where `recent.ron` lives (None: do not store).
     pub config_dir: Option<PathBuf>,
     pub dialog: Option<PathDialog>,
-    /// Imports waiting to run: (file, position); the first runs a frame after it is shown.
+    /// Imports waiting to run: (file, position), one at a time on a worker thread.
     pub imports: VecDeque<(PathBuf, Option<[f32; 3]>)>,
-    pub import_shown: bool,
+    /// The import reading and decoding on its worker thread now.
+    pub running: Option<RunningImport>,
     pub last_autosave: Instant,
     /// A recovery file newer than the scene, offered for restore.
     pub recovery_offer: Option<PathBuf>,
@@ -70,12 +71,24 @@ impl Default for FilesState {
             config_dir: None,
             dialog: None,
             imports: VecDeque::new(),
-            import_shown: false,
+            running: None,
             last_autosave: Instant::now(),
             recovery_offer: None,
             close: CloseState::Open,
         }
     }
+}
+
+/// An import whose slow half ([`crate::core::ImportJob::run`]) runs on a worker thread while
+/// the editor stays responsive; the window shows its progress.
+#[derive(Debug)]
+pub struct RunningImport {
+    pub file: PathBuf,
+    pub position: Option<[f32; 3]>,
+    pub started: Instant,
+    /// Size of the model file itself (its buffers and images add to it).
+    pub file_bytes: u64,
+    pub handle: std::thread::JoinHandle<anyhow::Result<ecs_bridge::instantiate::PreparedImport>>,
 }
 
 /// The user's config folder for the editor (`$XDG_CONFIG_HOME/scene-editor`).
@@ -125,7 +138,7 @@ impl FilesState {
         }
     }
 
-    /// Queues an import; it runs after one frame has shown "Importing…".
+    /// Queues an import; it starts on a worker thread when the one before it is done.
     pub fn request_import(&mut self, file: PathBuf, position: Option<[f32; 3]>) {
         self.imports.push_back((file, position));
     }

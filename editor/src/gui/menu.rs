@@ -214,14 +214,28 @@ fn path_dialog_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) 
 /// The modal dialogs of this frame.
 pub fn modals_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
     path_dialog_ui(ctx, editor, gui);
-    if let Some((file, _)) = gui.panels.files.imports.front() {
-        let name = file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        egui::Modal::new(egui::Id::unique("importing")).show(ctx, |ui| {
-            ui.horizontal(|ui| {
-                ui.spinner();
-                ui.label(format!("Importing {name}…"));
+    if let Some(running) = &gui.panels.files.running {
+        // Not modal: the editor stays usable while the worker reads the file.
+        let name = running.file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let queued = gui.panels.files.imports.len();
+        egui::Window::new("Importing")
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-16.0, -16.0))
+            .show(ctx, |ui| {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(format!(
+                        "{name} ({:.1} MB) · {:.1} s",
+                        running.file_bytes as f64 / 1e6,
+                        running.started.elapsed().as_secs_f64()
+                    ));
+                });
+                ui.weak("Reading geometry and decoding images on a worker thread");
+                if queued > 0 {
+                    ui.weak(format!("{queued} more queued"));
+                }
             });
-        });
     }
     if gui.panels.files.close == CloseState::Asking {
         egui::Modal::new(egui::Id::unique("close-dialog")).show(ctx, |ui| {

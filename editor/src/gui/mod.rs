@@ -115,31 +115,51 @@ pub fn after_open(editor: &mut Editor, gui: &mut GuiState) {
     gui.panels.viewport.rendered_camera = None;
 }
 
-/// Runs one queued import: the first frame shows "Importing…", the next one imports.
+/// Drives the import queue: starts the next import on a worker thread, and when its thread
+/// is done spawns the result into the world as one undoable step (or reports its error).
 fn imports_tick(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
     let files = &mut gui.panels.files;
-    if files.imports.is_empty() {
-        return;
-    }
-    if !files.import_shown {
-        files.import_shown = true;
-        ctx.request_repaint();
-        return;
-    }
-    files.import_shown = false;
-    let Some((file, position)) = files.imports.pop_front() else {
-        return;
-    };
-    let command = EditorCommand::Import { file: file.clone(), parent: None, position };
-    match editor.execute(command) {
-        Ok(()) => {
-            let n = editor.last_import.as_ref().map_or(0, |s| s.entities);
-            gui.panels.toasts.info(format!("Imported {} ({n} entities)", file.display()));
-            log::info!("imported {}", file.display());
+    if let Some(running) = files.running.take_if(|r| r.handle.is_finished()) {
+        let prepared = running.handle.join().unwrap_or_else(|_| Err(anyhow::anyhow!("the import thread panicked")));
+        let file = running.file;
+        match prepared.and_then(|p| editor.finish_import(&file, p, None, running.position)) {
+            Ok(()) => {
+                let n = editor.last_import.as_ref().map_or(0, |s| s.entities);
+                let seconds = running.started.elapsed().as_secs_f64();
+                gui.panels.toasts.info(format!("Imported {} ({n} entities, {seconds:.1} s)", file.display()));
+                log::info!("imported {} in {seconds:.2} s", file.display());
+            }
+            Err(e) => console::report(log::Level::Error, &format!("import of {} failed: {e:#}", file.display())),
         }
-        Err(e) => console::report(log::Level::Error, &format!("import of {} failed: {e:#}", file.display())),
+        ctx.request_repaint();
     }
-    ctx.request_repaint();
+    if files.running.is_none()
+        && let Some((file, position)) = files.imports.pop_front()
+    {
+        match editor.import_job(&file) {
+            Ok(job) => {
+                let file_bytes = std::fs::metadata(&file).map_or(0, |m| m.len());
+                let spawned = std::thread::Builder::new().name("import".into()).spawn(move || job.run());
+                match spawned {
+                    Ok(handle) => {
+                        files.running = Some(files::RunningImport {
+                            file,
+                            position,
+                            started: std::time::Instant::now(),
+                            file_bytes,
+                            handle,
+                        });
+                    }
+                    Err(e) => console::report(log::Level::Error, &format!("cannot start the import thread: {e}")),
+                }
+            }
+            Err(e) => console::report(log::Level::Error, &format!("import of {} failed: {e:#}", file.display())),
+        }
+    }
+    if files.running.is_some() {
+        // Keep the progress window moving and notice when the thread is done.
+        ctx.request_repaint_after(std::time::Duration::from_millis(100));
+    }
 }
 
 /// The whole window for one frame: menu bar, docked panels, dialogs and toasts.
