@@ -26,8 +26,10 @@ fn line_coverage(coord: vec2<f32>, spacing: f32, width_px: f32) -> f32 {
 
 @fragment
 fn fs_main(in: FullscreenOut) -> GridOut {
+    // Two points on the pixel's ray: the near plane and four times as far (reverse-Z depth
+    // 0.25); a depth close to 0 would lose the ray's direction to precision.
     let near = world_from_screen(frame, in.uv, 1.0);
-    let far = world_from_screen(frame, in.uv, 1e-6);
+    let far = world_from_screen(frame, in.uv, 0.25);
     let dir = far - near;
     // Derivatives first (uniform control flow), rejections after.
     let denominator = select(dir.y, 1e-8, abs(dir.y) < 1e-8);

@@ -225,11 +225,13 @@ pub fn modals_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
             .show(ctx, |ui| {
                 ui.horizontal(|ui| {
                     ui.spinner();
-                    ui.label(format!(
-                        "{name} ({:.1} MB) · {:.1} s",
-                        running.file_bytes as f64 / 1e6,
-                        running.started.elapsed().as_secs_f64()
-                    ));
+                    // A .gltf's own size says little (its buffers and images are other files).
+                    let size = if running.file_bytes >= 100_000 {
+                        format!(" ({:.1} MB)", running.file_bytes as f64 / 1e6)
+                    } else {
+                        String::new()
+                    };
+                    ui.label(format!("{name}{size} · {:.1} s", running.started.elapsed().as_secs_f64()));
                 });
                 ui.weak("Reading geometry and decoding images on a worker thread");
                 if queued > 0 {

@@ -165,6 +165,7 @@ fn imports_tick(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
 /// The whole window for one frame: menu bar, docked panels, dialogs and toasts.
 pub fn shell_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
     let ctx = ui.ctx().clone();
+    let selection_before = editor.selection.clone();
     imports_tick(&ctx, editor, gui);
     menu::shortcuts(&ctx, editor, gui);
     egui::Panel::top("menu-bar").show(ui, |ui| menu::menu_bar_ui(ui, editor, gui));
@@ -190,4 +191,9 @@ pub fn shell_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
     gui.panels.files.autosave_tick(editor);
     gui.panels.toasts.scan_log(&mut gui.panels.console);
     gui.panels.toasts.toasts_ui(&ctx);
+    // A command run late in the frame (a drop on an outliner row, a pick) changed what panels
+    // drawn earlier show: draw once more rather than wait for the next input event.
+    if !editor.world.journal().is_empty() || editor.selection != selection_before {
+        ctx.request_repaint();
+    }
 }

@@ -87,9 +87,16 @@ fn outline_ui(painter: &egui::Painter, vp: &ViewProjection, editor: &Editor) {
         let Some(e) = editor.world.entity(*id) else {
             continue;
         };
-        let (lo, hi) = picking::local_box(editor, e);
-        let m = editor.world.global_transform(e);
-        let c = picking::corners(lo, hi).map(|p| m.transform_point3(p));
+        let has_mesh = editor.world.get::<ecs_bridge::MeshRef>(e).is_some();
+        let c = match editor.bounds(Some(&[*id])).filter(|_| !has_mesh && !editor.world.children(e).is_empty()) {
+            // A group or an imported model's root: the world box of what is under it.
+            Some((lo, hi)) => picking::corners(lo, hi),
+            None => {
+                let (lo, hi) = picking::local_box(editor, e);
+                let m = editor.world.global_transform(e);
+                picking::corners(lo, hi).map(|p| m.transform_point3(p))
+            }
+        };
         let color = if i == 0 { Color32::from_rgb(255, 160, 40) } else { Color32::from_rgb(230, 130, 60) };
         let stroke = Stroke::new(1.5, color);
         for (a, b) in [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)] {
