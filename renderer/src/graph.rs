@@ -9,7 +9,7 @@ use std::time::Instant;
 use crate::device::Capabilities;
 use crate::frame::FrameResources;
 use crate::scene::Scene;
-use crate::shader::ShaderSource;
+use crate::shader_library::ShaderLibrary;
 
 /// Resources that exist before any pass runs (not produced by a pass).
 pub const EXTERNAL_RESOURCES: &[&str] = &["scene", "frame"];
@@ -86,7 +86,8 @@ pub struct PrepareContext<'a> {
     pub scene: &'a Scene,
     pub targets: &'a Targets,
     pub frame: &'a FrameResources,
-    pub shaders: &'a ShaderSource,
+    /// Validated WGSL (reloaded when a watched file changes).
+    pub shaders: &'a ShaderLibrary,
     /// Whether an earlier enabled pass writes the resource.
     pub written_before: &'a dyn Fn(&str) -> bool,
 }
@@ -94,8 +95,13 @@ pub struct PrepareContext<'a> {
 impl PrepareContext<'_> {
     /// Shader defines for the active tier.
     pub fn defines(&self) -> &'static [&'static str] {
-        if self.caps.bindless_textures { &["FULL_TIER"] } else { &[] }
+        tier_defines(self.caps)
     }
+}
+
+/// Shader defines of a tier: `FULL_TIER` with bindless textures.
+pub fn tier_defines(caps: &Capabilities) -> &'static [&'static str] {
+    if caps.bindless_textures { &["FULL_TIER"] } else { &[] }
 }
 
 /// What `execute` records into: the frame's one encoder, with profiling attached.
@@ -278,7 +284,7 @@ impl RenderGraph {
         caps: &Capabilities,
         scene: &Scene,
         frame: &FrameResources,
-        shaders: &ShaderSource,
+        shaders: &ShaderLibrary,
         encoder: &mut wgpu::CommandEncoder,
         profiler: &wgpu_profiler::GpuProfiler,
     ) -> Vec<PassTiming> {

@@ -28,6 +28,13 @@
 //! **Tiers** ([`device::Tier`]): *full* has bindless textures, indirect-count draws and
 //! timestamps; *portable* has none and samples textures from 2D arrays grouped by size.
 //! `RENDERER_TIER=portable` forces the portable tier.
+//!
+//! **Shaders** ([`shader`], [`shader_library`], [`shader_watch`], [`reloadable`]): WGSL comes
+//! from the shader folder (`RENDERER_SHADER_DIR`, else the source tree's `shaders/`) or the
+//! embedded copies. With hot reload on, a watcher thread validates saved shaders and their
+//! importers with naga; [`Renderer::render`] takes the results in, and each pass's
+//! [`reloadable::Reloadable`] pipelines rebuild inside an error scope, keeping the last good
+//! ones on failure.
 
 pub mod assets;
 pub mod baseline;
@@ -45,9 +52,12 @@ pub mod headless;
 pub mod image_diff;
 pub mod passes;
 pub mod primitives;
+pub mod reloadable;
 mod renderer;
 pub mod scene;
 pub mod shader;
+pub mod shader_library;
+pub mod shader_watch;
 pub mod shadow;
 pub mod sky;
 
@@ -57,5 +67,6 @@ pub use device::{AdapterPreference, Capabilities, GpuContext, Tier};
 pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId};
 pub use renderer::{DebugView, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
 pub use scene::{Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError};
+pub use shader_library::{ShaderLibrary, ShaderState, ShaderStatus};
 pub use shadow::{ShadowQuality, ShadowSettings};
 pub use sky::SkySettings;

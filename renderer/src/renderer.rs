@@ -17,6 +17,7 @@ use crate::passes::{
 };
 use crate::scene::Scene;
 use crate::shader::ShaderSource;
+use crate::shader_library::ShaderLibrary;
 use crate::shadow::{self, ShadowSettings};
 use crate::sky::{self, SkySettings};
 
@@ -103,7 +104,7 @@ pub struct Renderer {
     graph: RenderGraph,
     frame: FrameResources,
     profiler: wgpu_profiler::GpuProfiler,
-    shaders: ShaderSource,
+    shaders: ShaderLibrary,
     stats: FrameStats,
     timings: VecDeque<Vec<PassTiming>>,
     pending_gpu: VecDeque<(u64, Vec<PassTiming>)>,
@@ -154,7 +155,7 @@ impl Renderer {
             graph: default_graph()?,
             frame,
             profiler,
-            shaders: ShaderSource::from_source_tree_or_embedded(),
+            shaders: ShaderLibrary::new(ShaderSource::from_env_or_source_tree(), crate::graph::tier_defines(&gpu.caps)),
             stats: FrameStats::default(),
             timings: VecDeque::new(),
             pending_gpu: VecDeque::new(),
@@ -176,6 +177,23 @@ impl Renderer {
         self.last_shadow = None;
         self.last_atmosphere = None;
         Ok(())
+    }
+
+    /// Reads shaders from `source` from now on (pipelines are rebuilt; hot reload is off until
+    /// [`ShaderLibrary::enable_hot_reload`]).
+    pub fn set_shader_source(&mut self, source: ShaderSource) -> Result<(), RenderError> {
+        self.shaders = ShaderLibrary::new(source, crate::graph::tier_defines(&self.gpu.caps));
+        self.graph = default_graph()?;
+        Ok(())
+    }
+
+    /// The shaders: states for a Shaders panel, hot reload, forced reloads.
+    pub fn shaders(&self) -> &ShaderLibrary {
+        &self.shaders
+    }
+
+    pub fn shaders_mut(&mut self) -> &mut ShaderLibrary {
+        &mut self.shaders
     }
 
     pub fn caps(&self) -> &Capabilities {
@@ -241,6 +259,8 @@ impl Renderer {
             return Err(RenderError::Size(size.0, size.1));
         }
         let start = Instant::now();
+        // Reloaded shaders are validated already; the passes rebuild their pipelines below.
+        self.shaders.poll();
         self.frame_index += 1;
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();

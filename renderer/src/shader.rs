@@ -5,7 +5,7 @@
 //! shader (a cycle or a missing file is an error); `#if NAME` / `#else` / `#endif` keep lines by
 //! whether `NAME` is defined (nesting allowed). The renderer defines `FULL_TIER` in the full tier.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use wgpu::naga;
@@ -28,7 +28,6 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
     ("sky_lut.wgsl", include_str!("../../shaders/sky_lut.wgsl")),
     ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
-    ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
 ];
 
 /// An error in a shader, located in its original file.
@@ -41,10 +40,15 @@ pub struct ShaderError {
     pub message: String,
 }
 
+/// Environment variable naming the shader folder to load (and hot-reload) WGSL from.
+pub const SHADER_DIR_ENV: &str = "RENDERER_SHADER_DIR";
+
 /// Preprocessed WGSL plus where each output line came from.
 #[derive(Clone, Debug)]
 pub struct Preprocessed {
     pub source: String,
+    /// The shader and every file it imported, in import order.
+    pub files: Vec<String>,
     origins: Vec<(String, u32)>,
 }
 
@@ -72,8 +76,44 @@ impl ShaderSource {
         Self { folder: dev.is_dir().then_some(dev) }
     }
 
+    /// The folder named by `RENDERER_SHADER_DIR` when set, else [`Self::from_source_tree_or_embedded`].
+    pub fn from_env_or_source_tree() -> Self {
+        match std::env::var_os(SHADER_DIR_ENV) {
+            Some(dir) if Path::new(&dir).is_dir() => Self::folder(dir),
+            Some(dir) => {
+                log::warn!("{SHADER_DIR_ENV}={} is not a folder; using the built-in shaders", dir.display());
+                Self::from_source_tree_or_embedded()
+            }
+            None => Self::from_source_tree_or_embedded(),
+        }
+    }
+
+    /// WGSL from `folder` (files missing there fall back to the embedded copies).
+    pub fn folder(folder: impl Into<PathBuf>) -> Self {
+        Self { folder: Some(folder.into()) }
+    }
+
     pub fn embedded() -> Self {
         Self { folder: None }
+    }
+
+    /// Names of the top-level shaders (not `.inc.wgsl`): the embedded ones and any others in
+    /// the folder, sorted.
+    pub fn top_level_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = EMBEDDED.iter().map(|(n, _)| (*n).to_owned()).collect();
+        if let Some(entries) = self.folder.as_ref().and_then(|f| std::fs::read_dir(f).ok()) {
+            names.extend(entries.filter_map(|e| e.ok()?.file_name().into_string().ok()));
+        }
+        names.retain(|n| n.ends_with(".wgsl") && !n.ends_with(".inc.wgsl"));
+        names.sort();
+        names.dedup();
+        names
+    }
+
+    /// Text of line `line` (1-based) of `file`, for error reports.
+    pub fn line_text(&self, file: &str, line: u32) -> Option<String> {
+        let index = usize::try_from(line.checked_sub(1)?).ok()?;
+        self.read(file)?.lines().nth(index).map(str::to_owned)
     }
 
     pub fn read(&self, name: &str) -> Option<String> {
@@ -87,13 +127,13 @@ impl ShaderSource {
 
     /// Resolves imports and conditionals of `name` with the given defines.
     pub fn preprocess(&self, name: &str, defines: &[&str]) -> Result<Preprocessed, ShaderError> {
-        let mut body = Preprocessed { source: String::new(), origins: Vec::new() };
+        let mut body = Preprocessed { source: String::new(), files: Vec::new(), origins: Vec::new() };
         let mut included = HashSet::new();
         let defines: HashSet<&str> = defines.iter().copied().collect();
         self.expand(name, &defines, &mut Vec::new(), &mut included, &mut body, None)?;
         // WGSL wants `enable` directives before any declaration: hoist them, once each.
-        let mut out = Preprocessed { source: String::new(), origins: Vec::new() };
-        let mut rest = Preprocessed { source: String::new(), origins: Vec::new() };
+        let mut out = Preprocessed { source: String::new(), files: body.files, origins: Vec::new() };
+        let mut rest = Preprocessed { source: String::new(), files: Vec::new(), origins: Vec::new() };
         let mut seen = HashSet::new();
         for (line, origin) in body.source.lines().zip(body.origins) {
             let is_enable = line.trim_start().starts_with("enable ");
@@ -130,6 +170,7 @@ impl ShaderSource {
             return Ok(());
         }
         let text = self.read(name).ok_or_else(|| at(format!("shader file '{name}' not found")))?;
+        out.files.push(name.to_owned());
         stack.push(name.to_owned());
         // Each entry: (branch taken, some branch already taken).
         let mut conditions: Vec<(bool, bool)> = Vec::new();
@@ -174,9 +215,14 @@ impl ShaderSource {
 
     /// Preprocesses and validates with naga; errors point into the original files.
     pub fn load_validated(&self, name: &str, defines: &[&str]) -> Result<String, ShaderError> {
+        Ok(self.validated(name, defines)?.source)
+    }
+
+    /// [`Self::load_validated`] keeping the list of files the shader was made of.
+    pub fn validated(&self, name: &str, defines: &[&str]) -> Result<Preprocessed, ShaderError> {
         let pre = self.preprocess(name, defines)?;
         validate_wgsl(&pre)?;
-        Ok(pre.source)
+        Ok(pre)
     }
 }
 
@@ -196,22 +242,6 @@ pub fn validate_wgsl(pre: &Preprocessed) -> Result<(), ShaderError> {
     Ok(())
 }
 
-/// Compiles the shaders of one tier lazily and caches the text by name.
-#[derive(Default)]
-pub struct ShaderCache {
-    texts: HashMap<String, String>,
-}
-
-impl ShaderCache {
-    pub fn get(&mut self, source: &ShaderSource, name: &str, defines: &[&str]) -> Result<&str, ShaderError> {
-        if !self.texts.contains_key(name) {
-            let text = source.load_validated(name, defines)?;
-            self.texts.insert(name.to_owned(), text);
-        }
-        Ok(self.texts.get(name).map_or("", String::as_str))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,6 +256,24 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn embedded_names_are_unique_and_listed() {
+        let mut names: Vec<&str> = EMBEDDED.iter().map(|(n, _)| *n).collect();
+        names.sort_unstable();
+        let count = names.len();
+        names.dedup();
+        assert_eq!(names.len(), count, "duplicated EMBEDDED entry");
+        let top = ShaderSource::embedded().top_level_names();
+        assert!(top.contains(&"lighting.wgsl".to_owned()) && !top.iter().any(|n| n.ends_with(".inc.wgsl")));
+    }
+
+    #[test]
+    fn preprocessing_lists_the_imported_files() {
+        let pre = ShaderSource::embedded().preprocess("lighting.wgsl", &[]).expect("lighting");
+        assert_eq!(pre.files.first().map(String::as_str), Some("lighting.wgsl"));
+        assert!(pre.files.iter().any(|f| f == "common/brdf.inc.wgsl"), "{:?}", pre.files);
     }
 
     fn folder_with(files: &[(&str, &str)]) -> ShaderSource {

@@ -6,6 +6,7 @@
 use super::{buffer_binding, shader_module, storage_entry, uniform_entry};
 use crate::frame::{CullView, FrameResources};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 
 const WORKGROUP: u32 = 64;
 
@@ -15,14 +16,14 @@ struct Pipelines {
     compact: wgpu::ComputePipeline,
 }
 
-/// Buffer generations the bind groups were built from.
-type CullKey = (u64, u64, u64, u64);
+/// Buffer generations (and the pipelines' generation) the bind groups were built from.
+type CullKey = (u64, u64, u64, u64, u64);
 
 #[derive(Default)]
 pub struct CullPass {
     /// Culls for the shadow cascades instead of the camera.
     shadow: bool,
-    pipelines: Option<Pipelines>,
+    pipelines: Reloadable<Pipelines>,
     bind_groups: Option<(Vec<wgpu::BindGroup>, CullKey)>,
 }
 
@@ -100,10 +101,8 @@ impl RenderPass for CullPass {
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
-        if self.pipelines.is_none() {
-            self.pipelines = Self::create_pipelines(ctx);
-        }
-        let Some(pipelines) = &self.pipelines else {
+        self.pipelines.prepare(ctx, Self::create_pipelines);
+        let Some(pipelines) = self.pipelines.get() else {
             return;
         };
         let scene = ctx.scene;
@@ -112,6 +111,7 @@ impl RenderPass for CullPass {
             scene.instances.generation(),
             scene.sections.generation(),
             scene.bucket_offsets.generation(),
+            self.pipelines.generation(),
         );
         if self.bind_groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
@@ -141,7 +141,7 @@ impl RenderPass for CullPass {
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(pipelines), Some((groups, _))) = (&self.pipelines, &self.bind_groups) else {
+        let (Some(pipelines), Some((groups, _))) = (self.pipelines.get(), &self.bind_groups) else {
             return;
         };
         if self.name() == "cull" && ctx.frame.cpu_draws.is_some() {

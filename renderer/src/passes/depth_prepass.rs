@@ -3,11 +3,12 @@
 
 use super::{GeometryBindings, geometry_pipelines, shader_module};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 
 #[derive(Default)]
 pub struct DepthPrepass {
     bindings: Option<GeometryBindings>,
-    pipelines: Option<[wgpu::RenderPipeline; 2]>,
+    pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
 }
 
 impl RenderPass for DepthPrepass {
@@ -30,17 +31,15 @@ impl RenderPass for DepthPrepass {
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
         let bindings =
             self.bindings.get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
-        if self.pipelines.is_none()
-            && let Some(module) = shader_module(ctx, "depth_prepass.wgsl")
-        {
-            self.pipelines =
-                Some(geometry_pipelines(ctx.device, bindings, &module, &[], wgpu::CompareFunction::Greater));
-        }
+        self.pipelines.prepare(ctx, |ctx| {
+            let module = shader_module(ctx, "depth_prepass.wgsl")?;
+            Some(geometry_pipelines(ctx.device, bindings, &module, &[], wgpu::CompareFunction::Greater))
+        });
         bindings.prepare(ctx);
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(bindings), Some(pipelines)) = (&self.bindings, &self.pipelines) else {
+        let (Some(bindings), Some(pipelines)) = (&self.bindings, self.pipelines.get()) else {
             return;
         };
         let (scene, frame, caps) = (ctx.scene, ctx.frame, ctx.caps);

@@ -4,13 +4,14 @@
 
 use super::{GBUFFER_FORMATS, GeometryBindings, geometry_pipelines, shader_module};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 
 pub const GBUFFER_TARGETS: [&str; 4] = ["gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive"];
 
 #[derive(Default)]
 pub struct GBufferPass {
     bindings: Option<GeometryBindings>,
-    pipelines: Option<[wgpu::RenderPipeline; 2]>,
+    pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
 }
 
 impl RenderPass for GBufferPass {
@@ -29,19 +30,17 @@ impl RenderPass for GBufferPass {
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
         let bindings =
             self.bindings.get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
-        if self.pipelines.is_none()
-            && let Some(module) = shader_module(ctx, "gbuffer.wgsl")
-        {
+        self.pipelines.prepare(ctx, |ctx| {
+            let module = shader_module(ctx, "gbuffer.wgsl")?;
             let targets: Vec<Option<wgpu::ColorTargetState>> =
                 GBUFFER_FORMATS.iter().map(|f| Some((*f).into())).collect();
-            self.pipelines =
-                Some(geometry_pipelines(ctx.device, bindings, &module, &targets, wgpu::CompareFunction::GreaterEqual));
-        }
+            Some(geometry_pipelines(ctx.device, bindings, &module, &targets, wgpu::CompareFunction::GreaterEqual))
+        });
         bindings.prepare(ctx);
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(bindings), Some(pipelines)) = (&self.bindings, &self.pipelines) else {
+        let (Some(bindings), Some(pipelines)) = (&self.bindings, self.pipelines.get()) else {
             return;
         };
         let (scene, frame, caps) = (ctx.scene, ctx.frame, ctx.caps);

@@ -6,6 +6,7 @@ use super::sky_lut::{auto_layout_pipeline, color_attachment};
 use super::{buffer_binding, shader_module, texture_entry, uniform_entry};
 use crate::environment::{PARAMS_STRIDE, SPECULAR_MIPS};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 use crate::sky::{LUT_FORMAT, lut_sampler};
 
 struct Pipelines {
@@ -17,10 +18,11 @@ struct Pipelines {
 
 #[derive(Default)]
 pub struct IblPass {
-    pipelines: Option<Pipelines>,
-    /// Sky version the maps hold.
-    built_version: Option<u64>,
-    brdf_built: bool,
+    pipelines: Reloadable<Pipelines>,
+    /// Sky version and pipeline generation the maps were drawn with.
+    built_version: Option<(u64, u64)>,
+    /// Pipeline generation the BRDF LUT was drawn with.
+    brdf_built: Option<u64>,
     pending: bool,
 }
 
@@ -127,17 +129,17 @@ impl RenderPass for IblPass {
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
-        if self.pipelines.is_none() {
-            self.pipelines = create(ctx);
-        }
-        self.pending = self.pipelines.is_some() && self.built_version != Some(ctx.frame.sky.version);
+        self.pipelines.prepare(ctx, create);
+        let built = Some((ctx.frame.sky.version, self.pipelines.generation()));
+        self.pending = self.pipelines.get().is_some() && self.built_version != built;
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let Some(p) = &self.pipelines else { return };
+        let Some(p) = self.pipelines.get() else { return };
+        let generation = self.pipelines.generation();
         let env = &ctx.frame.environment;
         let mut draws: Vec<(&wgpu::TextureView, &wgpu::RenderPipeline, Option<u64>)> = Vec::new();
-        if !self.brdf_built {
+        if self.brdf_built != Some(generation) {
             draws.push((&env.brdf_lut.view, &p.brdf, None));
         }
         for (index, view) in env.specular.face_views.iter().enumerate() {
@@ -165,8 +167,8 @@ impl RenderPass for IblPass {
             }
             pass.draw(0..3, 0..1);
         }
-        self.brdf_built = true;
-        self.built_version = Some(ctx.frame.sky.version);
+        self.brdf_built = Some(generation);
+        self.built_version = Some((ctx.frame.sky.version, generation));
         self.pending = false;
     }
 }

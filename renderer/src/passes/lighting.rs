@@ -7,6 +7,7 @@ use super::{
     storage_entry, texture_entry, uniform_entry,
 };
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 
 struct Pipeline {
     layouts: [wgpu::BindGroupLayout; 4],
@@ -15,10 +16,13 @@ struct Pipeline {
     lut_sampler: wgpu::Sampler,
 }
 
+/// Generations (frame, lights, targets, pipelines) the bind groups were built from.
+type GroupKey = (u64, u64, u64, u64);
+
 #[derive(Default)]
 pub struct LightingPass {
-    pipeline: Option<Pipeline>,
-    groups: Option<([wgpu::BindGroup; 4], (u64, u64, u64))>,
+    pipeline: Reloadable<Pipeline>,
+    groups: Option<([wgpu::BindGroup; 4], GroupKey)>,
 }
 
 impl LightingPass {
@@ -111,11 +115,14 @@ impl RenderPass for LightingPass {
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
-        if self.pipeline.is_none() {
-            self.pipeline = Self::create(ctx);
-        }
-        let Some(p) = &self.pipeline else { return };
-        let key = (ctx.frame.generation, ctx.scene.lights_table.generation(), ctx.targets.generation);
+        self.pipeline.prepare(ctx, Self::create);
+        let Some(p) = self.pipeline.get() else { return };
+        let key = (
+            ctx.frame.generation,
+            ctx.scene.lights_table.generation(),
+            ctx.targets.generation,
+            self.pipeline.generation(),
+        );
         if self.groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
@@ -170,7 +177,7 @@ impl RenderPass for LightingPass {
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(p), Some((groups, _))) = (&self.pipeline, &self.groups) else {
+        let (Some(p), Some((groups, _))) = (self.pipeline.get(), &self.groups) else {
             return;
         };
         let hdr = ctx.targets.view("hdr").clone();

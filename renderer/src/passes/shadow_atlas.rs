@@ -4,11 +4,12 @@
 
 use super::{GeometryBindings, geometry_pipelines_biased, shader_module};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 
 #[derive(Default)]
 pub struct ShadowAtlasPass {
     bindings: Option<GeometryBindings>,
-    pipelines: Option<[wgpu::RenderPipeline; 2]>,
+    pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
 }
 
 impl RenderPass for ShadowAtlasPass {
@@ -31,24 +32,23 @@ impl RenderPass for ShadowAtlasPass {
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
         let bindings =
             self.bindings.get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
-        if self.pipelines.is_none()
-            && let Some(module) = shader_module(ctx, "depth_prepass.wgsl")
-        {
-            self.pipelines = Some(geometry_pipelines_biased(
+        self.pipelines.prepare(ctx, |ctx| {
+            let module = shader_module(ctx, "depth_prepass.wgsl")?;
+            Some(geometry_pipelines_biased(
                 ctx.device,
                 bindings,
                 &module,
                 &[],
                 wgpu::CompareFunction::Less,
                 wgpu::DepthBiasState { constant: 0, slope_scale: 1.5, clamp: 0.0 },
-            ));
-        }
+            ))
+        });
         let views: Vec<_> = ctx.frame.cascades.iter().map(crate::frame::CascadeBuffers::view).collect();
         bindings.prepare_views(ctx, &views);
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(bindings), Some(pipelines)) = (&self.bindings, &self.pipelines) else {
+        let (Some(bindings), Some(pipelines)) = (&self.bindings, self.pipelines.get()) else {
             return;
         };
         let (scene, frame, caps) = (ctx.scene, ctx.frame, ctx.caps);

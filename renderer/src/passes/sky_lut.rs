@@ -4,6 +4,7 @@
 
 use super::{buffer_binding, shader_module};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 use crate::sky::{LUT_FORMAT, lut_sampler};
 
 struct Pipelines {
@@ -55,10 +56,11 @@ pub fn color_attachment(view: &wgpu::TextureView) -> wgpu::RenderPassColorAttach
 
 #[derive(Default)]
 pub struct SkyLutPass {
-    pipelines: Option<Pipelines>,
-    groups: Option<[wgpu::BindGroup; 3]>,
-    /// Atmosphere version the LUTs hold.
-    built_version: Option<u64>,
+    pipelines: Reloadable<Pipelines>,
+    /// The bind groups and the pipeline generation they were made for.
+    groups: Option<([wgpu::BindGroup; 3], u64)>,
+    /// Atmosphere version and pipeline generation the LUTs were drawn with.
+    built_version: Option<(u64, u64)>,
     pending: bool,
 }
 
@@ -84,20 +86,20 @@ impl RenderPass for SkyLutPass {
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
-        if self.pipelines.is_none()
-            && let Some(module) = shader_module(ctx, "sky_lut.wgsl")
-        {
-            self.pipelines = Some(Pipelines {
+        self.pipelines.prepare(ctx, |ctx| {
+            let module = shader_module(ctx, "sky_lut.wgsl")?;
+            Some(Pipelines {
                 transmittance: auto_layout_pipeline(ctx.device, &module, "fs_transmittance", LUT_FORMAT),
                 multi_scattering: auto_layout_pipeline(ctx.device, &module, "fs_multi_scattering", LUT_FORMAT),
                 sky_view: auto_layout_pipeline(ctx.device, &module, "fs_sky_view", LUT_FORMAT),
                 sampler: lut_sampler(ctx.device),
-            });
-        }
-        let Some(p) = &self.pipelines else { return };
+            })
+        });
+        let generation = self.pipelines.generation();
+        let Some(p) = self.pipelines.get() else { return };
         let sky = &ctx.frame.sky;
-        self.pending = self.built_version != Some(sky.version);
-        if !self.pending || self.groups.is_some() {
+        self.pending = self.built_version != Some((sky.version, generation));
+        if !self.pending || self.groups.as_ref().is_some_and(|(_, g)| *g == generation) {
             return;
         }
         let sampler = wgpu::BindingResource::Sampler(&p.sampler);
@@ -118,11 +120,12 @@ impl RenderPass for SkyLutPass {
                 entries: &entries,
             })
         };
-        self.groups = Some([make(&p.transmittance, 0), make(&p.multi_scattering, 1), make(&p.sky_view, 2)]);
+        self.groups =
+            Some(([make(&p.transmittance, 0), make(&p.multi_scattering, 1), make(&p.sky_view, 2)], generation));
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(p), Some(groups)) = (&self.pipelines, &self.groups) else {
+        let (Some(p), Some((groups, _))) = (self.pipelines.get(), &self.groups) else {
             return;
         };
         if !self.pending {
@@ -150,7 +153,7 @@ impl RenderPass for SkyLutPass {
             pass.set_bind_group(0, group, &[]);
             pass.draw(0..3, 0..1);
         }
-        self.built_version = Some(sky.version);
+        self.built_version = Some((sky.version, self.pipelines.generation()));
         self.pending = false;
     }
 }

@@ -2,6 +2,7 @@
 
 use super::{OUTPUT_FORMAT, buffer_binding, fullscreen_pipeline, shader_module, texture_entry, uniform_entry};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 
 struct Pipeline {
     layouts: [wgpu::BindGroupLayout; 2],
@@ -10,8 +11,8 @@ struct Pipeline {
 
 #[derive(Default)]
 pub struct TonemapPass {
-    pipeline: Option<Pipeline>,
-    groups: Option<([wgpu::BindGroup; 2], (u64, u64))>,
+    pipeline: Reloadable<Pipeline>,
+    groups: Option<([wgpu::BindGroup; 2], (u64, u64, u64))>,
 }
 
 impl RenderPass for TonemapPass {
@@ -28,10 +29,8 @@ impl RenderPass for TonemapPass {
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
-        if self.pipeline.is_none() {
-            let Some(module) = shader_module(ctx, "tonemap.wgsl") else {
-                return;
-            };
+        self.pipeline.prepare(ctx, |ctx| {
+            let module = shader_module(ctx, "tonemap.wgsl")?;
             let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("tonemap frame"),
                 entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT)],
@@ -46,10 +45,10 @@ impl RenderPass for TonemapPass {
             });
             let pipeline =
                 fullscreen_pipeline(ctx.device, "tonemap", &module, &[&frame_layout, &hdr_layout], OUTPUT_FORMAT);
-            self.pipeline = Some(Pipeline { layouts: [frame_layout, hdr_layout], pipeline });
-        }
-        let Some(p) = &self.pipeline else { return };
-        let key = (ctx.frame.generation, ctx.targets.generation);
+            Some(Pipeline { layouts: [frame_layout, hdr_layout], pipeline })
+        });
+        let Some(p) = self.pipeline.get() else { return };
+        let key = (ctx.frame.generation, ctx.targets.generation, self.pipeline.generation());
         if self.groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
@@ -70,7 +69,7 @@ impl RenderPass for TonemapPass {
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(p), Some((groups, _))) = (&self.pipeline, &self.groups) else {
+        let (Some(p), Some((groups, _))) = (self.pipeline.get(), &self.groups) else {
             return;
         };
         let output = ctx.targets.view("output").clone();
