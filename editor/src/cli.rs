@@ -10,6 +10,10 @@ use clap::{Parser, Subcommand};
 pub struct Cli {
     /// Project folder to open in the GUI (default: projects/demo).
     pub project: Option<PathBuf>,
+    /// Shader folder to load and hot-reload WGSL from (default: $RENDERER_SHADER_DIR, else the
+    /// source tree's shaders/ when present, else the built-in copies).
+    #[arg(long, value_name = "DIR")]
+    pub shaders: Option<PathBuf>,
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -67,7 +71,7 @@ pub fn main() -> ExitCode {
         Some(Command::Script(args)) => return crate::script_cmd::run(&args),
         Some(Command::Bench(args)) => crate::bench_cmd::run(&args),
         Some(Command::Profile(args)) => crate::profile_cmd::run(&args),
-        None => crate::gui::run(cli.project),
+        None => crate::gui::run(cli.project, cli.shaders),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -164,6 +164,19 @@ impl Editor {
         Ok(self.renderer.render(&camera, size)?)
     }
 
+    /// Reads WGSL from `dir` from now on (e.g. a copy of `shaders/`); with `watch`, shaders
+    /// saved there are validated off the render thread and taken in by the next [`Self::frame`].
+    pub fn use_shader_folder(&mut self, dir: &Path, watch: bool) -> Result<()> {
+        if !dir.is_dir() {
+            bail!("shader folder {} does not exist", dir.display());
+        }
+        self.renderer.set_shader_source(renderer::shader::ShaderSource::folder(dir))?;
+        if watch {
+            self.renderer.shaders_mut().enable_hot_reload(None).map_err(|e| anyhow!(e))?;
+        }
+        Ok(())
+    }
+
     /// Renders and reads back one frame.
     pub fn screenshot(&mut self, size: (u32, u32)) -> Result<image::RgbaImage> {
         self.sync_now();

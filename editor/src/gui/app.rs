@@ -3,27 +3,29 @@
 //! The loop waits for events (idle costs nothing) and renders the 3D view only when it changed.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use renderer::{GpuContext, Renderer};
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
-use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::window::{Window, WindowId};
 
 use super::files::CloseState;
 use super::{GuiState, console};
 use crate::core::{Editor, EditorCommand};
 
-/// Opens the editor window on `project` (default: `projects/demo`); returns when it closes.
-pub fn run(project: Option<PathBuf>) -> Result<()> {
+/// Opens the editor window on `project` (default: `projects/demo`), with WGSL from `shaders`
+/// when given; returns when it closes.
+pub fn run(project: Option<PathBuf>, shaders: Option<PathBuf>) -> Result<()> {
     console::install_logger();
     let project = project.unwrap_or_else(default_project);
     let event_loop = EventLoop::new().context("cannot open a window (is there a display?)")?;
     event_loop.set_control_flow(ControlFlow::Wait);
-    let mut app = App { project, shell: None, error: None };
+    let proxy = event_loop.create_proxy();
+    let mut app = App { project, shaders, proxy, shell: None, error: None };
     event_loop.run_app(&mut app)?;
     app.error.map_or(Ok(()), Err)
 }
@@ -39,6 +41,9 @@ fn default_project() -> PathBuf {
 
 struct App {
     project: PathBuf,
+    shaders: Option<PathBuf>,
+    /// Wakes the loop when reloaded shaders are ready (the loop otherwise sleeps).
+    proxy: EventLoopProxy<()>,
     shell: Option<Shell>,
     error: Option<anyhow::Error>,
 }
@@ -60,6 +65,8 @@ struct Shell {
     render_errors: u32,
     /// Extra frames rendered after a change so late GPU results (visible counts) arrive.
     settle_frames: u8,
+    /// Reloaded shaders arrived: render the viewport again.
+    shaders_changed: bool,
 }
 
 impl ApplicationHandler for App {
@@ -67,7 +74,7 @@ impl ApplicationHandler for App {
         if self.shell.is_some() {
             return;
         }
-        match Shell::new(event_loop, &self.project) {
+        match Shell::new(event_loop, &self.project, self.shaders.as_deref(), &self.proxy) {
             Ok(shell) => self.shell = Some(shell),
             Err(e) => {
                 self.error = Some(e);
@@ -104,6 +111,13 @@ impl ApplicationHandler for App {
         }
     }
 
+    /// The shader worker finished a reload.
+    fn user_event(&mut self, _event_loop: &ActiveEventLoop, (): ()) {
+        if let Some(shell) = &self.shell {
+            shell.window.request_redraw();
+        }
+    }
+
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
         let Some(shell) = &mut self.shell else { return };
         let mut wake = shell.next_repaint;
@@ -124,7 +138,12 @@ impl ApplicationHandler for App {
 }
 
 impl Shell {
-    fn new(event_loop: &ActiveEventLoop, project: &Path) -> Result<Self> {
+    fn new(
+        event_loop: &ActiveEventLoop,
+        project: &Path,
+        shaders: Option<&Path>,
+        proxy: &EventLoopProxy<()>,
+    ) -> Result<Self> {
         let attributes = Window::default_attributes()
             .with_title("Scene Editor")
             .with_inner_size(winit::dpi::LogicalSize::new(1600.0, 900.0));
@@ -169,6 +188,7 @@ impl Shell {
             Some(max_side),
         );
         let mut editor = Editor::new(Renderer::new(gpu)?);
+        start_shader_hot_reload(&mut editor, shaders, proxy.clone());
         let mut gui = GuiState::new(super::files::user_config_dir());
         open_or_create(&mut editor, &mut gui, project);
         Ok(Self {
@@ -185,6 +205,7 @@ impl Shell {
             title: String::new(),
             render_errors: 0,
             settle_frames: 0,
+            shaders_changed: false,
         })
     }
 
@@ -206,7 +227,8 @@ impl Shell {
             return;
         }
         let size = vp.pixel_size;
-        let changed = vp.rendered_camera != Some(self.editor.camera)
+        let changed = std::mem::take(&mut self.shaders_changed)
+            || vp.rendered_camera != Some(self.editor.camera)
             || size != self.rendered_size
             || !self.editor.world.journal().is_empty()
             || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups();
@@ -257,6 +279,8 @@ impl Shell {
     }
 
     fn redraw(&mut self) {
+        // Take reloaded shaders in before the panels draw their states.
+        self.shaders_changed |= self.editor.renderer.shaders_mut().poll();
         let raw_input = self.egui_state.take_egui_input(&self.window);
         let ctx = self.egui_state.egui_ctx().clone();
         self.gui.panels.viewport.rect = None;
@@ -332,6 +356,29 @@ impl Shell {
         for id in textures_delta.free.drain() {
             self.egui_renderer.free_texture(&id);
         }
+    }
+}
+
+/// Loads WGSL from `shaders` when given and watches the shader folder (if there is one), waking
+/// the event loop through `proxy` when a reload is ready.
+fn start_shader_hot_reload(editor: &mut Editor, shaders: Option<&Path>, proxy: EventLoopProxy<()>) {
+    if let Some(dir) = shaders
+        && let Err(e) = editor.use_shader_folder(dir, false)
+    {
+        console::report(log::Level::Error, &format!("{e:#}; using the default shaders"));
+    }
+    if editor.renderer.shaders().folder().is_none() {
+        log::info!("shaders: built-in copies (no shader folder to watch)");
+        return;
+    }
+    let proxy = Mutex::new(proxy);
+    let waker: renderer::shader_watch::Waker = Arc::new(move || {
+        if let Ok(proxy) = proxy.lock() {
+            let _ = proxy.send_event(());
+        }
+    });
+    if let Err(e) = editor.renderer.shaders_mut().enable_hot_reload(Some(waker)) {
+        console::report(log::Level::Warn, &e);
     }
 }
 

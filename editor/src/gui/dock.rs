@@ -19,11 +19,20 @@ pub enum Tab {
     Console,
     Assets,
     Profiler,
+    Shaders,
 }
 
 impl Tab {
-    pub const ALL: [Self; 7] =
-        [Self::Viewport, Self::Outliner, Self::Inspector, Self::Groups, Self::Console, Self::Assets, Self::Profiler];
+    pub const ALL: [Self; 8] = [
+        Self::Viewport,
+        Self::Outliner,
+        Self::Inspector,
+        Self::Groups,
+        Self::Console,
+        Self::Assets,
+        Self::Profiler,
+        Self::Shaders,
+    ];
 
     pub fn title(self) -> &'static str {
         match self {
@@ -34,6 +43,7 @@ impl Tab {
             Self::Console => "Console",
             Self::Assets => "Assets",
             Self::Profiler => "Profiler",
+            Self::Shaders => "Shaders",
         }
     }
 }
@@ -44,7 +54,8 @@ pub fn default_layout() -> DockState<Tab> {
     let tree = state.main_surface_mut();
     let [centre, _left] = tree.split_left(NodeIndex::root(), 0.18, vec![Tab::Outliner, Tab::Groups]);
     let [centre, _right] = tree.split_right(centre, 0.74, vec![Tab::Inspector]);
-    let [_centre, _bottom] = tree.split_below(centre, 0.74, vec![Tab::Console, Tab::Assets, Tab::Profiler]);
+    let [_centre, _bottom] =
+        tree.split_below(centre, 0.74, vec![Tab::Console, Tab::Assets, Tab::Profiler, Tab::Shaders]);
     state
 }
 
@@ -105,6 +116,7 @@ impl TabViewer for Viewer<'_> {
                 }
             }
             Tab::Console => super::console::console_ui(ui, &mut p.console),
+            Tab::Shaders => super::shaders::shaders_ui(ui, editor, &mut p.shaders),
             Tab::Assets => {
                 if let Some(file) = super::assets_panel::assets_ui(ui, editor) {
                     p.files.request_import(file, None);

@@ -15,6 +15,7 @@ pub mod menu;
 pub mod outliner;
 pub mod picking;
 pub mod profiler;
+pub mod shaders;
 pub mod viewport;
 
 use std::path::{Path, PathBuf};
@@ -36,6 +37,7 @@ pub struct Panels {
     pub files: files::FilesState,
     pub groups: groups::GroupsState,
     pub profiler: profiler::ProfilerState,
+    pub shaders: shaders::ShadersState,
 }
 
 /// Everything the shell keeps between frames.
@@ -58,6 +60,7 @@ impl GuiState {
                 files: files::FilesState::with_config_dir(config_dir),
                 groups: groups::GroupsState::default(),
                 profiler: profiler::ProfilerState::default(),
+                shaders: shaders::ShadersState::default(),
             },
         }
     }

@@ -1,0 +1,154 @@
+//! Shader hot reload end to end on a headless editor watching a copy of `shaders/`: breaking
+//! `lighting.wgsl` reports the error (file, line, offending text) while frames keep the old
+//! pipeline; fixing it with a red tint clears the error and turns the lit pixels red; saving
+//! an include reloads every shader importing it. Everything is read back from the renderer.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use editor::core::{CreateKind, Editor, EditorCommand};
+use renderer::{AdapterPreference, GpuContext, Renderer, ShaderState};
+
+const SIZE: (u32, u32) = (96, 96);
+
+fn editor() -> Option<Editor> {
+    match GpuContext::new_headless(AdapterPreference::Cpu) {
+        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping: {e}");
+            None
+        }
+        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
+    }
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("create folder");
+    for entry in std::fs::read_dir(from).expect("read shaders") {
+        let entry = entry.expect("entry");
+        let target = to.join(entry.file_name());
+        if entry.path().is_dir() {
+            copy_dir(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), target).expect("copy shader");
+        }
+    }
+}
+
+/// Renders frames until `done` holds (10 s at most); returns how long it took.
+fn frames_until(ed: &mut Editor, what: &str, done: impl Fn(&Editor) -> bool) -> Duration {
+    let start = Instant::now();
+    while !done(ed) {
+        assert!(start.elapsed() < Duration::from_secs(10), "timed out waiting for {what}");
+        ed.frame(SIZE).expect("frame");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    start.elapsed()
+}
+
+fn reloads(ed: &Editor, name: &str) -> u32 {
+    ed.renderer.shaders().status(name).map_or(0, |s| s.reloads)
+}
+
+/// The lit result of the lighting shader (its last `return vec4<f32>(..., 1.0);`) tinted red.
+fn tinted_red(source: &str) -> String {
+    let mut lines: Vec<String> = source.lines().map(str::to_owned).collect();
+    let index = lines
+        .iter()
+        .rposition(|l| l.trim().starts_with("return vec4<f32>(") && l.trim().ends_with(", 1.0);"))
+        .expect("lighting.wgsl ends with the lit colour's return");
+    let line = &lines[index];
+    let indent = &line[..line.len() - line.trim_start().len()];
+    let expr = line.trim().trim_start_matches("return vec4<f32>(").trim_end_matches(", 1.0);");
+    lines[index] = format!("{indent}return vec4<f32>(({expr}) * vec3<f32>(1.0, 0.0, 0.0), 1.0);");
+    lines.join("\n") + "\n"
+}
+
+fn pixel_difference(p: &image::Rgba<u8>, q: &image::Rgba<u8>) -> u8 {
+    (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0)
+}
+
+fn max_difference(a: &image::RgbaImage, b: &image::RgbaImage) -> u8 {
+    a.pixels().zip(b.pixels()).map(|(p, q)| pixel_difference(p, q)).max().unwrap_or(0)
+}
+
+#[test]
+fn breaking_and_fixing_a_shader_while_the_editor_renders() {
+    let Some(mut ed) = editor() else { return };
+    let dir: PathBuf = std::env::temp_dir().join(format!("editor-hot-reload-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders"), &dir);
+    ed.use_shader_folder(&dir, true).expect("watch the shader copy");
+    assert!(ed.renderer.shaders().is_watching());
+    for (kind, position) in [(CreateKind::Cube, [-0.7, 0.0, 0.0]), (CreateKind::Sphere, [0.7, 0.0, 0.0])] {
+        ed.execute(EditorCommand::Create { kind, parent: None, position: Some(position) }).expect("create");
+    }
+    // Objects in front of the sky: lit pixels and sky pixels both in view.
+    ed.camera.target = glam::Vec3::ZERO;
+    ed.camera.pitch_rad = 0.3;
+    ed.camera.distance_m = 5.0;
+    let before = ed.screenshot(SIZE).expect("render");
+    let lighting = dir.join("lighting.wgsl");
+    let good = std::fs::read_to_string(&lighting).expect("lighting.wgsl");
+
+    // Break it: the error appears with its location and text, and the image stays.
+    let broken = format!("{good}fn broken( {{\n");
+    let broken_line = broken.lines().count() as u32;
+    std::fs::write(&lighting, &broken).expect("write broken shader");
+    let is_error = |ed: &Editor| {
+        ed.renderer.shaders().status("lighting.wgsl").is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
+    };
+    let error_after = frames_until(&mut ed, "the error", is_error);
+    let Some(ShaderState::Error(diagnostic)) = ed.renderer.shaders().status("lighting.wgsl").map(|s| s.state) else {
+        unreachable!("checked above")
+    };
+    assert_eq!((diagnostic.error.file.as_str(), diagnostic.error.line), ("lighting.wgsl", broken_line), "{diagnostic}");
+    assert!(diagnostic.error.column > 0, "{diagnostic}");
+    assert_eq!(diagnostic.line_text.as_deref(), Some("fn broken( {"));
+    let during = ed.screenshot(SIZE).expect("render with the old pipeline");
+    assert!(max_difference(&before, &during) <= 1, "the last good pipeline keeps drawing the same image");
+
+    // Fix it with a visible change: the error clears and lit pixels turn red.
+    std::fs::write(&lighting, tinted_red(&good)).expect("write tinted shader");
+    let ok_after = frames_until(&mut ed, "the fix", |ed| !is_error(ed) && reloads(ed, "lighting.wgsl") >= 1);
+    let after = ed.screenshot(SIZE).expect("render tinted");
+    let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/hot-reload");
+    if std::fs::create_dir_all(&out).is_ok() {
+        for (name, image) in [("before", &before), ("broken", &during), ("tinted", &after)] {
+            let _ = image.save(out.join(format!("{name}.png")));
+        }
+    }
+    let mut changed = 0;
+    for (old, new) in before.pixels().zip(after.pixels()) {
+        if pixel_difference(old, new) > 2 {
+            changed += 1;
+            // The tonemapper's colour matrices leak a little of the red into blue.
+            assert!(new[1] <= 8 && new[2] <= 8, "a changed pixel {new:?} (was {old:?}) is not red");
+        }
+    }
+    let total = SIZE.0 * SIZE.1;
+    assert!(changed > total / 10, "only {changed} of {total} pixels turned red");
+    assert!(after.pixels().any(|p| p[0] > 40 && p[1] == 0), "the red tint is visible");
+    assert!(after.pixels().filter(|p| p[2] > 40).count() > (total / 10) as usize, "the sky is not tinted");
+
+    // An include: saving it reloads every shader importing it, and only those.
+    let importers = ["lighting.wgsl", "tonemap.wgsl", "sky_lut.wgsl", "ibl.wgsl"];
+    let counts = importers.map(|n| reloads(&ed, n));
+    let cull_reloads = reloads(&ed, "cull.wgsl");
+    let include = dir.join("common/fullscreen.inc.wgsl");
+    let text = std::fs::read_to_string(&include).expect("include");
+    std::fs::write(&include, text + "// touched by the hot-reload test\n").expect("touch include");
+    let include_after = frames_until(&mut ed, "the importers", |ed| {
+        importers.iter().zip(counts).all(|(n, count)| reloads(ed, n) > count)
+    });
+    assert_eq!(reloads(&ed, "cull.wgsl"), cull_reloads, "cull.wgsl does not import fullscreen.inc.wgsl");
+    let last = ed.screenshot(SIZE).expect("render after the include change");
+    assert!(max_difference(&after, &last) <= 1, "a comment changes nothing");
+    eprintln!(
+        "save to state: error {} ms, fix {} ms, include {} ms",
+        error_after.as_millis(),
+        ok_after.as_millis(),
+        include_after.as_millis()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
