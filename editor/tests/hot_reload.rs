@@ -72,10 +72,11 @@ fn max_difference(a: &image::RgbaImage, b: &image::RgbaImage) -> u8 {
     a.pixels().zip(b.pixels()).map(|(p, q)| pixel_difference(p, q)).max().unwrap_or(0)
 }
 
-#[test]
-fn breaking_and_fixing_a_shader_while_the_editor_renders() {
-    let Some(mut ed) = editor() else { return };
-    let dir: PathBuf = std::env::temp_dir().join(format!("editor-hot-reload-{}", std::process::id()));
+/// A headless editor watching a fresh copy of `shaders/` (in a folder named by `tag`), with a
+/// cube and a sphere in front of the sky.
+fn watched_scene(tag: &str) -> Option<(Editor, PathBuf)> {
+    let mut ed = editor()?;
+    let dir: PathBuf = std::env::temp_dir().join(format!("editor-hot-reload-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders"), &dir);
     ed.use_shader_folder(&dir, true).expect("watch the shader copy");
@@ -83,10 +84,15 @@ fn breaking_and_fixing_a_shader_while_the_editor_renders() {
     for (kind, position) in [(CreateKind::Cube, [-0.7, 0.0, 0.0]), (CreateKind::Sphere, [0.7, 0.0, 0.0])] {
         ed.execute(EditorCommand::Create { kind, parent: None, position: Some(position) }).expect("create");
     }
-    // Objects in front of the sky: lit pixels and sky pixels both in view.
     ed.camera.target = glam::Vec3::ZERO;
     ed.camera.pitch_rad = 0.3;
     ed.camera.distance_m = 5.0;
+    Some((ed, dir))
+}
+
+#[test]
+fn breaking_and_fixing_a_shader_while_the_editor_renders() {
+    let Some((mut ed, dir)) = watched_scene("lighting") else { return };
     let before = ed.screenshot(SIZE).expect("render");
     let lighting = dir.join("lighting.wgsl");
     let good = std::fs::read_to_string(&lighting).expect("lighting.wgsl");
@@ -150,5 +156,34 @@ fn breaking_and_fixing_a_shader_while_the_editor_renders() {
         ok_after.as_millis(),
         include_after.as_millis()
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// WGSL that naga accepts but the pass's pipeline layout does not: wgpu's validation error is
+/// caught in an error scope (none reaches the uncaptured handler), the shader shows the error
+/// and the last good pipeline keeps drawing.
+#[test]
+fn a_pipeline_creation_error_keeps_the_last_good_pipeline() {
+    let Some((mut ed, dir)) = watched_scene("pipeline") else { return };
+    let before = ed.screenshot(SIZE).expect("render");
+    let tonemap = dir.join("tonemap.wgsl");
+    let good = std::fs::read_to_string(&tonemap).expect("tonemap.wgsl");
+    let unbound = "@group(1) @binding(0) var hdr_tex";
+    assert!(good.contains(unbound), "tonemap.wgsl binds its input at group 1, binding 0");
+    std::fs::write(&tonemap, good.replace(unbound, "@group(1) @binding(3) var hdr_tex")).expect("write");
+    let failed = |ed: &Editor| {
+        ed.renderer.shaders().status("tonemap.wgsl").is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
+    };
+    frames_until(&mut ed, "the pipeline error", failed);
+    let Some(ShaderState::Error(diagnostic)) = ed.renderer.shaders().status("tonemap.wgsl").map(|s| s.state) else {
+        unreachable!("checked above")
+    };
+    assert_eq!(diagnostic.error.file, "tonemap.wgsl");
+    assert!(!diagnostic.error.message.is_empty());
+    assert_eq!(ed.renderer.gpu.error_count(), 0, "the error scope caught it");
+    let during = ed.screenshot(SIZE).expect("render with the old pipeline");
+    assert!(max_difference(&before, &during) <= 1, "the last good pipeline keeps drawing");
+    std::fs::write(&tonemap, &good).expect("restore");
+    frames_until(&mut ed, "the restored shader", |ed| !failed(ed));
     let _ = std::fs::remove_dir_all(&dir);
 }
