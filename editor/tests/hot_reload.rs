@@ -2,11 +2,15 @@
 //! `lighting.wgsl` reports the error (file, line, offending text) while frames keep the old
 //! pipeline; fixing it with a red tint clears the error and turns the lit pixels red; saving
 //! an include reloads every shader importing it. Everything is read back from the renderer.
+//! The Shaders panel, in an egui_kittest harness, shows the error and forces a reload.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use editor::core::{CreateKind, Editor, EditorCommand};
+use editor::gui::shaders::{ShadersState, shaders_ui};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
 use renderer::{AdapterPreference, GpuContext, Renderer, ShaderState};
 
 const SIZE: (u32, u32) = (96, 96);
@@ -185,5 +189,47 @@ fn a_pipeline_creation_error_keeps_the_last_good_pipeline() {
     assert!(max_difference(&before, &during) <= 1, "the last good pipeline keeps drawing");
     std::fs::write(&tonemap, &good).expect("restore");
     frames_until(&mut ed, "the restored shader", |ed| !failed(ed));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The Shaders panel lists the broken shader with its location and offending line, and its
+/// Force reload button validates every shader again.
+#[test]
+fn the_shaders_panel_shows_the_error_and_forces_a_reload() {
+    let Some((mut ed, dir)) = watched_scene("panel") else { return };
+    ed.frame(SIZE).expect("frame");
+    let lighting = dir.join("lighting.wgsl");
+    let good = std::fs::read_to_string(&lighting).expect("lighting.wgsl");
+    let typo = good.replacen("radiance = radiance + ambient;", "radiance = radiance + ambiant;", 1);
+    assert_ne!(typo, good, "lighting.wgsl adds the ambient term");
+    std::fs::write(&lighting, &typo).expect("write typo");
+    let is_error = |ed: &Editor| {
+        ed.renderer.shaders().status("lighting.wgsl").is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
+    };
+    frames_until(&mut ed, "the error", is_error);
+    let mut h = Harness::new_ui_state(
+        |ui, s: &mut (Editor, ShadersState)| shaders_ui(ui, &mut s.0, &mut s.1),
+        (ed, ShadersState::default()),
+    );
+    h.run();
+    let line = typo.lines().position(|l| l.contains("ambiant")).expect("typo line") + 1;
+    h.get_by_label_contains(&format!("lighting.wgsl:{line}:"));
+    h.get_by_label_contains("no definition in scope for identifier: `ambiant`");
+    h.get_by_label_contains("radiance = radiance + ambiant;");
+    assert_eq!(h.get_all_by_label("error").count(), 1, "one shader is in error");
+    h.get_by_label("Force reload").click();
+    h.run();
+    // Only lighting.wgsl had changed: after the forced reload every other shader has reloaded.
+    frames_until(&mut h.state_mut().0, "the forced reload", |ed| {
+        ed.renderer.shaders().statuses().iter().all(|s| s.name == "lighting.wgsl" || s.reloads > 0)
+    });
+    h.run();
+    let ok_shaders = h.state().0.renderer.shaders().statuses().len() - 1;
+    assert_eq!(
+        h.get_all_by_label_contains("reloaded at ").count(),
+        ok_shaders,
+        "every good shader says when it reloaded"
+    );
+    assert!(is_error(&h.state().0), "a forced reload of the broken file keeps its error");
     let _ = std::fs::remove_dir_all(&dir);
 }

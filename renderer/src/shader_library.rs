@@ -148,7 +148,16 @@ impl ShaderLibrary {
                     status.state = ShaderState::Ok;
                     status.reloaded_at = Some(SystemTime::now());
                     status.reloads += 1;
-                    log::info!("shader {} reloaded", validated.name);
+                    match validated.saved_at {
+                        Some(at) => {
+                            log::info!(
+                                "shader {} reloaded ({} ms after the save)",
+                                validated.name,
+                                at.elapsed().as_millis()
+                            );
+                        }
+                        None => log::info!("shader {} reloaded", validated.name),
+                    }
                 }
                 Err(diagnostic) => {
                     // One include error breaks all its importers: report it once.

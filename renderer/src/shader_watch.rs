@@ -48,15 +48,18 @@ pub struct Validated {
     pub files: Vec<String>,
     /// The preprocessed, naga-validated WGSL, or what is wrong with it.
     pub result: Result<String, ShaderDiagnostic>,
+    /// When the file event that caused this validation arrived (`None`: a forced reload).
+    pub saved_at: Option<Instant>,
 }
 
 /// Preprocesses and validates `name`; an error carries its offending line.
 pub fn validate(source: &ShaderSource, name: &str, defines: &[&str]) -> Validated {
     match source.validated(name, defines) {
-        Ok(pre) => Validated { name: name.to_owned(), files: pre.files, result: Ok(pre.source) },
+        Ok(pre) => Validated { name: name.to_owned(), files: pre.files, result: Ok(pre.source), saved_at: None },
         Err(error) => {
             let line_text = source.line_text(&error.file, error.line);
-            Validated { name: name.to_owned(), files: Vec::new(), result: Err(ShaderDiagnostic { error, line_text }) }
+            let result = Err(ShaderDiagnostic { error, line_text });
+            Validated { name: name.to_owned(), files: Vec::new(), result, saved_at: None }
         }
     }
 }
@@ -185,6 +188,7 @@ fn worker(
         }
     }
     while let Ok(first) = jobs.recv() {
+        let saved_at = matches!(first, Job::Changed(_)).then(Instant::now);
         let mut batch = vec![first];
         // Debounce: an editor saves in several writes; wait until the folder is quiet (a
         // second at most, so a steady stream of writes still gets through).
@@ -209,7 +213,7 @@ fn worker(
             continue;
         }
         for name in todo {
-            let validated = validate(source, &name, defines);
+            let validated = Validated { saved_at, ..validate(source, &name, defines) };
             if !validated.files.is_empty() {
                 deps.insert(name.clone(), validated.files.iter().cloned().collect());
             } else if let Err(d) = &validated.result {

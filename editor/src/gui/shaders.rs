@@ -34,17 +34,19 @@ pub fn state_text(status: &ShaderStatus) -> String {
 }
 
 /// Opens `path` with the desktop's default application for it.
-pub fn open_in_system_editor(path: &Path) -> std::io::Result<()> {
-    let mut command = if cfg!(target_os = "windows") {
-        let mut c = std::process::Command::new("cmd");
-        c.args(["/C", "start", ""]);
-        c
+pub fn open_in_system_editor(path: &Path) -> Result<(), String> {
+    let (program, args): (&str, &[&str]) = if cfg!(target_os = "windows") {
+        ("cmd", &["/C", "start", ""])
     } else if cfg!(target_os = "macos") {
-        std::process::Command::new("open")
+        ("open", &[])
     } else {
-        std::process::Command::new("xdg-open")
+        ("xdg-open", &[])
     };
-    let mut child = command.arg(path).spawn()?;
+    let mut child = std::process::Command::new(program)
+        .args(args)
+        .arg(path)
+        .spawn()
+        .map_err(|e| format!("cannot open {} with {program}: {e}", path.display()))?;
     // Reap the launcher when it exits so it leaves no zombie behind.
     std::thread::spawn(move || child.wait());
     Ok(())
@@ -86,7 +88,6 @@ pub fn shaders_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ShadersSta
                 ui.label(RichText::new(icon).color(color));
                 ui.label(RichText::new(&status.name).strong())
                     .on_hover_text(format!("imports: {}", status.files.join(", ")));
-                ui.label(RichText::new(state_text(status)).color(color));
                 let file = match &status.state {
                     ShaderState::Error(d) if !d.error.file.is_empty() => d.error.file.clone(),
                     _ => status.name.clone(),
@@ -94,9 +95,12 @@ pub fn shaders_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ShadersSta
                 if ui.add_enabled(folder.is_some(), egui::Button::new("Open")).on_hover_text(&file).clicked() {
                     open = folder.as_ref().map(|dir| dir.join(&file));
                 }
+                ui.label(RichText::new(state_text(status)).color(color));
                 ui.end_row();
                 if let ShaderState::Error(diagnostic) = &status.state {
-                    ui.label("");
+                    for _ in 0..3 {
+                        ui.label("");
+                    }
                     ui.vertical(|ui| error_ui(ui, diagnostic));
                     ui.end_row();
                 }
@@ -108,7 +112,7 @@ pub fn shaders_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ShadersSta
     }
     if let Some(path) = open {
         if let Err(e) = open_in_system_editor(&path) {
-            console::report(log::Level::Error, &format!("cannot open {}: {e}", path.display()));
+            console::report(log::Level::Error, &e);
         }
         state.opened = Some(path);
     }
