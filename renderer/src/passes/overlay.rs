@@ -5,6 +5,7 @@
 
 use super::{OUTPUT_FORMAT, buffer_binding, fullscreen_pipeline_to, shader_module, texture_entry, uniform_entry};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 
 struct Pipeline {
     layouts: [wgpu::BindGroupLayout; 2],
@@ -13,8 +14,8 @@ struct Pipeline {
 
 #[derive(Default)]
 pub struct OverlayPass {
-    pipeline: Option<Pipeline>,
-    groups: Option<([wgpu::BindGroup; 2], (u64, u64))>,
+    pipeline: Reloadable<Pipeline>,
+    groups: Option<([wgpu::BindGroup; 2], (u64, u64, u64))>,
     grid: bool,
 }
 
@@ -40,10 +41,8 @@ impl RenderPass for OverlayPass {
         if !self.grid {
             return;
         }
-        if self.pipeline.is_none() {
-            let Some(module) = shader_module(ctx, "overlay_grid.wgsl") else {
-                return;
-            };
+        self.pipeline.prepare(ctx, |ctx| {
+            let module = shader_module(ctx, "overlay_grid.wgsl")?;
             let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("overlay frame"),
                 entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT)],
@@ -63,10 +62,10 @@ impl RenderPass for OverlayPass {
             };
             let pipeline =
                 fullscreen_pipeline_to(ctx.device, "overlay grid", &module, &[&frame_layout, &depth_layout], target);
-            self.pipeline = Some(Pipeline { layouts: [frame_layout, depth_layout], pipeline });
-        }
-        let Some(p) = &self.pipeline else { return };
-        let key = (ctx.frame.generation, ctx.targets.generation);
+            Some(Pipeline { layouts: [frame_layout, depth_layout], pipeline })
+        });
+        let Some(p) = self.pipeline.get() else { return };
+        let key = (ctx.frame.generation, ctx.targets.generation, self.pipeline.generation());
         if self.groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
@@ -87,11 +86,11 @@ impl RenderPass for OverlayPass {
     }
 
     fn has_work(&self) -> bool {
-        self.grid && self.pipeline.is_some()
+        self.grid && self.pipeline.get().is_some()
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(p), Some((groups, _))) = (&self.pipeline, &self.groups) else {
+        let (Some(p), Some((groups, _))) = (self.pipeline.get(), &self.groups) else {
             return;
         };
         let output = ctx.targets.view("output").clone();

@@ -6,13 +6,14 @@
 
 use super::{DEPTH_FORMAT, GeometryBindings, geometry_pipelines_with_depth, shader_module};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
+use crate::reloadable::Reloadable;
 
 pub const PICK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 
 #[derive(Default)]
 pub struct PickingPass {
     bindings: Option<GeometryBindings>,
-    pipelines: Option<[wgpu::RenderPipeline; 2]>,
+    pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
     requested: bool,
 }
 
@@ -40,9 +41,8 @@ impl RenderPass for PickingPass {
         }
         let bindings =
             self.bindings.get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
-        if self.pipelines.is_none()
-            && let Some(module) = shader_module(ctx, "picking.wgsl")
-        {
+        self.pipelines.prepare(ctx, |ctx| {
+            let module = shader_module(ctx, "picking.wgsl")?;
             let depth = wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(false),
@@ -53,17 +53,17 @@ impl RenderPass for PickingPass {
             };
             let targets =
                 [Some(wgpu::ColorTargetState { format: PICK_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })];
-            self.pipelines = Some(geometry_pipelines_with_depth(ctx.device, bindings, &module, &targets, depth));
-        }
+            Some(geometry_pipelines_with_depth(ctx.device, bindings, &module, &targets, depth))
+        });
         bindings.prepare(ctx);
     }
 
     fn has_work(&self) -> bool {
-        self.requested && self.pipelines.is_some()
+        self.requested && self.pipelines.get().is_some()
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(bindings), Some(pipelines)) = (&self.bindings, &self.pipelines) else {
+        let (Some(bindings), Some(pipelines)) = (&self.bindings, self.pipelines.get()) else {
             return;
         };
         let (scene, frame, caps) = (ctx.scene, ctx.frame, ctx.caps);
