@@ -30,29 +30,29 @@ impl<T> Reloadable<T> {
         if !due {
             return;
         }
-        {
-            let serial = library.serial();
-            library.begin_recording();
-            let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let built = create(ctx);
-            let error = pollster::block_on(scope.pop());
-            let used = library.end_recording();
-            self.attempted_at = Some(serial);
-            if !used.is_empty() {
-                self.shaders = used;
-            }
-            match (built, error) {
-                (Some(value), None) => {
-                    if self.value.is_some() {
-                        log::info!("rebuilt pipelines of {}", self.shaders.join(", "));
-                    }
-                    self.value = Some(value);
-                    self.generation += 1;
+        let serial = library.serial();
+        let start = std::time::Instant::now();
+        library.begin_recording();
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let built = create(ctx);
+        let error = pollster::block_on(scope.pop());
+        let used = library.end_recording();
+        self.attempted_at = Some(serial);
+        if !used.is_empty() {
+            self.shaders = used;
+        }
+        match (built, error) {
+            (Some(value), None) => {
+                if self.value.is_some() {
+                    let ms = start.elapsed().as_secs_f64() * 1e3;
+                    log::info!("rebuilt pipelines of {} in {ms:.0} ms", self.shaders.join(", "));
                 }
-                (_, Some(error)) => library.pipeline_failed(&self.shaders, &error.to_string()),
-                // A shader error, reported where the shader was loaded.
-                (None, None) => {}
+                self.value = Some(value);
+                self.generation += 1;
             }
+            (_, Some(error)) => library.pipeline_failed(&self.shaders, &error.to_string()),
+            // A shader error, reported where the shader was loaded.
+            (None, None) => {}
         }
     }
 
