@@ -21,13 +21,17 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
     let mat = materials[in.material];
     let ddx = dpdx(in.uv);
     let ddy = dpdy(in.uv);
+    let front = is_front_face(in, front_facing);
+    if (mat.alpha.z > 0.5 || (mat.alpha.y == 0.0 && !front)) {
+        discard;
+    }
     let base = material_base_color(mat, in.uv, ddx, ddy, in.color);
     if (mat.alpha.x > 0.0 && base.a < mat.alpha.x) {
         discard;
     }
     var n = normalize(in.world_normal);
     var t = in.world_tangent.xyz - n * dot(n, in.world_tangent.xyz);
-    if (!front_facing) {
+    if (!front) {
         n = -n;
     }
     let normal_sample = sample_material(mat, 2u, in.uv, ddx, ddy, vec4<f32>(0.5, 0.5, 1.0, 1.0));

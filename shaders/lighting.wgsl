@@ -80,7 +80,8 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
         if (frame.debug.x != 0u && frame.debug.x != 6u) {
             return vec4<f32>(0.0, 0.0, 0.0, 1.0);
         }
-        return vec4<f32>(background(-v), 1.0);
+        // Alpha 0 marks the background for the tonemap pass (a flat display background).
+        return vec4<f32>(background(-v), 0.0);
     }
     let albedo = textureLoad(albedo_tex, pixel, 0).rgb;
     let normal_f0 = textureLoad(normal_tex, pixel, 0);

@@ -1,5 +1,5 @@
-//! A perspective camera with reverse-Z and an infinite far plane, plus frustum planes for
-//! culling (world space, pointing inwards, normalised).
+//! A perspective camera with reverse-Z and an infinite (or optional finite) far plane, plus
+//! frustum planes for culling (world space, pointing inwards, normalised).
 
 use glam::{Mat4, Vec3, Vec4};
 
@@ -10,6 +10,8 @@ pub struct Camera {
     pub up: Vec3,
     pub fov_y_rad: f32,
     pub near_m: f32,
+    /// A finite far plane; `None` is an infinite one.
+    pub far_m: Option<f32>,
     /// Exposure as EV100; the tonemapper scales by `1 / (1.2 * 2^ev100)`.
     pub ev100: f32,
 }
@@ -22,6 +24,7 @@ impl Default for Camera {
             up: Vec3::Y,
             fov_y_rad: 50f32.to_radians(),
             near_m: 0.05,
+            far_m: None,
             ev100: 0.0,
         }
     }
@@ -42,7 +45,12 @@ impl Camera {
     }
 
     pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
-        Mat4::perspective_infinite_reverse_rh(self.fov_y_rad, aspect.max(1e-4), self.near_m.max(1e-5))
+        let near = self.near_m.max(1e-5);
+        match self.far_m.filter(|f| *f > near) {
+            // Reverse-Z with a finite far plane: the near and far arguments swapped.
+            Some(far) => Mat4::perspective_rh(self.fov_y_rad, aspect.max(1e-4), far, near),
+            None => Mat4::perspective_infinite_reverse_rh(self.fov_y_rad, aspect.max(1e-4), near),
+        }
     }
 
     pub fn clip_from_world(&self, aspect: f32) -> Mat4 {
@@ -81,5 +89,12 @@ mod tests {
         assert!(inside(Vec3::new(0.0, 0.0, -1000.0)), "infinite far plane");
         assert!(!inside(Vec3::new(0.0, 0.0, 10.0)), "behind the camera");
         assert!(!inside(Vec3::new(100.0, 0.0, 0.0)), "far to the right");
+        let finite = Camera { far_m: Some(100.0), ..cam };
+        let planes = frustum_planes(finite.clip_from_world(1.0));
+        let inside = |p: Vec3| planes.iter().all(|pl| pl.truncate().dot(p) + pl.w >= 0.0);
+        assert!(inside(Vec3::new(0.0, 0.0, -90.0)));
+        assert!(!inside(Vec3::new(0.0, 0.0, -200.0)), "beyond the far plane");
+        let near = finite.clip_from_world(1.0).project_point3(Vec3::new(0.0, 0.0, 5.0 - finite.near_m));
+        assert!((near.z - 1.0).abs() < 1e-3, "reverse-Z: the near plane is depth 1");
     }
 }

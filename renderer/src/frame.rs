@@ -139,6 +139,10 @@ pub struct FrameResources {
     pub generation: u64,
     /// Set in the CPU-driven baseline: the main view's culling was done on the CPU.
     pub cpu_draws: Option<crate::baseline::CpuDraws>,
+    /// `GpuDisplay` of the tonemap and transparent passes.
+    pub display_uniform: wgpu::Buffer,
+    /// Blended instances of this frame, back to front.
+    pub transparent: crate::transparent::TransparentDraws,
     readback: StatsReadback,
 }
 
@@ -181,6 +185,13 @@ impl FrameResources {
             environment: EnvironmentResources::new(device),
             generation: 0,
             cpu_draws: None,
+            display_uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("display uniform"),
+                size: std::mem::size_of::<crate::output::GpuDisplay>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            transparent: crate::transparent::TransparentDraws::new(device),
             readback: StatsReadback::new(device),
         };
         this.ensure_capacity(device, 1024, 64);

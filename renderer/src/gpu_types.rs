@@ -43,9 +43,12 @@ impl GpuInstance {
             .max(world_from_local.y_axis.truncate().length_squared())
             .max(world_from_local.z_axis.truncate().length_squared());
         let radius = local_sphere.1 * scale_sq.sqrt();
+        // normal_rows[0].w: the winding sign (-1 where the transform mirrors).
+        let mut normal_row0: [f32; 4] = normal.x_axis.into();
+        normal_row0[3] = if world_from_local.determinant() < 0.0 { -1.0 } else { 1.0 };
         Self {
             world_from_local_rows: [rows.x_axis.into(), rows.y_axis.into(), rows.z_axis.into()],
-            normal_rows: [normal.x_axis.into(), normal.y_axis.into(), normal.z_axis.into()],
+            normal_rows: [normal_row0, normal.y_axis.into(), normal.z_axis.into()],
             bounding_sphere: [centre.x, centre.y, centre.z, radius],
             bucket,
             material,

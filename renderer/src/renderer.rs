@@ -13,7 +13,7 @@ use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
 use crate::passes::{
     self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass, depth_prepass::DepthPrepass,
     gbuffer::GBufferPass, ibl::IblPass, lighting::LightingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass,
-    tonemap::TonemapPass,
+    tonemap::TonemapPass, transparent::TransparentPass,
 };
 use crate::scene::Scene;
 use crate::shader::ShaderSource;
@@ -39,6 +39,10 @@ pub struct RenderSettings {
     pub ambient_intensity: f32,
     /// Benchmark baseline: cull on the CPU and draw each visible instance with its own call.
     pub cpu_driven: bool,
+    /// Exposure override, tonemapper, output encoding, flat background, anti-aliasing.
+    pub display: crate::output::DisplaySettings,
+    /// Camera overrides: vertical field of view, near and far planes.
+    pub view: crate::output::ViewSettings,
 }
 
 impl Default for RenderSettings {
@@ -51,6 +55,8 @@ impl Default for RenderSettings {
             shadows: ShadowSettings::default(),
             sky: SkySettings::default(),
             ambient_intensity: 1.0,
+            display: crate::output::DisplaySettings::default(),
+            view: crate::output::ViewSettings::default(),
         }
     }
 }
@@ -111,6 +117,7 @@ pub struct Renderer {
     last_uniform: Option<GpuFrame>,
     last_shadow: Option<(GpuShadow, [GpuFrame; shadow::CASCADES], u64)>,
     last_atmosphere: Option<GpuAtmosphere>,
+    last_display: Option<crate::output::GpuDisplay>,
 }
 
 fn default_graph() -> Result<RenderGraph, GraphError> {
@@ -138,6 +145,7 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         Box::new(GBufferPass::default()),
         Box::new(LightingPass::default()),
         Box::new(TonemapPass::default()),
+        Box::new(TransparentPass::default()),
     ];
     RenderGraph::new(passes, targets)
 }
@@ -162,6 +170,7 @@ impl Renderer {
             last_uniform: None,
             last_shadow: None,
             last_atmosphere: None,
+            last_display: None,
             gpu,
         })
     }
@@ -175,6 +184,7 @@ impl Renderer {
         self.last_uniform = None;
         self.last_shadow = None;
         self.last_atmosphere = None;
+        self.last_display = None;
         Ok(())
     }
 
@@ -241,6 +251,7 @@ impl Renderer {
             return Err(RenderError::Size(size.0, size.1));
         }
         let start = Instant::now();
+        let camera = &self.settings.view.apply(camera, &self.settings.display);
         self.frame_index += 1;
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();
@@ -268,7 +279,22 @@ impl Renderer {
             uniform_bytes += std::mem::size_of::<GpuFrame>() as u64;
         }
 
-        let uniform_writes = u32::from(uniform_bytes > 0);
+        let mut uniform_writes = u32::from(uniform_bytes > 0);
+        let display = crate::output::GpuDisplay::new(&self.settings.display);
+        if self.last_display != Some(display) {
+            queue.write_buffer(&self.frame.display_uniform, 0, bytemuck::bytes_of(&display));
+            self.last_display = Some(display);
+            uniform_bytes += std::mem::size_of::<crate::output::GpuDisplay>() as u64;
+            uniform_writes += 1;
+        }
+        let list_generation = self.frame.transparent.generation;
+        let list_bytes = self.frame.transparent.update(&device, &queue, &self.scene, camera.position);
+        if self.frame.transparent.generation != list_generation {
+            // The list buffer was replaced: bind groups that read it are rebuilt.
+            self.frame.generation += 1;
+        }
+        uniform_bytes += list_bytes;
+        uniform_writes += u32::from(list_bytes > 0);
         let (mut shadow_bytes, mut shadow_writes) = self.write_shadow_uniforms(camera, size);
         if self.write_atmosphere_uniform(camera) {
             shadow_bytes += std::mem::size_of::<GpuAtmosphere>() as u64;
@@ -440,10 +466,12 @@ impl Renderer {
     }
 
     /// Renders one frame and reads it back.
+    /// With `settings.display.antialiasing` it renders at twice the size and filters down.
     pub fn render_to_image(&mut self, camera: &Camera, size: (u32, u32)) -> Result<image::RgbaImage, RenderError> {
-        self.render(camera, size)?;
+        let supersample = self.settings.display.antialiasing;
+        self.render(camera, if supersample { (size.0 * 2, size.1 * 2) } else { size })?;
         let image = self.read_output()?;
         self.wait_idle();
-        Ok(image)
+        Ok(if supersample { crate::output::downsample_2x(&image) } else { image })
     }
 }

@@ -23,7 +23,14 @@ struct VertexOut {
     @location(3) color: vec4<f32>,
     @location(4) @interpolate(flat) material: u32,
     @location(5) @interpolate(flat) instance: u32,
+    // -1 where the instance's transform mirrors (flips the winding), else 1.
+    @location(6) @interpolate(flat) winding: f32,
 };
+
+// Whether the fragment is on the front of the surface, with mirrored instances' winding undone.
+fn is_front_face(in: VertexOut, front_facing: bool) -> bool {
+    return front_facing != (in.winding < 0.0);
+}
 
 @vertex
 fn vs_main(vertex: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexOut {
@@ -38,5 +45,6 @@ fn vs_main(vertex: VertexIn, @builtin(instance_index) instance_index: u32) -> Ve
     out.color = vertex.color;
     out.material = inst.material;
     out.instance = index;
+    out.winding = inst.normal_rows[0].w;
     return out;
 }

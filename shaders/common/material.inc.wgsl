@@ -39,10 +39,36 @@ fn sample_texture_ref(tex_ref: u32, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32
 #endif
 }
 
-fn wrap_coord(x: f32, mode: u32) -> f32 {
+// Texel size of a texture (the array's in the portable tier, where layers share a size).
+fn texture_size_ref(tex_ref: u32) -> vec2<f32> {
+#if FULL_TIER
+    return vec2<f32>(textureDimensions(textures[tex_ref]));
+#else
+    switch (tex_ref >> 16u) {
+        case 0u: { return vec2<f32>(textureDimensions(tex_array_0)); }
+        case 1u: { return vec2<f32>(textureDimensions(tex_array_1)); }
+        case 2u: { return vec2<f32>(textureDimensions(tex_array_2)); }
+        case 3u: { return vec2<f32>(textureDimensions(tex_array_3)); }
+        case 4u: { return vec2<f32>(textureDimensions(tex_array_4)); }
+        case 5u: { return vec2<f32>(textureDimensions(tex_array_5)); }
+        case 6u: { return vec2<f32>(textureDimensions(tex_array_6)); }
+        default: { return vec2<f32>(textureDimensions(tex_array_7)); }
+    }
+#endif
+}
+
+// Wraps a coordinate for the repeating hardware sampler. Clamped and mirrored coordinates
+// stay half a texel of the sampled mip level inside the edge (`lod` rounded up, so trilinear
+// filtering's coarser level too), so filtering never reaches across to the opposite edge,
+// which the repeating sampler would blend in; that is where clamp-to-edge puts them too.
+fn wrap_coord(x: f32, mode: u32, size: f32, lod: f32) -> f32 {
+    let half_texel = min(0.5 * exp2(ceil(max(lod, 0.0))) / max(size, 1.0), 0.5);
     switch (mode) {
-        case 1u: { let t = x - 2.0 * floor(x * 0.5); return select(t, 2.0 - t, t > 1.0); }
-        case 2u: { return clamp(x, 0.0, 1.0); }
+        case 1u: {
+            let t = x - 2.0 * floor(x * 0.5);
+            return clamp(select(t, 2.0 - t, t > 1.0), half_texel, 1.0 - half_texel);
+        }
+        case 2u: { return clamp(x, half_texel, 1.0 - half_texel); }
         default: { return x - floor(x); }
     }
 }
@@ -55,10 +81,18 @@ fn sample_material(mat: Material, slot: u32, uv: vec2<f32>, ddx: vec2<f32>, ddy:
         return fallback;
     }
     let t_uv = vec2<f32>(dot(s.row0.xy, uv) + s.row0.z, dot(s.row1.xy, uv) + s.row1.z);
-    let t_ddx = vec2<f32>(dot(s.row0.xy, ddx), dot(s.row1.xy, ddx));
-    let t_ddy = vec2<f32>(dot(s.row0.xy, ddy), dot(s.row1.xy, ddy));
+    var t_ddx = vec2<f32>(dot(s.row0.xy, ddx), dot(s.row1.xy, ddx));
+    var t_ddy = vec2<f32>(dot(s.row0.xy, ddy), dot(s.row1.xy, ddy));
     let wrap = bitcast<u32>(s.row1.w);
-    let w_uv = vec2<f32>(wrap_coord(t_uv.x, wrap & 3u), wrap_coord(t_uv.y, (wrap >> 2u) & 3u));
+    let modes = vec2<u32>(wrap & 3u, (wrap >> 2u) & 3u);
+    let size = texture_size_ref(tex_ref);
+    let lod = log2(max(length(t_ddx * size), length(t_ddy * size)));
+    let w_uv = vec2<f32>(wrap_coord(t_uv.x, modes.x, size.x, lod), wrap_coord(t_uv.y, modes.y, size.y, lod));
+    // Beyond a clamped edge the coordinate is constant along that axis: no footprint there.
+    let outside = (t_uv < vec2<f32>(0.0)) | (t_uv > vec2<f32>(1.0));
+    let keep = select(vec2<f32>(1.0), vec2<f32>(0.0), outside & (modes == vec2<u32>(2u)));
+    t_ddx = t_ddx * keep;
+    t_ddy = t_ddy * keep;
     return sample_texture_ref(tex_ref, w_uv, t_ddx, t_ddy);
 }
 

@@ -58,6 +58,7 @@ impl OrbitCamera {
             up: Vec3::Y,
             fov_y_rad: self.fov_y_rad,
             near_m: (self.distance_m * 0.002).clamp(0.005, 0.5),
+            far_m: None,
             ev100: self.ev100,
         }
     }

@@ -10,6 +10,7 @@ pub mod lighting;
 pub mod shadow_atlas;
 pub mod sky_lut;
 pub mod tonemap;
+pub mod transparent;
 
 use std::num::NonZeroU32;
 
@@ -240,6 +241,21 @@ impl GeometryBindings {
         self.draw_view(pass, ctx_scene, frame, 0, frame.main_view(), caps, pipelines);
     }
 
+    /// Binds groups 0 and 1 of view `index` and the pools; false when they are not built.
+    pub fn bind_view(&self, pass: &mut wgpu::RenderPass<'_>, ctx_scene: &crate::scene::Scene, index: usize) -> bool {
+        let Some((group0, group1, _)) = &self.groups else {
+            return false;
+        };
+        let Some(group0) = group0.get(index) else {
+            return false;
+        };
+        pass.set_bind_group(0, group0, &[]);
+        pass.set_bind_group(1, group1, &[]);
+        pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
+        pass.set_index_buffer(ctx_scene.index_pool.buffer.slice(..), wgpu::IndexFormat::Uint32);
+        true
+    }
+
     /// Like [`Self::draw`] for view `index` of [`Self::prepare_views`].
     #[allow(clippy::too_many_arguments, reason = "the view's state, passed once")]
     pub fn draw_view(
@@ -252,16 +268,9 @@ impl GeometryBindings {
         caps: &crate::device::Capabilities,
         pipelines: [&wgpu::RenderPipeline; 2],
     ) {
-        let Some((group0, group1, _)) = &self.groups else {
+        if !self.bind_view(pass, ctx_scene, index) {
             return;
-        };
-        let Some(group0) = group0.get(index) else {
-            return;
-        };
-        pass.set_bind_group(0, group0, &[]);
-        pass.set_bind_group(1, group1, &[]);
-        pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
-        pass.set_index_buffer(ctx_scene.index_pool.buffer.slice(..), wgpu::IndexFormat::Uint32);
+        }
         let sections = ctx_scene.section_capacity();
         for (double_sided, pipeline) in pipelines.into_iter().enumerate() {
             pass.set_pipeline(pipeline);

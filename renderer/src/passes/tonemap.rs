@@ -1,4 +1,5 @@
-//! Tonemapping: HDR radiance times exposure through ACES fitted into the sRGB output target.
+//! Tonemapping: HDR radiance times exposure through the selected tonemapper and output encoding
+//! into the sRGB output target (see `shaders/tonemap.wgsl`).
 
 use super::{OUTPUT_FORMAT, buffer_binding, fullscreen_pipeline, shader_module, texture_entry, uniform_entry};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
@@ -34,7 +35,10 @@ impl RenderPass for TonemapPass {
             };
             let frame_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("tonemap frame"),
-                entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT)],
+                entries: &[
+                    uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
+                    uniform_entry(1, wgpu::ShaderStages::FRAGMENT),
+                ],
             });
             let hdr_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("tonemap input"),
@@ -56,7 +60,7 @@ impl RenderPass for TonemapPass {
         let frame_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap frame"),
             layout: &p.layouts[0],
-            entries: &[buffer_binding(0, &ctx.frame.frame_uniform)],
+            entries: &[buffer_binding(0, &ctx.frame.frame_uniform), buffer_binding(1, &ctx.frame.display_uniform)],
         });
         let hdr_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tonemap input"),

@@ -145,6 +145,8 @@ pub struct Scene {
     hidden_groups: u64,
     pending_upload_bytes: u64,
     active_instances: u32,
+    /// Instance slots whose material blends (drawn by the transparent pass, not the opaque ones).
+    blended_instances: std::collections::BTreeSet<u32>,
 }
 
 fn instance_usage() -> wgpu::BufferUsages {
@@ -198,6 +200,7 @@ impl Scene {
             hidden_groups: 0,
             pending_upload_bytes: 0,
             active_instances: 0,
+            blended_instances: std::collections::BTreeSet::new(),
         }
     }
 
@@ -327,13 +330,18 @@ impl Scene {
         let cutoff = match desc.alpha_mode {
             AlphaMode::Opaque => 0.0,
             AlphaMode::Mask { cutoff } => cutoff.max(1e-4),
-            AlphaMode::Blend => 0.5,
+            AlphaMode::Blend => 0.0,
         };
         GpuMaterial {
             base_color: desc.base_color.into(),
             emissive: (desc.emissive * desc.emissive_strength).extend(0.0).into(),
             params: [desc.metallic, desc.roughness, desc.normal_scale, desc.occlusion_strength],
-            alpha: [cutoff, if desc.double_sided { 1.0 } else { 0.0 }, 0.0, 0.0],
+            alpha: [
+                cutoff,
+                if desc.double_sided { 1.0 } else { 0.0 },
+                if desc.alpha_mode == AlphaMode::Blend { 1.0 } else { 0.0 },
+                0.0,
+            ],
             textures,
             _pad: [0.0; 8],
         }
@@ -383,13 +391,14 @@ impl Scene {
         let packed = self.pack_material(&desc)?;
         let record = self.materials.get(id)?;
         let (slot, old) = (record.slot, record.desc.clone());
-        let sidedness_changed = old.double_sided != desc.double_sided;
+        // Instances move between single- and double-sided draw buckets, or into the blended set.
+        let sidedness_changed = old.double_sided != desc.double_sided
+            || (old.alpha_mode == AlphaMode::Blend) != (desc.alpha_mode == AlphaMode::Blend);
         self.retain_textures(&desc, 1);
         self.retain_textures(&old, -1);
         self.materials_table.set(slot, packed);
         self.materials.get_mut(id)?.desc = desc;
         if sidedness_changed {
-            // Instances move between single- and double-sided draw buckets.
             let users: Vec<ObjectId> =
                 self.objects.iter().filter(|(_, o)| o.materials.contains(&id)).map(|(h, _)| h).collect();
             for object in users {
@@ -432,7 +441,10 @@ impl Scene {
             .map(|(i, &section)| {
                 let material = object.materials.get(i).or(object.materials.last()).copied();
                 let (slot, double_sided) = self.material_slot_and_sidedness(material)?;
-                let bucket = section * 2 + u32::from(double_sided);
+                // A mirroring transform flips the winding: such instances draw without culling and
+                // their fragment shaders discard the back faces of single-sided materials.
+                let mirrored = object.world_from_local.determinant() < 0.0;
+                let bucket = section * 2 + u32::from(double_sided || mirrored);
                 Ok((bucket, GpuInstance::new(object.world_from_local, mesh.local_sphere, bucket, slot, object.groups)))
             })
             .collect()
@@ -470,15 +482,24 @@ impl Scene {
                 self.bucket_instances[*bucket as usize] += 1;
                 self.buckets_dirty = true;
                 self.active_instances += 1;
-                match self.free_instances.pop() {
+                let slot = match self.free_instances.pop() {
                     Some(slot) => {
                         self.instances.set(slot, *inst);
                         slot
                     }
                     None => self.instances.push(*inst),
+                };
+                if self.materials_table.get(inst.material).is_some_and(|m| m.alpha[2] > 0.5) {
+                    self.blended_instances.insert(slot);
                 }
+                slot
             })
             .collect()
+    }
+
+    /// Instance slots whose material blends.
+    pub(crate) fn blended_instances(&self) -> &std::collections::BTreeSet<u32> {
+        &self.blended_instances
     }
 
     fn release_instances(&mut self, slots: &[u32]) {
@@ -490,6 +511,7 @@ impl Scene {
                 self.active_instances -= 1;
             }
             self.instances.set(slot, GpuInstance::inactive());
+            self.blended_instances.remove(&slot);
             self.free_instances.push(slot);
             self.buckets_dirty = true;
         }
@@ -533,7 +555,12 @@ impl Scene {
             }
             return Ok(());
         }
+        let flipped = (object.world_from_local.determinant() < 0.0) != (world_from_local.determinant() < 0.0);
         object.world_from_local = world_from_local;
+        if flipped {
+            // The winding changed: the instances move between draw buckets.
+            return self.rebuild_instances(id);
+        }
         let sphere = self.meshes.get(object.mesh)?.local_sphere;
         for &slot in &object.instances {
             if let Some(inst) = self.instances.get_mut(slot) {
