@@ -21,6 +21,7 @@ pub mod import;
 pub mod instantiate;
 pub mod journal;
 pub mod materials;
+pub mod model_view;
 pub mod project;
 pub mod records;
 pub mod scene_file;

@@ -183,7 +183,9 @@ impl mikktspace::Geometry for MikkInput<'_> {
     }
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
         let uv = self.prim.uv0.get(self.vertex(face, vert)).copied().unwrap_or(Vec2::ZERO);
-        if uv.is_finite() { uv.to_array() } else { [0.0; 2] }
+        // glTF's v runs down the image; MikkTSpace expects it up (as Blender's exporter flips
+        // it), so the bitangent sign comes out as glTF's normal maps expect (+Y up).
+        if uv.is_finite() { [uv.x, 1.0 - uv.y] } else { [0.0; 2] }
     }
     fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
         let v = self.vertex(face, vert);

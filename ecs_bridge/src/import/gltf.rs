@@ -38,8 +38,10 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
     let (meshes, mesh_map) = import_meshes(&doc)?;
     ctx.check_time("reading meshes")?;
     let mut stats = ImportStats::default();
-    let (materials, textures) = gltf_material::import_materials(&doc, &mut stats)?;
+    let (mut materials, textures) = gltf_material::import_materials(&doc, &mut stats)?;
     ctx.check_time("decoding images")?;
+    let mut mesh_map = mesh_map;
+    default_material_for_unassigned(&mut materials, &mut mesh_map);
     let nodes = gltf_scene::import_nodes(&doc, &mesh_map)?;
     Ok(ImportedScene {
         source: ctx.path.to_owned(),
@@ -51,6 +53,31 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
         stats,
         files_read: Vec::new(),
     })
+}
+
+/// Primitives without a material get glTF's default material (base colour 1, metallic 1,
+/// roughness 1), which is not the renderer's default.
+fn default_material_for_unassigned(materials: &mut Vec<super::ImportedMaterial>, mesh_map: &mut MeshMap) {
+    let sections = mesh_map.iter_mut().flatten().flat_map(|(_, m)| m.iter_mut());
+    let mut unassigned = sections.filter(|m| m.is_none()).peekable();
+    if unassigned.peek().is_none() {
+        return;
+    }
+    let index = materials.len();
+    unassigned.for_each(|m| *m = Some(index));
+    materials.push(super::ImportedMaterial {
+        desc: renderer::MaterialDesc {
+            label: "glTF default".into(),
+            metallic: 1.0,
+            roughness: 1.0,
+            ..renderer::MaterialDesc::default()
+        },
+        base_color_texture: None,
+        metallic_roughness_texture: None,
+        normal_texture: None,
+        occlusion_texture: None,
+        emissive_texture: None,
+    });
 }
 
 fn parse_json(ctx: &Ctx, bytes: &[u8]) -> Result<json::Root, ImportError> {
@@ -205,7 +232,8 @@ fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<Mesh
     for (p, prim) in mesh.primitives.iter().enumerate() {
         ctx.check_time("reading meshes")?;
         let what = format!("mesh {index} primitive {p}");
-        let Some(raw) = read_primitive(doc, prim, &what)? else {
+        let uv_set = prim.material.map_or(0, |m| material_uv_set(doc, m.value()));
+        let Some(raw) = read_primitive(doc, prim, &what, uv_set)? else {
             continue;
         };
         let material = match prim.material {
@@ -232,7 +260,35 @@ fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<Mesh
     Ok(merged.map(|m| (m, materials)))
 }
 
-fn read_primitive(doc: &Doc, prim: &json::mesh::Primitive, what: &str) -> Result<Option<RawPrimitive>, ImportError> {
+/// The UV set a material's textures read (the base colour texture's, else the first one's).
+/// Meshes carry one UV set: a material whose textures read different sets reads this one
+/// for all of them (with a warning).
+fn material_uv_set(doc: &Doc, material: usize) -> u32 {
+    let Some(m) = doc.root.materials.get(material) else { return 0 };
+    let pbr = &m.pbr_metallic_roughness;
+    let sets: Vec<u32> = [
+        pbr.base_color_texture.as_ref().map(|t| t.tex_coord),
+        pbr.metallic_roughness_texture.as_ref().map(|t| t.tex_coord),
+        m.normal_texture.as_ref().map(|t| t.tex_coord),
+        m.occlusion_texture.as_ref().map(|t| t.tex_coord),
+        m.emissive_texture.as_ref().map(|t| t.tex_coord),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let set = sets.first().copied().unwrap_or(0);
+    if sets.iter().any(|&s| s != set) {
+        doc.ctx.warn("a material's textures read different UV sets; all of them read the first one's");
+    }
+    set
+}
+
+fn read_primitive(
+    doc: &Doc,
+    prim: &json::mesh::Primitive,
+    what: &str,
+    uv_set: u32,
+) -> Result<Option<RawPrimitive>, ImportError> {
     let ctx = doc.ctx;
     let mode = match prim.mode {
         Checked::Valid(mode) => mode,
@@ -250,12 +306,11 @@ fn read_primitive(doc: &Doc, prim: &json::mesh::Primitive, what: &str) -> Result
     if prim.attributes.keys().any(|k| matches!(k, Checked::Valid(Semantic::Joints(_) | Semantic::Weights(_)))) {
         ctx.warn("skinning is not supported; skinned meshes are imported in their bind pose");
     }
-    if attribute(Semantic::TexCoords(1)).is_some() {
-        ctx.warn("only TEXCOORD_0 is imported; other UV sets are ignored");
-    }
+    // The material's UV set, or set 0 where the primitive lacks it.
+    let uv_set = if attribute(Semantic::TexCoords(uv_set)).is_some() { uv_set } else { 0 };
     // Every attribute read must match POSITION's count: checked before any data is read.
     let vertex_count = doc.accessor_count(position)?;
-    let semantics = [Semantic::Normals, Semantic::Tangents, Semantic::TexCoords(0), Semantic::Colors(0)];
+    let semantics = [Semantic::Normals, Semantic::Tangents, Semantic::TexCoords(uv_set), Semantic::Colors(0)];
     for (semantic, accessor) in semantics.into_iter().filter_map(|s| Some((s.clone(), attribute(s)?))) {
         let count = doc.accessor_count(accessor)?;
         if count != vertex_count {
@@ -273,8 +328,8 @@ fn read_primitive(doc: &Doc, prim: &json::mesh::Primitive, what: &str) -> Result
         Some(a) => Some(vec4s(doc.read_floats(a, &format!("{what} TANGENT"), &[Type::Vec4])?.1)),
         None => None,
     };
-    let uv0 = match attribute(Semantic::TexCoords(0)) {
-        Some(a) => Some(vec2s(doc.read_floats(a, &format!("{what} TEXCOORD_0"), &[Type::Vec2])?.1)),
+    let uv0 = match attribute(Semantic::TexCoords(uv_set)) {
+        Some(a) => Some(vec2s(doc.read_floats(a, &format!("{what} TEXCOORD_{uv_set}"), &[Type::Vec2])?.1)),
         None => None,
     };
     let colors = match attribute(Semantic::Colors(0)) {

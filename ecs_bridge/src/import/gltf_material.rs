@@ -153,9 +153,6 @@ fn texture_ref(
     }
     let (transform, tex_coord_override) = transform.unwrap_or_default();
     let tex_coord = tex_coord_override.unwrap_or(tex_coord);
-    if tex_coord != 0 {
-        ctx.warn("textures that use a UV set other than 0 read set 0");
-    }
     let sane = |v: Vec2, d: Vec2| if v.is_finite() { v } else { d };
     let transform = UvTransform {
         offset: sane(transform.offset, Vec2::ZERO),

@@ -1,0 +1,77 @@
+//! A model file shown without a project: import it, spawn it into a fresh world and sync that
+//! into the renderer's scene, and report its bounds for framing. Used by `editor render
+//! MODEL.gltf` and by the conformance tests, so both draw a model the same way.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::Vec3;
+use renderer::Scene;
+
+use crate::import::{ImportError, ImportLimits, import_file};
+use crate::instantiate::spawn_imported;
+use crate::{AssetLibrary, MeshRef, SyncSystem, TrackedWorld};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error("{path}: {message}")]
+    Spawn { path: String, message: String },
+}
+
+/// The world a model was spawned into, kept alive while the renderer draws it.
+pub struct LoadedModel {
+    pub world: TrackedWorld,
+    pub assets: AssetLibrary,
+    pub sync: SyncSystem,
+    /// Import warnings and sync problems.
+    pub warnings: Vec<String>,
+    /// World-space bounding box of every mesh, if there is one.
+    pub bounds: Option<(Vec3, Vec3)>,
+}
+
+/// Imports `path` and syncs it into `scene` (which should be empty).
+pub fn load_model(scene: &mut Scene, path: &Path, limits: &ImportLimits) -> Result<LoadedModel, ModelError> {
+    let imported = import_file(path, limits)?;
+    let mut warnings = imported.warnings.clone();
+    let mut world = TrackedWorld::new();
+    let asset_path = path.to_string_lossy().into_owned();
+    let root_name = path.file_stem().map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
+    spawn_imported(&mut world, &imported, &asset_path, &root_name, None)
+        .map_err(|e| ModelError::Spawn { path: asset_path.clone(), message: e.to_string() })?;
+    // Absolute asset paths: the library's root is never joined to them.
+    let mut assets = AssetLibrary::new("/");
+    assets.add_model(&asset_path, Arc::new(imported));
+    let mut sync = SyncSystem::new();
+    let report = sync.sync(&mut world, scene, &mut assets);
+    warnings.extend(report.errors);
+    let bounds = bounds(&world, &assets);
+    Ok(LoadedModel { world, assets, sync, warnings, bounds })
+}
+
+fn bounds(world: &TrackedWorld, assets: &AssetLibrary) -> Option<(Vec3, Vec3)> {
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    let mut any = false;
+    for e in world.hierarchy_order() {
+        let Some((centre, radius)) = world.get::<MeshRef>(e).and_then(|m| assets.mesh_bounds(&m.0)) else {
+            continue;
+        };
+        let m = world.global_transform(e);
+        let scale = m.to_scale_rotation_translation().0.abs().max_element();
+        let c = m.transform_point3(centre);
+        lo = lo.min(c - Vec3::splat(radius * scale));
+        hi = hi.max(c + Vec3::splat(radius * scale));
+        any = true;
+    }
+    any.then_some((lo, hi))
+}
+
+/// An eye that sees the whole box from the +Z side, slightly above, at vertical FOV `fov_y_rad`.
+pub fn framing_eye(bounds: (Vec3, Vec3), fov_y_rad: f32) -> (Vec3, Vec3) {
+    let centre = (bounds.0 + bounds.1) * 0.5;
+    let radius = ((bounds.1 - bounds.0).length() * 0.5).max(1e-3);
+    let distance = radius / (fov_y_rad * 0.5).sin().max(1e-3);
+    (centre + Vec3::new(0.0, 0.35, 1.0).normalize() * distance, centre)
+}
