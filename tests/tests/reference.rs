@@ -1,0 +1,214 @@
+//! Strict conformance against the Khronos glTF Sample Viewer: every model with a render in
+//! `../shared/testdata/reference-renders/<Folder>/` is drawn with the `reference` preset and
+//! its Manifest camera and compared with that render by mean FLIP (NVIDIA's perceptual
+//! metric, the `nv-flip` crate). Writes `target/conformance/reference-<tier>.md` (model, FLIP,
+//! pass; then per folder) and `reference-<tier>-worst.png`, a contact sheet of the ten worst
+//! (reference | ours | FLIP error map per row). Fails when fewer than [`MIN_PASSING`] of the
+//! models are within [`MAX_MEAN_FLIP`]. Skips with a message when `../shared` is absent.
+//!
+//! Renders are [`SIZE`] square; the 512x512 references are box-filtered down to that size
+//! (the same filter is applied to both images, so only the shading and geometry differ).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use image::{Rgb, RgbImage, RgbaImage};
+use renderer::preset::Preset;
+use renderer::{Camera, Movability, Renderer};
+use workspace_tests::{artefact_dir, cpu_renderer, workspace_root};
+
+/// Render size: the references' own (both tiers run on lavapipe in CI time at this size).
+const SIZE: u32 = 512;
+/// Mean FLIP at or under which a render matches its reference (see docs/conformance.md).
+const MAX_MEAN_FLIP: f32 = 0.05;
+/// Share of the models that must match.
+const MIN_PASSING: f32 = 0.95;
+
+struct Row {
+    folder: String,
+    model: String,
+    flip: f32,
+    reference: RgbImage,
+    ours: RgbImage,
+    error_map: RgbImage,
+}
+
+fn testdata() -> PathBuf {
+    workspace_root().join("../shared/testdata")
+}
+
+/// Manifest cameras by model file stem.
+fn manifest_eyes(root: &Path) -> BTreeMap<String, Vec3> {
+    let text = std::fs::read_to_string(root.join("Manifest.json")).expect("manifest");
+    let manifest: serde_json::Value = serde_json::from_str(&text).expect("manifest parses");
+    let mut eyes = BTreeMap::new();
+    for folder in manifest.as_array().expect("manifest is a list") {
+        for model in folder["models"].as_array().expect("models") {
+            let name = model["fileName"].as_str().expect("file name");
+            let t: Vec<f32> = model["camera"]["translation"]
+                .as_array()
+                .expect("camera")
+                .iter()
+                .filter_map(serde_json::Value::as_f64)
+                .map(|v| v as f32)
+                .collect();
+            let stem = Path::new(name).file_stem().expect("stem").to_string_lossy().into_owned();
+            eyes.insert(stem, Vec3::new(t[0], t[1], t[2]));
+        }
+    }
+    eyes
+}
+
+/// Renders `model` with the reference preset from `eye`, looking at the origin.
+fn render_reference(r: &mut Renderer, model: &Path, eye: Vec3, size: u32) -> RgbaImage {
+    r.clear_scene().expect("clear");
+    r.settings = Preset::Reference.settings();
+    let loaded = ecs_bridge::model_view::load_model(&mut r.scene, model, &Default::default()).expect("model imports");
+    for light in Preset::Reference.lights() {
+        r.scene.insert_light(light, Movability::Static);
+    }
+    let camera = Camera::look_at(eye, Vec3::ZERO);
+    let image = r.render_to_image(&camera, (size, size)).expect("render");
+    drop(loaded);
+    image
+}
+
+fn to_rgb(image: &RgbaImage) -> RgbImage {
+    image::DynamicImage::ImageRgba8(image.clone()).to_rgb8()
+}
+
+/// Box filter down to `size` (an integer factor), averaging encoded values like a browser's
+/// downscale would; identity at equal size.
+fn box_down(image: &RgbImage, size: u32) -> RgbImage {
+    let factor = image.width() / size;
+    if factor <= 1 {
+        return image.clone();
+    }
+    RgbImage::from_fn(size, size, |x, y| {
+        let mut sum = [0u32; 3];
+        for dy in 0..factor {
+            for dx in 0..factor {
+                let p = image.get_pixel(x * factor + dx, y * factor + dy);
+                for c in 0..3 {
+                    sum[c] += u32::from(p[c]);
+                }
+            }
+        }
+        let n = factor * factor;
+        Rgb(sum.map(|s| ((s + n / 2) / n) as u8))
+    })
+}
+
+fn flip(reference: &RgbImage, ours: &RgbImage) -> (f32, RgbImage) {
+    let (w, h) = reference.dimensions();
+    let a = nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw());
+    let b = nv_flip::FlipImageRgb8::with_data(w, h, ours.as_raw());
+    let error = nv_flip::flip(a, b, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let mean = nv_flip::FlipPool::from_image(&error).mean();
+    let map = error.apply_color_lut(&nv_flip::magma_lut());
+    (mean, RgbImage::from_raw(w, h, map.to_vec()).expect("error map size"))
+}
+
+fn contact_sheet(rows: &[&Row]) -> RgbImage {
+    let cell = SIZE;
+    let mut sheet = RgbImage::from_pixel(cell * 3, cell * rows.len().max(1) as u32, Rgb([0, 0, 0]));
+    for (i, row) in rows.iter().enumerate() {
+        let y = i as u32 * cell;
+        for (j, img) in [&row.reference, &row.ours, &row.error_map].into_iter().enumerate() {
+            image::imageops::overlay(&mut sheet, img, i64::from(j as u32 * cell), i64::from(y));
+        }
+    }
+    sheet
+}
+
+#[test]
+fn reference_preset_matches_the_sample_viewer() {
+    let data = testdata();
+    let references = data.join("reference-renders");
+    if !references.is_dir() {
+        println!("skipping: {} is absent (the shared test data is not checked out)", references.display());
+        return;
+    }
+    let portable = std::env::var("RENDERER_TIER").is_ok_and(|t| t == "portable");
+    let Some(mut r) = cpu_renderer(portable) else {
+        return;
+    };
+    let tier = format!("{:?}", r.tier()).to_lowercase();
+    let models_root = data.join("gltf-asset-generator");
+    let eyes = manifest_eyes(&models_root);
+    let mut folders: Vec<PathBuf> =
+        std::fs::read_dir(&references).expect("reference folder").flatten().map(|e| e.path()).collect();
+    folders.retain(|p| p.is_dir());
+    folders.sort();
+    let only = std::env::var("CONFORMANCE_ONLY").ok();
+    let started = std::time::Instant::now();
+    let mut rows = Vec::new();
+    for folder in &folders {
+        let folder_name = folder.file_name().expect("name").to_string_lossy().into_owned();
+        let mut pngs: Vec<PathBuf> = std::fs::read_dir(folder)
+            .expect("folder")
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|e| e == "png"))
+            .collect();
+        pngs.sort();
+        for png in pngs {
+            let stem = png.file_stem().expect("stem").to_string_lossy().into_owned();
+            if only.as_deref().is_some_and(|o| !stem.contains(o)) {
+                continue;
+            }
+            let model = models_root.join(&folder_name).join(format!("{stem}.gltf"));
+            let eye = *eyes.get(&stem).unwrap_or_else(|| panic!("{stem} has no Manifest camera"));
+            let ours = to_rgb(&render_reference(&mut r, &model, eye, SIZE));
+            let reference = box_down(&image::open(&png).expect("reference png").to_rgb8(), SIZE);
+            let (mean, error_map) = flip(&reference, &ours);
+            let _ = ours.save(artefact_dir(&format!("conformance/reference-{tier}")).join(format!("{stem}.png")));
+            rows.push(Row { folder: folder_name.clone(), model: stem, flip: mean, reference, ours, error_map });
+        }
+    }
+    let elapsed_s = started.elapsed().as_secs_f32();
+    assert!(!rows.is_empty(), "no reference renders found under {}", references.display());
+
+    let mut table = format!(
+        "# Reference conformance ({tier} tier, {SIZE}x{SIZE}, mean FLIP <= {MAX_MEAN_FLIP})\n\n\
+         | model | mean FLIP | pass |\n|---|---|---|\n"
+    );
+    for row in &rows {
+        let pass = if row.flip <= MAX_MEAN_FLIP { "yes" } else { "**no**" };
+        table.push_str(&format!("| {} | {:.4} | {pass} |\n", row.model, row.flip));
+    }
+    table.push_str("\n| folder | models | passing | worst (mean FLIP) |\n|---|---|---|---|\n");
+    let mut by_folder: BTreeMap<&str, Vec<&Row>> = BTreeMap::new();
+    for row in &rows {
+        by_folder.entry(row.folder.as_str()).or_default().push(row);
+    }
+    for (folder, list) in &by_folder {
+        let passing = list.iter().filter(|r| r.flip <= MAX_MEAN_FLIP).count();
+        let worst = list.iter().max_by(|a, b| a.flip.total_cmp(&b.flip)).expect("non-empty");
+        table.push_str(&format!("| {folder} | {} | {passing} | {:.4} {} |\n", list.len(), worst.flip, worst.model));
+    }
+    let passing = rows.iter().filter(|r| r.flip <= MAX_MEAN_FLIP).count();
+    table.push_str(&format!(
+        "| **total** | {} | {passing} ({:.1}%) | |\n\nRendered and compared in {elapsed_s:.1} s.\n",
+        rows.len(),
+        100.0 * passing as f32 / rows.len() as f32
+    ));
+    println!("{table}");
+    let dir = artefact_dir("conformance");
+    std::fs::write(dir.join(format!("reference-{tier}.md")), &table).expect("write table");
+    let mut worst: Vec<&Row> = rows.iter().collect();
+    worst.sort_by(|a, b| b.flip.total_cmp(&a.flip));
+    worst.truncate(10);
+    println!("worst, top to bottom: {}", worst.iter().map(|r| r.model.as_str()).collect::<Vec<_>>().join(", "));
+    contact_sheet(&worst).save(dir.join(format!("reference-{tier}-worst.png"))).expect("write contact sheet");
+
+    assert_eq!(r.gpu.error_count(), 0, "wgpu validation errors");
+    let rate = passing as f32 / rows.len() as f32;
+    assert!(
+        only.is_some() || rate >= MIN_PASSING,
+        "only {passing} of {} models within mean FLIP {MAX_MEAN_FLIP}; see {}",
+        rows.len(),
+        dir.display()
+    );
+}
