@@ -71,7 +71,8 @@ fn bounds(world: &TrackedWorld, assets: &AssetLibrary) -> Option<(Vec3, Vec3)> {
 /// An eye that sees the whole box from the +Z side, slightly above, at vertical FOV `fov_y_rad`.
 pub fn framing_eye(bounds: (Vec3, Vec3), fov_y_rad: f32) -> (Vec3, Vec3) {
     let centre = (bounds.0 + bounds.1) * 0.5;
-    let radius = ((bounds.1 - bounds.0).length() * 0.5).max(1e-3);
+    // The box is made of bounding spheres: its largest half extent is the enclosing radius.
+    let radius = ((bounds.1 - bounds.0).max_element() * 0.5).max(1e-3);
     let distance = radius / (fov_y_rad * 0.5).sin().max(1e-3);
     (centre + Vec3::new(0.0, 0.35, 1.0).normalize() * distance, centre)
 }

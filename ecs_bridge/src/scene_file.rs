@@ -47,6 +47,9 @@ pub struct SceneFile {
     /// Where the viewport looked when the scene was saved.
     #[serde(default)]
     pub viewpoint: Option<Viewpoint>,
+    /// Tonemapper, encoding, exposure, background, camera... (absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render_settings: Option<crate::RenderSettingsDef>,
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDef>,
     #[serde(default)]
@@ -61,6 +64,7 @@ impl SceneFile {
             hidden_groups: world.hidden_groups(),
             groups: world.group_defs().clone(),
             viewpoint: world.viewpoint,
+            render_settings: world.render_settings.clone(),
             materials: world.materials().clone(),
             entities: world.hierarchy_order().into_iter().filter_map(|e| world.record_of(e)).collect(),
         }
@@ -74,6 +78,7 @@ impl SceneFile {
         }
         world.set_hidden_groups(self.hidden_groups);
         world.viewpoint = self.viewpoint;
+        world.render_settings = self.render_settings.clone();
         for (bit, def) in &self.groups {
             world.set_group_def(*bit, Some(def.clone()));
         }

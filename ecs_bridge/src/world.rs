@@ -57,6 +57,8 @@ pub struct TrackedWorld {
     groups: BTreeMap<u8, GroupDef>,
     /// The view saved with the scene (not an entity; never journaled).
     pub viewpoint: Option<Viewpoint>,
+    /// Render settings saved with the scene (`None`: the renderer's, untouched).
+    pub render_settings: Option<crate::RenderSettingsDef>,
     /// Render handles of despawned entities, released by the next sync.
     pub(crate) pending_removals: Vec<RenderLink>,
 }

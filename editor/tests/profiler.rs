@@ -83,8 +83,9 @@ fn every_pass_reports_cpu_and_gpu_times() {
             }
         }
     }
-    // Passes that run on demand (sky LUTs, IBL) ran in the first frame at least.
-    for name in enabled {
+    // Passes that run on demand (sky LUTs, IBL) ran in the first frame at least; the
+    // transparent pass runs only where something blends, and nothing does here.
+    for name in enabled.into_iter().filter(|n| *n != "transparent") {
         assert!(frames.iter().flatten().any(|t| t.name == name), "{name} never reported a time");
     }
     let always = frames.back().expect("a frame");

@@ -167,6 +167,12 @@ pub enum EditorCommand {
         bit: u8,
         def: Option<ecs_bridge::GroupDef>,
     },
+    /// Set the scene's render settings (`None`: leave the renderer's as they are). Edits with
+    /// the same `merge` key in a row are one undo step (a slider drag).
+    SetRenderSettings {
+        settings: Option<Box<ecs_bridge::RenderSettingsDef>>,
+        merge: Option<String>,
+    },
     Undo,
     Redo,
 }

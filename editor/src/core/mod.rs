@@ -3,6 +3,7 @@
 //! build an [`EditorCommand`], call [`Editor::execute`], render with [`Editor::frame`].
 
 pub mod commands;
+mod render_settings;
 pub mod undo;
 pub mod view;
 
@@ -44,6 +45,8 @@ pub struct Editor {
     pub last_import: Option<ecs_bridge::instantiate::ImportSummary>,
     /// A viewport light used while the scene has no light of its own (never saved).
     default_light: Option<renderer::LightId>,
+    /// The scene's render settings as last applied to the renderer, and the preset's lights.
+    applied_render: render_settings::AppliedRenderSettings,
 }
 
 fn fresh_world() -> TrackedWorld {
@@ -74,6 +77,7 @@ impl Editor {
             limits: ImportLimits::default(),
             default_light: None,
             last_import: None,
+            applied_render: render_settings::AppliedRenderSettings::default(),
         }
     }
 
@@ -87,6 +91,7 @@ impl Editor {
     fn reset_renderer_scene(&mut self) -> Result<()> {
         self.renderer.clear_scene()?;
         self.default_light = None;
+        self.applied_render = render_settings::AppliedRenderSettings::default();
         self.sync = SyncSystem::new();
         Ok(())
     }
@@ -140,6 +145,7 @@ impl Editor {
     /// Applies pending world changes to the renderer.
     pub fn sync_now(&mut self) -> &SyncReport {
         self.last_sync = self.sync.sync(&mut self.world, &mut self.renderer.scene, &mut self.assets);
+        self.apply_render_settings();
         // Keep a scene without lights readable: a default sun, removed once the scene has one.
         let own_lights = self.renderer.scene.light_count() - u32::from(self.default_light.is_some());
         match (own_lights, self.default_light) {
@@ -528,6 +534,15 @@ impl Editor {
                 let old = self.world.group_defs().get(&bit).cloned();
                 let label = def.as_ref().map_or_else(|| format!("Forget group {bit}"), |d| format!("Group {}", d.name));
                 self.push(label, vec![Change::GroupDef(bit, old)], vec![Change::GroupDef(bit, def)], None)?;
+            }
+            EditorCommand::SetRenderSettings { settings, merge } => {
+                let old = self.world.render_settings.clone().map(Box::new);
+                self.push(
+                    "Render settings",
+                    vec![Change::RenderSettings(old)],
+                    vec![Change::RenderSettings(settings)],
+                    merge,
+                )?;
             }
             EditorCommand::Undo => {
                 if let Some(entry) = self.undo.pop_undo() {

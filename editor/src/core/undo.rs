@@ -19,6 +19,8 @@ pub enum Change {
     HiddenGroups(u64),
     /// Set or forget a named group.
     GroupDef(u8, Option<GroupDef>),
+    /// Set or clear the scene's render settings.
+    RenderSettings(Option<Box<ecs_bridge::RenderSettingsDef>>),
 }
 
 impl Change {
@@ -47,6 +49,7 @@ impl Change {
             }
             Self::HiddenGroups(mask) => world.set_hidden_groups(*mask),
             Self::GroupDef(bit, def) => world.set_group_def(*bit, def.clone()),
+            Self::RenderSettings(def) => world.render_settings = def.as_deref().cloned(),
         }
         Ok(())
     }

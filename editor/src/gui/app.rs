@@ -209,7 +209,8 @@ impl Shell {
         let changed = vp.rendered_camera != Some(self.editor.camera)
             || size != self.rendered_size
             || !self.editor.world.journal().is_empty()
-            || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups();
+            || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups()
+            || self.editor.render_settings_pending();
         if changed {
             self.settle_frames = 3;
         } else if live || self.settle_frames > 0 {

@@ -19,11 +19,20 @@ pub enum Tab {
     Console,
     Assets,
     Profiler,
+    RenderSettings,
 }
 
 impl Tab {
-    pub const ALL: [Self; 7] =
-        [Self::Viewport, Self::Outliner, Self::Inspector, Self::Groups, Self::Console, Self::Assets, Self::Profiler];
+    pub const ALL: [Self; 8] = [
+        Self::Viewport,
+        Self::Outliner,
+        Self::Inspector,
+        Self::Groups,
+        Self::Console,
+        Self::Assets,
+        Self::Profiler,
+        Self::RenderSettings,
+    ];
 
     pub fn title(self) -> &'static str {
         match self {
@@ -34,6 +43,7 @@ impl Tab {
             Self::Console => "Console",
             Self::Assets => "Assets",
             Self::Profiler => "Profiler",
+            Self::RenderSettings => "Render Settings",
         }
     }
 }
@@ -43,7 +53,7 @@ pub fn default_layout() -> DockState<Tab> {
     let mut state = DockState::new(vec![Tab::Viewport]);
     let tree = state.main_surface_mut();
     let [centre, _left] = tree.split_left(NodeIndex::root(), 0.18, vec![Tab::Outliner, Tab::Groups]);
-    let [centre, _right] = tree.split_right(centre, 0.74, vec![Tab::Inspector]);
+    let [centre, _right] = tree.split_right(centre, 0.74, vec![Tab::Inspector, Tab::RenderSettings]);
     let [_centre, _bottom] = tree.split_below(centre, 0.74, vec![Tab::Console, Tab::Assets, Tab::Profiler]);
     state
 }
@@ -101,6 +111,11 @@ impl TabViewer for Viewer<'_> {
             Tab::Groups => super::groups::groups_ui(ui, editor, &mut p.groups),
             Tab::Profiler => {
                 if super::profiler::profiler_ui(ui, editor, &mut p.profiler) {
+                    p.viewport.rendered_camera = None;
+                }
+            }
+            Tab::RenderSettings => {
+                if super::render_settings::render_settings_ui(ui, editor) {
                     p.viewport.rendered_camera = None;
                 }
             }

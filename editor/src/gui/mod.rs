@@ -15,6 +15,7 @@ pub mod menu;
 pub mod outliner;
 pub mod picking;
 pub mod profiler;
+pub mod render_settings;
 pub mod viewport;
 
 use std::path::{Path, PathBuf};

@@ -86,6 +86,10 @@ pub enum Step {
         bit: u8,
         def: Option<ecs_bridge::GroupDef>,
     },
+    /// Sets the scene's render settings (fields left out take defaults; None clears them).
+    RenderSettings(Option<Box<ecs_bridge::RenderSettingsDef>>),
+    /// Sets the scene's render settings to a named preset (`default`, `reference`).
+    Preset(String),
     Undo,
     Redo,
     /// Undoes every step on the undo stack.

@@ -67,6 +67,7 @@ pub fn step_from_command(editor: &Editor, command: &EditorCommand) -> Vec<Step> 
         }
         EditorCommand::SetHiddenGroups { mask } => Step::HideGroups(*mask),
         EditorCommand::SetGroupDef { bit, def } => Step::SetGroup { bit: *bit, def: def.clone() },
+        EditorCommand::SetRenderSettings { settings, .. } => Step::RenderSettings(settings.clone()),
         EditorCommand::Undo => Step::Undo,
         EditorCommand::Redo => Step::Redo,
     };

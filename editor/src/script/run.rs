@@ -148,6 +148,10 @@ fn run_step(editor: &mut Editor, script: &LoadedScript, step: &Step) -> Result<(
         }
         Step::HideGroups(mask) => editor.execute(EditorCommand::SetHiddenGroups { mask: *mask })?,
         Step::SetGroup { bit, def } => editor.execute(EditorCommand::SetGroupDef { bit: *bit, def: def.clone() })?,
+        Step::RenderSettings(settings) => {
+            editor.execute(EditorCommand::SetRenderSettings { settings: settings.clone(), merge: None })?;
+        }
+        Step::Preset(name) => editor.apply_preset(name)?,
         Step::Undo => editor.execute(EditorCommand::Undo)?,
         Step::Redo => editor.execute(EditorCommand::Redo)?,
         Step::UndoAll => {

@@ -1,0 +1,133 @@
+//! The Render Settings panel: presets (default, reference), then the scene's tonemapper,
+//! output encoding, exposure, ambient and image-based light intensity, sky, shadows, flat
+//! background, camera field of view and clip planes, anti-aliasing and the reference light.
+//! Every edit is an undoable `SetRenderSettings` command saved with the scene; slider drags
+//! merge into one undo step.
+
+use ecs_bridge::RenderSettingsDef;
+use ecs_bridge::render_settings::{EncodingDef, TonemapperDef};
+use renderer::preset::Preset;
+
+use crate::core::{Editor, EditorCommand};
+
+const MERGE_KEY: &str = "render-settings";
+
+/// An optional value: a checkbox and, when on, a drag value.
+fn optional_value(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut Option<f32>,
+    default: f32,
+    range: std::ops::RangeInclusive<f32>,
+    speed: f64,
+) -> bool {
+    let mut on = value.is_some();
+    let mut changed = ui.checkbox(&mut on, label).changed();
+    if on != value.is_some() {
+        *value = on.then_some(default);
+    }
+    if let Some(v) = value {
+        changed |= ui.add(egui::DragValue::new(v).speed(speed).range(range)).changed();
+    }
+    ui.end_row();
+    changed
+}
+
+fn tonemapper_label(t: TonemapperDef) -> &'static str {
+    match t {
+        TonemapperDef::None => "None",
+        TonemapperDef::AcesFitted => "ACES fitted",
+        TonemapperDef::KhronosPbrNeutral => "Khronos PBR Neutral",
+        TonemapperDef::Agx => "AgX",
+    }
+}
+
+/// Draws the controls for `def`; true when something changed.
+fn settings_grid_ui(ui: &mut egui::Ui, def: &mut RenderSettingsDef) -> bool {
+    let mut changed = false;
+    egui::Grid::new("render settings").num_columns(2).striped(true).show(ui, |ui| {
+        ui.label("Tonemapper");
+        egui::ComboBox::from_id_salt("tonemapper").selected_text(tonemapper_label(def.tonemapper)).show_ui(ui, |ui| {
+            for t in
+                [TonemapperDef::None, TonemapperDef::AcesFitted, TonemapperDef::KhronosPbrNeutral, TonemapperDef::Agx]
+            {
+                changed |= ui.selectable_value(&mut def.tonemapper, t, tonemapper_label(t)).changed();
+            }
+        });
+        ui.end_row();
+        ui.label("Output encoding");
+        ui.horizontal(|ui| {
+            changed |= ui.selectable_value(&mut def.encoding, EncodingDef::Srgb, "sRGB").changed();
+            changed |= ui.selectable_value(&mut def.encoding, EncodingDef::Gamma22, "Gamma 2.2").changed();
+        });
+        ui.end_row();
+        changed |= optional_value(ui, "Exposure (EV100)", &mut def.exposure_ev100, 0.0, -10.0..=20.0, 0.05);
+        ui.label("Ambient / IBL intensity");
+        changed |= ui.add(egui::Slider::new(&mut def.ambient_intensity, 0.0..=4.0)).changed();
+        ui.end_row();
+        ui.label("Sky");
+        changed |= ui.checkbox(&mut def.sky, "").changed();
+        ui.end_row();
+        ui.label("Shadows");
+        changed |= ui.checkbox(&mut def.shadows, "").changed();
+        ui.end_row();
+        let mut flat = def.background.is_some();
+        changed |= ui.checkbox(&mut flat, "Flat background").changed();
+        if flat != def.background.is_some() {
+            def.background = flat.then_some([51, 51, 51]);
+        }
+        if let Some(rgb) = &mut def.background {
+            changed |= ui.color_edit_button_srgb(rgb).changed();
+        }
+        ui.end_row();
+        changed |= optional_value(ui, "Field of view (°)", &mut def.fov_y_deg, 45.0, 1.0..=170.0, 0.2);
+        changed |= optional_value(ui, "Near plane (m)", &mut def.near_m, 0.01, 0.0001..=100.0, 0.001);
+        changed |= optional_value(ui, "Far plane (m)", &mut def.far_m, 100.0, 0.01..=1.0e6, 1.0);
+        ui.label("Anti-aliasing");
+        changed |= ui
+            .checkbox(&mut def.antialiasing, "")
+            .on_hover_text("2x2 supersampling of renders and screenshots")
+            .changed();
+        ui.end_row();
+        ui.label("Reference light");
+        changed |= ui.checkbox(&mut def.reference_light, "").on_hover_text("3 lux along -(1,1,1)").changed();
+        ui.end_row();
+    });
+    changed
+}
+
+/// The panel; true when the viewport must render again.
+pub fn render_settings_ui(ui: &mut egui::Ui, editor: &mut Editor) -> bool {
+    let mut command = None;
+    ui.horizontal(|ui| {
+        ui.label("Preset:");
+        for preset in Preset::ALL {
+            if ui.button(preset.name()).clicked() {
+                let def = RenderSettingsDef::preset(preset);
+                command = Some(EditorCommand::SetRenderSettings { settings: Some(Box::new(def)), merge: None });
+            }
+        }
+    });
+    let current = editor.world.render_settings.clone();
+    let mut own = current.is_some();
+    if ui.checkbox(&mut own, "Scene has its own render settings").changed() {
+        let settings = own.then(|| Box::new(RenderSettingsDef::default()));
+        command = Some(EditorCommand::SetRenderSettings { settings, merge: None });
+    }
+    if let Some(mut def) = current {
+        ui.separator();
+        if settings_grid_ui(ui, &mut def) {
+            command = Some(EditorCommand::SetRenderSettings {
+                settings: Some(Box::new(def)),
+                merge: Some(MERGE_KEY.to_owned()),
+            });
+        }
+    } else {
+        ui.weak("The renderer's defaults are in use.");
+    }
+    let Some(command) = command else { return false };
+    if let Err(e) = editor.execute(command) {
+        log::error!("render settings: {e:#}");
+    }
+    true
+}

@@ -1,0 +1,93 @@
+//! Render settings as a user reaches them: presets and edits through the editor's commands
+//! (undoable, saved with the scene, applied to the renderer, the reference light added and
+//! removed), and `editor render MODEL.gltf --preset reference` without a project.
+
+use std::process::Command;
+
+use editor::core::{CreateKind, Editor, EditorCommand};
+use renderer::preset::Preset;
+use renderer::{AdapterPreference, GpuContext, OutputEncoding, Renderer, Tonemapper};
+
+fn editor() -> Option<Editor> {
+    match GpuContext::new_headless(AdapterPreference::Cpu) {
+        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping: {e}");
+            None
+        }
+        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
+    }
+}
+
+#[test]
+fn preset_applies_undoes_saves_and_reloads() {
+    let Some(mut ed) = editor() else { return };
+    let dir = std::env::temp_dir().join(format!("editor-render-settings-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("cube");
+    ed.frame((32, 32)).expect("frame");
+    let lights_before = ed.renderer.scene.light_count();
+
+    ed.apply_preset("reference").expect("preset");
+    ed.frame((32, 32)).expect("frame");
+    assert_eq!(ed.renderer.settings, Preset::Reference.settings());
+    // The default sun gave way to the preset's one light.
+    assert_eq!(ed.renderer.scene.light_count(), 1);
+    assert!(ed.apply_preset("nope").expect_err("unknown").to_string().contains("reference"));
+
+    let mut def = ed.world.render_settings.clone().expect("settings");
+    def.tonemapper = ecs_bridge::render_settings::TonemapperDef::Agx;
+    let settings = Some(Box::new(def));
+    ed.execute(EditorCommand::SetRenderSettings { settings, merge: None }).expect("edit");
+    ed.frame((32, 32)).expect("frame");
+    assert_eq!(ed.renderer.settings.display.tonemapper, Tonemapper::Agx);
+    ed.save().expect("save");
+    let text = std::fs::read_to_string(ed.scene_path().expect("path")).expect("scene file");
+    assert!(text.contains("render_settings") && text.contains("Agx"), "{text}");
+
+    ed.execute(EditorCommand::Undo).expect("undo");
+    ed.frame((32, 32)).expect("frame");
+    assert_eq!(ed.renderer.settings.display.tonemapper, Tonemapper::None);
+    ed.execute(EditorCommand::Undo).expect("undo");
+    ed.frame((32, 32)).expect("frame");
+    assert_eq!(ed.world.render_settings, None);
+    assert_eq!(ed.renderer.settings.display.encoding, OutputEncoding::Srgb);
+    assert_eq!(ed.renderer.scene.light_count(), lights_before, "the preset light is gone again");
+
+    ed.execute(EditorCommand::OpenProject { path: dir.clone(), scene: None }).expect("reopen");
+    ed.frame((32, 32)).expect("frame");
+    assert_eq!(ed.renderer.settings.display.tonemapper, Tonemapper::Agx, "saved with the scene");
+    assert_eq!(ed.renderer.settings.display.encoding, OutputEncoding::Gamma22);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn render_command_draws_a_model_file_with_the_reference_preset() {
+    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/testdata/gltf-asset-generator/Material_AlphaBlend/Material_AlphaBlend_06.gltf");
+    if !model.exists() {
+        println!("skipping: {} is absent", model.display());
+        return;
+    }
+    if GpuContext::new_headless(AdapterPreference::Cpu).is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI needs a GPU adapter (lavapipe)");
+        return;
+    }
+    let out = std::env::temp_dir().join(format!("editor-render-model-{}.png", std::process::id()));
+    let output = Command::new(env!("CARGO_BIN_EXE_editor"))
+        .env("RENDERER_ADAPTER", "cpu")
+        .args(["render"])
+        .arg(&model)
+        .args(["--preset", "reference", "--camera-eye", "0,0,1.3", "--size", "64x64", "--out"])
+        .arg(&out)
+        .output()
+        .expect("run editor");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let image = image::open(&out).expect("a PNG").to_rgb8();
+    assert_eq!(image.dimensions(), (64, 64));
+    // The corner is the reference's flat background; the middle is the blended plane.
+    assert_eq!(image.get_pixel(0, 0).0, [51, 51, 51]);
+    assert_ne!(image.get_pixel(32, 32).0, [51, 51, 51]);
+    let _ = std::fs::remove_file(out);
+}
