@@ -1,4 +1,5 @@
-// Cook-Torrance BRDF: GGX distribution, height-correlated Smith visibility, Schlick Fresnel.
+// Cook-Torrance BRDF: GGX distribution, height-correlated Smith visibility, Schlick Fresnel,
+// metal and dielectric mixed by metallic as the glTF specification's appendix B does.
 const PI: f32 = 3.14159265359;
 
 fn d_ggx(n_dot_h: f32, alpha: f32) -> f32 {
@@ -31,6 +32,9 @@ fn brdf(n: vec3<f32>, v: vec3<f32>, l: vec3<f32>, albedo: vec3<f32>, metallic: f
     let f0 = mix(vec3<f32>(f0_dielectric), albedo, metallic);
     let f = f_schlick(f0, v_dot_h);
     let specular = d_ggx(n_dot_h, alpha) * v_smith_ggx_correlated(n_dot_v, n_dot_l, alpha) * f;
-    let diffuse = (vec3<f32>(1.0) - f) * (1.0 - metallic) * albedo / PI;
+    // glTF's metal/dielectric mix: the diffuse lobe is the dielectric's, weighted by its own
+    // Fresnel (F0 0.04), not by the metal-mixed one.
+    let f_dielectric = f_schlick(vec3<f32>(f0_dielectric), v_dot_h);
+    let diffuse = (vec3<f32>(1.0) - f_dielectric) * (1.0 - metallic) * albedo / PI;
     return (diffuse + specular) * n_dot_l;
 }
