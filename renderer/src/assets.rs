@@ -108,11 +108,20 @@ pub struct SamplerDesc {
     pub mag_linear: bool,
     pub min_linear: bool,
     pub mipmaps: bool,
+    /// Blend between mip levels (`*_MIPMAP_LINEAR`) rather than take the nearest one.
+    pub mipmap_linear: bool,
 }
 
 impl Default for SamplerDesc {
     fn default() -> Self {
-        Self { wrap_u: WrapMode::Repeat, wrap_v: WrapMode::Repeat, mag_linear: true, min_linear: true, mipmaps: true }
+        Self {
+            wrap_u: WrapMode::Repeat,
+            wrap_v: WrapMode::Repeat,
+            mag_linear: true,
+            min_linear: true,
+            mipmaps: true,
+            mipmap_linear: true,
+        }
     }
 }
 

@@ -87,7 +87,27 @@ fn sample_material(mat: Material, slot: u32, uv: vec2<f32>, ddx: vec2<f32>, ddy:
     let modes = vec2<u32>(wrap & 3u, (wrap >> 2u) & 3u);
     let size = texture_size_ref(tex_ref);
     let lod = log2(max(length(t_ddx * size), length(t_ddy * size)));
-    let w_uv = vec2<f32>(wrap_coord(t_uv.x, modes.x, size.x, lod), wrap_coord(t_uv.y, modes.y, size.y, lod));
+    var w_uv = vec2<f32>(wrap_coord(t_uv.x, modes.x, size.x, lod), wrap_coord(t_uv.y, modes.y, size.y, lod));
+    let filters = wrap >> 4u;
+    if (filters != 0u) {
+        // The one repeating linear sampler emulates glTF's other filters: the mip level is
+        // chosen here (none: 0; nearest: rounded), reached with isotropic gradients, and
+        // nearest filtering samples the centre of the texel at that level.
+        var level = max(lod, 0.0);
+        if ((filters & 4u) != 0u) {
+            level = 0.0;
+        } else if ((filters & 8u) != 0u) {
+            level = round(level);
+        }
+        let nearest = select((filters & 1u) != 0u, (filters & 2u) != 0u, lod > 0.0);
+        if (nearest) {
+            level = round(level);
+            let texels = max(floor(size / exp2(level)), vec2<f32>(1.0));
+            w_uv = (min(floor(w_uv * texels), texels - 1.0) + 0.5) / texels;
+        }
+        let g = exp2(level) / size;
+        return sample_texture_ref(tex_ref, w_uv, vec2<f32>(g.x, 0.0), vec2<f32>(0.0, g.y));
+    }
     // Beyond a clamped edge the coordinate is constant along that axis: no footprint there.
     let outside = (t_uv < vec2<f32>(0.0)) | (t_uv > vec2<f32>(1.0));
     let keep = select(vec2<f32>(1.0), vec2<f32>(0.0), outside & (modes == vec2<u32>(2u)));

@@ -251,11 +251,13 @@ fn sampler_desc(sampler: &json::texture::Sampler) -> SamplerDesc {
         Checked::Valid(WrappingMode::MirroredRepeat) => WrapMode::MirroredRepeat,
         _ => WrapMode::Repeat,
     };
-    let (min_linear, mipmaps) = match sampler.min_filter {
-        Some(Checked::Valid(MinFilter::Nearest)) => (false, false),
-        Some(Checked::Valid(MinFilter::Linear)) => (true, false),
-        Some(Checked::Valid(MinFilter::NearestMipmapNearest | MinFilter::NearestMipmapLinear)) => (false, true),
-        _ => (true, true),
+    let (min_linear, mipmaps, mipmap_linear) = match sampler.min_filter {
+        Some(Checked::Valid(MinFilter::Nearest)) => (false, false, false),
+        Some(Checked::Valid(MinFilter::Linear)) => (true, false, false),
+        Some(Checked::Valid(MinFilter::NearestMipmapNearest)) => (false, true, false),
+        Some(Checked::Valid(MinFilter::NearestMipmapLinear)) => (false, true, true),
+        Some(Checked::Valid(MinFilter::LinearMipmapNearest)) => (true, true, false),
+        _ => (true, true, true),
     };
     SamplerDesc {
         wrap_u: wrap(sampler.wrap_s),
@@ -263,6 +265,7 @@ fn sampler_desc(sampler: &json::texture::Sampler) -> SamplerDesc {
         mag_linear: !matches!(sampler.mag_filter, Some(Checked::Valid(MagFilter::Nearest))),
         min_linear,
         mipmaps,
+        mipmap_linear,
     }
 }
 

@@ -299,7 +299,15 @@ impl Scene {
         let before = self.textures.bytes;
         let reference = self.textures.insert(&self.device, &self.queue, texture);
         self.pending_upload_bytes += self.textures.bytes - before;
-        let wrap_flags = wrap_bits(texture.sampler.wrap_u) | (wrap_bits(texture.sampler.wrap_v) << 2);
+        let s = &texture.sampler;
+        // Bits 0-3 wrap u and v; 4 magnify nearest, 5 minify nearest, 6 no mipmaps, 7 nearest
+        // mip level (see `sample_material` in shaders/common/material.inc.wgsl).
+        let wrap_flags = wrap_bits(s.wrap_u)
+            | (wrap_bits(s.wrap_v) << 2)
+            | (u32::from(!s.mag_linear) << 4)
+            | (u32::from(!s.min_linear) << 5)
+            | (u32::from(!s.mipmaps) << 6)
+            | (u32::from(s.mipmaps && !s.mipmap_linear) << 7);
         Ok(self.textures_by_id.insert(TextureRecord { reference, wrap_flags, users: 0 }))
     }
 
