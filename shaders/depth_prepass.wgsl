@@ -10,7 +10,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) {
     if (mat.alpha.z > 0.5 || (mat.alpha.y == 0.0 && !is_front_face(in, front_facing))) {
         discard;
     }
-    if (mat.alpha.x > 0.0) {
+    if (mat.alpha.w > 0.5) {
         let base = material_base_color(mat, in.uv, dpdx(in.uv), dpdy(in.uv), in.color);
         if (base.a < mat.alpha.x) {
             discard;

@@ -26,7 +26,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
         discard;
     }
     let base = material_base_color(mat, in.uv, ddx, ddy, in.color);
-    if (mat.alpha.x > 0.0 && base.a < mat.alpha.x) {
+    if (mat.alpha.w > 0.5 && base.a < mat.alpha.x) {
         discard;
     }
     var n = normalize(in.world_normal);

@@ -133,7 +133,7 @@ pub struct GpuMaterial {
     pub emissive: [f32; 4],
     /// metallic, roughness, normal scale, occlusion strength.
     pub params: [f32; 4],
-    /// alpha cutoff (0 = opaque), double sided (1/0), unused, unused.
+    /// alpha cutoff, double sided (1/0), blended (1/0), alpha-tested (1/0).
     pub alpha: [f32; 4],
     /// base colour, metallic-roughness, normal, occlusion, emissive.
     pub textures: [GpuTextureSlot; 5],

@@ -33,7 +33,7 @@ struct Material {
     emissive: vec4<f32>,
     // metallic, roughness, normal scale, occlusion strength.
     params: vec4<f32>,
-    // alpha cutoff (0 = opaque), double sided, unused, unused.
+    // alpha cutoff, double sided (1/0), blended (1/0), alpha-tested (1/0).
     alpha: vec4<f32>,
     textures: array<TextureSlot, 5>,
     pad: array<vec4<f32>, 2>,

@@ -337,7 +337,7 @@ impl Scene {
         }
         let cutoff = match desc.alpha_mode {
             AlphaMode::Opaque => 0.0,
-            AlphaMode::Mask { cutoff } => cutoff.max(1e-4),
+            AlphaMode::Mask { cutoff } => cutoff,
             AlphaMode::Blend => 0.0,
         };
         GpuMaterial {
@@ -348,7 +348,8 @@ impl Scene {
                 cutoff,
                 if desc.double_sided { 1.0 } else { 0.0 },
                 if desc.alpha_mode == AlphaMode::Blend { 1.0 } else { 0.0 },
-                0.0,
+                // Alpha-tested (a cutoff of 0 keeps every fragment, as glTF says).
+                if matches!(desc.alpha_mode, AlphaMode::Mask { .. }) { 1.0 } else { 0.0 },
             ],
             textures,
             _pad: [0.0; 8],
