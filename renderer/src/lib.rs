@@ -19,8 +19,9 @@
 //! one per mesh section and sidedness), `depth_prepass` (reverse-Z), `gbuffer`, `lighting`
 //! (Cook-Torrance with physical light units, cascaded PCF/PCSS shadows, the sun attenuated by
 //! the atmosphere, image-based ambient with specular occlusion, the sky behind geometry) and
-//! `tonemap` (ACES,
-//! exposure from EV100) into an sRGB output texture. Geometry passes draw with `multi_draw_indexed_indirect_count` in
+//! `tonemap` (exposure from EV100; none, ACES fitted, Khronos PBR Neutral or AgX; sRGB or
+//! gamma 2.2; see [`output`]) into an sRGB output texture, then `transparent` (blended
+//! instances sorted back to front on the CPU, see [`transparent`]). Geometry passes draw with `multi_draw_indexed_indirect_count` in
 //! the full tier and `multi_draw_indexed_indirect` with zero instance counts in the portable
 //! tier, so the CPU records the same handful of commands whether there are ten objects or a
 //! million. Each pass is timed on the CPU and, where supported, with GPU timestamps.

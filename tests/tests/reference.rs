@@ -6,8 +6,9 @@
 //! (reference | ours | FLIP error map per row). Fails when fewer than [`MIN_PASSING`] of the
 //! models are within [`MAX_MEAN_FLIP`]. Skips with a message when `../shared` is absent.
 //!
-//! Renders are [`SIZE`] square; the 512x512 references are box-filtered down to that size
-//! (the same filter is applied to both images, so only the shading and geometry differ).
+//! Renders are [`SIZE`] square, the references' own size (a smaller `SIZE` box-filters the
+//! references down to it, but shading fine textures at a lower resolution alone costs up to
+//! 0.06 of FLIP). The tolerance and the worst cases are discussed in `docs/conformance.md`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
