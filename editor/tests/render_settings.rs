@@ -91,3 +91,30 @@ fn render_command_draws_a_model_file_with_the_reference_preset() {
     assert_ne!(image.get_pixel(32, 32).0, [51, 51, 51]);
     let _ = std::fs::remove_file(out);
 }
+
+#[test]
+fn the_panel_applies_a_preset_and_edits_a_setting() {
+    use egui_kittest::Harness;
+    use egui_kittest::kittest::Queryable;
+    let Some(ed) = editor() else { return };
+    let mut h = Harness::new_ui_state(
+        |ui, ed: &mut Editor| {
+            editor::gui::render_settings::render_settings_ui(ui, ed);
+        },
+        ed,
+    );
+    h.run();
+    assert_eq!(h.state().world.render_settings, None, "a fresh scene keeps the renderer's settings");
+    h.get_by_label("reference").click();
+    h.run();
+    h.state_mut().frame((16, 16)).expect("frame");
+    assert_eq!(h.state().renderer.settings, Preset::Reference.settings());
+    // The grid shows the scene's settings now; switching anti-aliasing on is one more edit.
+    h.get_by_role_and_label(egui::accesskit::Role::CheckBox, "Anti-aliasing").click();
+    h.run();
+    h.state_mut().frame((16, 16)).expect("frame");
+    assert!(h.state().renderer.settings.display.antialiasing);
+    h.state_mut().execute(EditorCommand::Undo).expect("undo");
+    h.state_mut().frame((16, 16)).expect("frame");
+    assert!(!h.state().renderer.settings.display.antialiasing);
+}

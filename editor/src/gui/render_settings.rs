@@ -27,7 +27,7 @@ fn optional_value(
         *value = on.then_some(default);
     }
     if let Some(v) = value {
-        changed |= ui.add(egui::DragValue::new(v).speed(speed).range(range)).changed();
+        changed |= ui.add(egui::DragValue::new(v).speed(speed).range(range)).accessible_name(label).changed();
     }
     ui.end_row();
     changed
@@ -42,18 +42,29 @@ fn tonemapper_label(t: TonemapperDef) -> &'static str {
     }
 }
 
+/// A labelled checkbox row.
+fn toggle(ui: &mut egui::Ui, label: &str, value: &mut bool, hover: &str) -> bool {
+    ui.label(label);
+    let r = ui.checkbox(value, "").accessible_name(label);
+    let r = if hover.is_empty() { r } else { r.on_hover_text(hover) };
+    ui.end_row();
+    r.changed()
+}
+
 /// Draws the controls for `def`; true when something changed.
 fn settings_grid_ui(ui: &mut egui::Ui, def: &mut RenderSettingsDef) -> bool {
     let mut changed = false;
     egui::Grid::new("render settings").num_columns(2).striped(true).show(ui, |ui| {
         ui.label("Tonemapper");
-        egui::ComboBox::from_id_salt("tonemapper").selected_text(tonemapper_label(def.tonemapper)).show_ui(ui, |ui| {
-            for t in
-                [TonemapperDef::None, TonemapperDef::AcesFitted, TonemapperDef::KhronosPbrNeutral, TonemapperDef::Agx]
-            {
+        let all =
+            [TonemapperDef::None, TonemapperDef::AcesFitted, TonemapperDef::KhronosPbrNeutral, TonemapperDef::Agx];
+        let combo = egui::ComboBox::from_id_salt("tonemapper").selected_text(tonemapper_label(def.tonemapper));
+        let shown = combo.show_ui(ui, |ui| {
+            for t in all {
                 changed |= ui.selectable_value(&mut def.tonemapper, t, tonemapper_label(t)).changed();
             }
         });
+        let _ = shown.response.accessible_name("Tonemapper");
         ui.end_row();
         ui.label("Output encoding");
         ui.horizontal(|ui| {
@@ -63,35 +74,25 @@ fn settings_grid_ui(ui: &mut egui::Ui, def: &mut RenderSettingsDef) -> bool {
         ui.end_row();
         changed |= optional_value(ui, "Exposure (EV100)", &mut def.exposure_ev100, 0.0, -10.0..=20.0, 0.05);
         ui.label("Ambient / IBL intensity");
-        changed |= ui.add(egui::Slider::new(&mut def.ambient_intensity, 0.0..=4.0)).changed();
+        let slider = ui.add(egui::Slider::new(&mut def.ambient_intensity, 0.0..=4.0));
+        changed |= slider.accessible_name("Ambient / IBL intensity").changed();
         ui.end_row();
-        ui.label("Sky");
-        changed |= ui.checkbox(&mut def.sky, "").changed();
-        ui.end_row();
-        ui.label("Shadows");
-        changed |= ui.checkbox(&mut def.shadows, "").changed();
-        ui.end_row();
+        changed |= toggle(ui, "Sky", &mut def.sky, "");
+        changed |= toggle(ui, "Shadows", &mut def.shadows, "");
         let mut flat = def.background.is_some();
         changed |= ui.checkbox(&mut flat, "Flat background").changed();
         if flat != def.background.is_some() {
             def.background = flat.then_some([51, 51, 51]);
         }
         if let Some(rgb) = &mut def.background {
-            changed |= ui.color_edit_button_srgb(rgb).changed();
+            changed |= ui.color_edit_button_srgb(rgb).accessible_name("Background colour").changed();
         }
         ui.end_row();
         changed |= optional_value(ui, "Field of view (°)", &mut def.fov_y_deg, 45.0, 1.0..=170.0, 0.2);
         changed |= optional_value(ui, "Near plane (m)", &mut def.near_m, 0.01, 0.0001..=100.0, 0.001);
         changed |= optional_value(ui, "Far plane (m)", &mut def.far_m, 100.0, 0.01..=1.0e6, 1.0);
-        ui.label("Anti-aliasing");
-        changed |= ui
-            .checkbox(&mut def.antialiasing, "")
-            .on_hover_text("2x2 supersampling of renders and screenshots")
-            .changed();
-        ui.end_row();
-        ui.label("Reference light");
-        changed |= ui.checkbox(&mut def.reference_light, "").on_hover_text("3 lux along -(1,1,1)").changed();
-        ui.end_row();
+        changed |= toggle(ui, "Anti-aliasing", &mut def.antialiasing, "2x2 supersampling of renders and screenshots");
+        changed |= toggle(ui, "Reference light", &mut def.reference_light, "3 lux along -(1,1,1)");
     });
     changed
 }
