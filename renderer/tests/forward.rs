@@ -70,3 +70,33 @@ fn mirrored_instances_keep_their_front_faces() {
     assert_eq!(centre(&mut r, Vec3::new(0.0, -3.0, 0.0)), [51, 51, 51], "its back face is culled");
     assert_eq!(r.gpu.error_count(), 0);
 }
+
+#[test]
+fn tonemappers_and_encodings_give_their_known_values() {
+    use renderer::{OutputEncoding, Tonemapper};
+    let Some(mut r) = renderer() else { return };
+    // An unlit emissive plane of radiance 0.5 (base colour black, no light, no ambient).
+    let glow = MaterialDesc {
+        base_color: Vec4::new(0.0, 0.0, 0.0, 1.0),
+        emissive: Vec3::splat(0.5),
+        ..MaterialDesc::default()
+    };
+    plane(&mut r, glow, Mat4::IDENTITY);
+    let mut value = |tonemapper, encoding| {
+        r.settings.display.tonemapper = tonemapper;
+        r.settings.display.encoding = encoding;
+        centre(&mut r, Vec3::new(0.0, 3.0, 0.0))[0]
+    };
+    let near = |got: u8, want: f32| (f32::from(got) - want * 255.0).abs() <= 1.5;
+    let none_gamma = value(Tonemapper::None, OutputEncoding::Gamma22);
+    assert!(near(none_gamma, 0.5f32.powf(1.0 / 2.2)), "gamma 2.2: {none_gamma}");
+    let none_srgb = value(Tonemapper::None, OutputEncoding::Srgb);
+    assert!(near(none_srgb, 1.055 * 0.5f32.powf(1.0 / 2.4) - 0.055), "sRGB: {none_srgb}");
+    // PBR Neutral below its compression start only subtracts the 0.04 offset.
+    let neutral = value(Tonemapper::KhronosPbrNeutral, OutputEncoding::Gamma22);
+    assert!(near(neutral, 0.46f32.powf(1.0 / 2.2)), "PBR Neutral: {neutral}");
+    let aces = value(Tonemapper::AcesFitted, OutputEncoding::Gamma22);
+    let agx = value(Tonemapper::Agx, OutputEncoding::Gamma22);
+    assert!(aces != none_gamma && agx != none_gamma && aces != agx, "ACES {aces}, AgX {agx}, none {none_gamma}");
+    assert!((100..250).contains(&aces) && (100..250).contains(&agx), "ACES {aces}, AgX {agx}");
+}
