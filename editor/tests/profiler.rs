@@ -88,8 +88,9 @@ fn every_pass_reports_cpu_and_gpu_times() {
             }
         }
     }
-    // Passes that run on demand (sky LUTs, IBL in the first frame, picking on a click) ran at least once.
-    for name in enabled {
+    // Passes that run on demand (sky LUTs, IBL in the first frame, picking on a click) ran at
+    // least once; the transparent pass runs only where something blends, and nothing does here.
+    for name in enabled.into_iter().filter(|n| *n != "transparent") {
         assert!(frames.iter().flatten().any(|t| t.name == name), "{name} never reported a time");
     }
     let always = frames.back().expect("a frame");

@@ -143,6 +143,10 @@ pub struct FrameResources {
     pub pick_pixel: Option<[u32; 2]>,
     /// Whether the editor overlay (ground grid) is drawn over the output.
     pub grid: bool,
+    /// `GpuDisplay` of the tonemap and transparent passes.
+    pub display_uniform: wgpu::Buffer,
+    /// Blended instances of this frame, back to front.
+    pub transparent: crate::transparent::TransparentDraws,
     readback: StatsReadback,
 }
 
@@ -187,6 +191,13 @@ impl FrameResources {
             cpu_draws: None,
             pick_pixel: None,
             grid: false,
+            display_uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("display uniform"),
+                size: std::mem::size_of::<crate::output::GpuDisplay>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            transparent: crate::transparent::TransparentDraws::new(device),
             readback: StatsReadback::new(device),
         };
         this.ensure_capacity(device, 1024, 64);

@@ -19,8 +19,9 @@
 //! one per mesh section and sidedness), `depth_prepass` (reverse-Z), `gbuffer`, `lighting`
 //! (Cook-Torrance with physical light units, cascaded PCF/PCSS shadows, the sun attenuated by
 //! the atmosphere, image-based ambient with specular occlusion, the sky behind geometry) and
-//! `tonemap` (ACES,
-//! exposure from EV100) into an sRGB output texture. Geometry passes draw with `multi_draw_indexed_indirect_count` in
+//! `tonemap` (exposure from EV100; none, ACES fitted, Khronos PBR Neutral or AgX; sRGB or
+//! gamma 2.2; see [`output`]) into an sRGB output texture, then `transparent` (blended
+//! instances sorted back to front on the CPU, see [`transparent`]). Geometry passes draw with `multi_draw_indexed_indirect_count` in
 //! the full tier and `multi_draw_indexed_indirect` with zero instance counts in the portable
 //! tier, so the CPU records the same handful of commands whether there are ten objects or a
 //! million. Each pass is timed on the CPU and, where supported, with GPU timestamps.
@@ -50,8 +51,10 @@ pub mod graph;
 pub mod handles;
 pub mod headless;
 pub mod image_diff;
+pub mod output;
 pub mod passes;
 pub mod picking;
+pub mod preset;
 pub mod primitives;
 pub mod reloadable;
 mod renderer;
@@ -61,11 +64,13 @@ pub mod shader_library;
 pub mod shader_watch;
 pub mod shadow;
 pub mod sky;
+pub mod transparent;
 
 pub use assets::*;
 pub use camera::Camera;
 pub use device::{AdapterPreference, Capabilities, GpuContext, Tier};
 pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId};
+pub use output::{DisplaySettings, OutputEncoding, Tonemapper, ViewSettings};
 pub use picking::PickResult;
 pub use renderer::{DebugView, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
 pub use scene::{Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError};

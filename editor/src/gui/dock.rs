@@ -20,10 +20,11 @@ pub enum Tab {
     Assets,
     Profiler,
     Shaders,
+    RenderSettings,
 }
 
 impl Tab {
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::Viewport,
         Self::Outliner,
         Self::Inspector,
@@ -32,6 +33,7 @@ impl Tab {
         Self::Assets,
         Self::Profiler,
         Self::Shaders,
+        Self::RenderSettings,
     ];
 
     pub fn title(self) -> &'static str {
@@ -44,6 +46,7 @@ impl Tab {
             Self::Assets => "Assets",
             Self::Profiler => "Profiler",
             Self::Shaders => "Shaders",
+            Self::RenderSettings => "Render Settings",
         }
     }
 }
@@ -53,7 +56,7 @@ pub fn default_layout() -> DockState<Tab> {
     let mut state = DockState::new(vec![Tab::Viewport]);
     let tree = state.main_surface_mut();
     let [centre, _left] = tree.split_left(NodeIndex::root(), 0.18, vec![Tab::Outliner, Tab::Groups]);
-    let [centre, _right] = tree.split_right(centre, 0.74, vec![Tab::Inspector]);
+    let [centre, _right] = tree.split_right(centre, 0.74, vec![Tab::Inspector, Tab::RenderSettings]);
     let [_centre, _bottom] =
         tree.split_below(centre, 0.74, vec![Tab::Console, Tab::Assets, Tab::Profiler, Tab::Shaders]);
     state
@@ -112,6 +115,11 @@ impl TabViewer for Viewer<'_> {
             Tab::Groups => super::groups::groups_ui(ui, editor, &mut p.groups),
             Tab::Profiler => {
                 if super::profiler::profiler_ui(ui, editor, &mut p.profiler) {
+                    p.viewport.rendered_camera = None;
+                }
+            }
+            Tab::RenderSettings => {
+                if super::render_settings::render_settings_ui(ui, editor) {
                     p.viewport.rendered_camera = None;
                 }
             }
