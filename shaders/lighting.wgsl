@@ -19,6 +19,8 @@
 @group(1) @binding(2) var normal_tex: texture_2d<f32>;
 @group(1) @binding(3) var orm_tex: texture_2d<f32>;
 @group(1) @binding(4) var emissive_tex: texture_2d<f32>;
+// Screen-space ambient occlusion (GTAO), or a 1x1 white texture when the pass is off.
+@group(1) @binding(5) var ao_tex: texture_2d<f32>;
 @group(3) @binding(0) var<uniform> atmosphere: Atmosphere;
 @group(3) @binding(1) var lut_sampler: sampler;
 @group(3) @binding(2) var transmittance_lut: texture_2d<f32>;
@@ -58,6 +60,15 @@ fn sky_color(dir: vec3<f32>) -> vec3<f32> {
     return mix(frame.ambient_ground.rgb, frame.ambient_sky.rgb, t);
 }
 
+// Occlusion of diffuse ambient with interreflections of the surrounding albedo (Jimenez 2016).
+fn multi_bounce_ao(visibility: f32, albedo: vec3<f32>) -> vec3<f32> {
+    let a = 2.0404 * albedo - 0.3324;
+    let b = -4.7951 * albedo + 0.6417;
+    let c = 2.7552 * albedo + 0.6903;
+    let x = vec3<f32>(visibility);
+    return max(x, ((x * a + b) * x + c) * x);
+}
+
 fn distance_attenuation(distance_sq: f32, range: f32) -> f32 {
     let factor = distance_sq / (range * range);
     let window = clamp(1.0 - factor * factor, 0.0, 1.0);
@@ -87,7 +98,8 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let orm = textureLoad(orm_tex, pixel, 0);
     let emissive = textureLoad(emissive_tex, pixel, 0).rgb;
     let n = normalize(normal_f0.xyz);
-    let ao = orm.r;
+    let gtao = textureLoad(ao_tex, min(vec2<u32>(pixel), textureDimensions(ao_tex) - vec2<u32>(1u)), 0).r;
+    let ao = orm.r * gtao;
     let roughness = orm.g;
     let metallic = orm.b;
 
@@ -100,6 +112,7 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
         case 7u: { return vec4<f32>(albedo, 1.0); }
         case 8u: { return vec4<f32>(emissive, 1.0); }
         case 9u: { return vec4<f32>(vec3<f32>(pow(depth, 0.25)), 1.0); }
+        case 14u: { return vec4<f32>(vec3<f32>(gtao), 1.0); }
         default: {}
     }
 
@@ -155,7 +168,7 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
         let prefiltered = textureSampleLevel(specular_cube, lut_sampler, r, rough * (SPECULAR_MIPS - 1.0)).rgb;
         let diffuse = irradiance * albedo * (1.0 - metallic) * (vec3<f32>(1.0) - fresnel);
         let specular = prefiltered * (f0 * brdf_ab.x + brdf_ab.y);
-        ambient = diffuse * ao + specular * specular_occlusion(n_dot_v, ao, rough);
+        ambient = diffuse * multi_bounce_ao(ao, albedo) + specular * specular_occlusion(n_dot_v, ao, rough);
     } else {
         // Hemisphere ambient: diffuse from the sky/ground blend along the normal, a rough
         // specular term from the reflected direction.

@@ -66,12 +66,14 @@ pub fn check_golden(name: &str, actual: &RgbaImage, tolerance: &Tolerance) -> Re
 /// Test fixtures pin a studio environment: the physically based sky is *off* (hemisphere
 /// ambient and backdrop), so scene goldens and comparisons with external reference images do not
 /// depend on the atmosphere. Tests of the sky and of image-based ambient turn it on explicitly
-/// (`r.settings.sky.enabled = true`).
+/// (`r.settings.sky.enabled = true`). Screen-space ambient occlusion is off for the same reason;
+/// the AO tests turn it on (`r.settings.ao.enabled = true`).
 pub fn cpu_renderer(force_portable: bool) -> Option<Renderer> {
     match GpuContext::new_headless_with_tier(AdapterPreference::Cpu, force_portable) {
         Ok(gpu) => {
             let mut r = Renderer::new(gpu).expect("renderer");
             r.settings.sky.enabled = false;
+            r.settings.ao.enabled = false;
             Some(r)
         }
         Err(e) if std::env::var_os("CI").is_none() => {

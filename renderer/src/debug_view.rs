@@ -25,10 +25,12 @@ pub enum DebugView {
     /// The ambient term alone (image-based from the sky, else the hemisphere), with the
     /// prefiltered specular cubemap as the background.
     Ambient,
+    /// The screen-space ambient occlusion (GTAO) alone, white where the pass is off.
+    Ao,
 }
 
 impl DebugView {
-    pub const ALL: [Self; 13] = [
+    pub const ALL: [Self; 14] = [
         Self::Lit,
         Self::Albedo,
         Self::Normals,
@@ -42,6 +44,7 @@ impl DebugView {
         Self::Shadow,
         Self::SkyLuts,
         Self::Ambient,
+        Self::Ao,
     ];
 
     /// The index the lighting and tonemap shaders switch on (`frame.debug.x`).
@@ -60,6 +63,7 @@ impl DebugView {
             Self::Shadow => 11,
             Self::SkyLuts => 12,
             Self::Ambient => 13,
+            Self::Ao => 14,
         }
     }
 }

@@ -5,6 +5,7 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 
+use crate::ao::AoResources;
 use crate::environment::EnvironmentResources;
 use crate::gpu_types::{GpuCullStats, GpuFrame, GpuShadow};
 use crate::shadow::CASCADES;
@@ -135,6 +136,8 @@ pub struct FrameResources {
     pub sky: SkyResources,
     /// Image-based ambient maps made from the sky.
     pub environment: EnvironmentResources,
+    /// The GTAO uniform and this frame's occlusion settings.
+    pub ao: AoResources,
     /// Changes whenever a buffer or texture above is replaced.
     pub generation: u64,
     /// Set in the CPU-driven baseline: the main view's culling was done on the CPU.
@@ -179,6 +182,7 @@ impl FrameResources {
             shadow_atlas: ShadowAtlas::new(device, 16),
             sky: SkyResources::new(device),
             environment: EnvironmentResources::new(device),
+            ao: AoResources::new(device),
             generation: 0,
             cpu_draws: None,
             readback: StatsReadback::new(device),

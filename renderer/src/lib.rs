@@ -29,6 +29,7 @@
 //! timestamps; *portable* has none and samples textures from 2D arrays grouped by size.
 //! `RENDERER_TIER=portable` forces the portable tier.
 
+pub mod ao;
 pub mod assets;
 pub mod baseline;
 pub mod camera;
@@ -51,6 +52,7 @@ pub mod shader;
 pub mod shadow;
 pub mod sky;
 
+pub use ao::{AoResolution, AoSettings};
 pub use assets::*;
 pub use camera::Camera;
 pub use device::{AdapterPreference, Capabilities, GpuContext, Tier};

@@ -4,6 +4,7 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
+use crate::ao::{self, AoSettings, GpuAo};
 use crate::camera::{Camera, frustum_planes};
 pub use crate::debug_view::DebugView;
 use crate::device::{Capabilities, GpuContext, Tier};
@@ -12,8 +13,8 @@ use crate::gpu_types::{GpuAtmosphere, GpuFrame, GpuShadow};
 use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
 use crate::passes::{
     self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass, depth_prepass::DepthPrepass,
-    gbuffer::GBufferPass, ibl::IblPass, lighting::LightingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass,
-    tonemap::TonemapPass,
+    gbuffer::GBufferPass, gtao::GtaoPass, ibl::IblPass, lighting::LightingPass, shadow_atlas::ShadowAtlasPass,
+    sky_lut::SkyLutPass, tonemap::TonemapPass,
 };
 use crate::scene::Scene;
 use crate::shader::ShaderSource;
@@ -37,6 +38,8 @@ pub struct RenderSettings {
     /// Multiplier of the ambient light: image-based from the sky, or the hemisphere colours
     /// when the sky is off.
     pub ambient_intensity: f32,
+    /// Screen-space ambient occlusion (GTAO) of the ambient and image-based light.
+    pub ao: AoSettings,
     /// Benchmark baseline: cull on the CPU and draw each visible instance with its own call.
     pub cpu_driven: bool,
 }
@@ -51,6 +54,7 @@ impl Default for RenderSettings {
             shadows: ShadowSettings::default(),
             sky: SkySettings::default(),
             ambient_intensity: 1.0,
+            ao: AoSettings::default(),
         }
     }
 }
@@ -111,6 +115,9 @@ pub struct Renderer {
     last_uniform: Option<GpuFrame>,
     last_shadow: Option<(GpuShadow, [GpuFrame; shadow::CASCADES], u64)>,
     last_atmosphere: Option<GpuAtmosphere>,
+    last_ao: Option<GpuAo>,
+    /// The camera's `clip_from_world` of the previous frame (temporal reprojection).
+    prev_clip_from_world: Option<glam::Mat4>,
 }
 
 fn default_graph() -> Result<RenderGraph, GraphError> {
@@ -128,6 +135,7 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
     for (name, format) in passes::gbuffer::GBUFFER_TARGETS.iter().zip(GBUFFER_FORMATS) {
         targets.push(TargetDesc { name, format, usage: sampled, view_format: None });
     }
+    targets.push(TargetDesc { name: "ao", format: passes::gtao::AO_FORMAT, usage: sampled, view_format: None });
     let passes: Vec<Box<dyn RenderPass>> = vec![
         Box::new(CullPass::shadow_cascades()),
         Box::new(ShadowAtlasPass::default()),
@@ -136,6 +144,7 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         Box::new(CullPass::default()),
         Box::new(DepthPrepass::default()),
         Box::new(GBufferPass::default()),
+        Box::new(GtaoPass::default()),
         Box::new(LightingPass::default()),
         Box::new(TonemapPass::default()),
     ];
@@ -162,6 +171,8 @@ impl Renderer {
             last_uniform: None,
             last_shadow: None,
             last_atmosphere: None,
+            last_ao: None,
+            prev_clip_from_world: None,
             gpu,
         })
     }
@@ -175,6 +186,8 @@ impl Renderer {
         self.last_uniform = None;
         self.last_shadow = None;
         self.last_atmosphere = None;
+        self.last_ao = None;
+        self.prev_clip_from_world = None;
         Ok(())
     }
 
@@ -272,6 +285,12 @@ impl Renderer {
         let (mut shadow_bytes, mut shadow_writes) = self.write_shadow_uniforms(camera, size);
         if self.write_atmosphere_uniform(camera) {
             shadow_bytes += std::mem::size_of::<GpuAtmosphere>() as u64;
+            shadow_writes += 1;
+        }
+        let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
+        let prev_clip_from_world = self.prev_clip_from_world.replace(clip_from_world).unwrap_or(clip_from_world);
+        if self.write_ao_uniform(camera, size, prev_clip_from_world) {
+            shadow_bytes += std::mem::size_of::<GpuAo>() as u64;
             shadow_writes += 1;
         }
 
@@ -380,6 +399,23 @@ impl Renderer {
         self.gpu.queue.write_buffer(&self.frame.sky.uniform, 0, bytemuck::bytes_of(&uniform));
         self.frame.sky.version += 1;
         self.last_atmosphere = Some(uniform);
+        true
+    }
+
+    /// Writes the GTAO uniform when the view or the settings changed; returns whether it wrote.
+    fn write_ao_uniform(&mut self, camera: &Camera, size: (u32, u32), prev_clip_from_world: glam::Mat4) -> bool {
+        let settings = self.settings.ao;
+        self.frame.ao.enabled = settings.enabled && self.graph.is_enabled("gtao");
+        self.frame.ao.resolution = settings.resolution;
+        if !self.frame.ao.enabled {
+            return false;
+        }
+        let uniform = ao::ao_uniform(&settings, camera, size, prev_clip_from_world);
+        if self.last_ao.is_some_and(|last| bytemuck::bytes_of(&last) == bytemuck::bytes_of(&uniform)) {
+            return false;
+        }
+        self.gpu.queue.write_buffer(&self.frame.ao.uniform, 0, bytemuck::bytes_of(&uniform));
+        self.last_ao = Some(uniform);
         true
     }
 

@@ -29,6 +29,7 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("sky_lut.wgsl", include_str!("../../shaders/sky_lut.wgsl")),
     ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
     ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
+    ("gtao.wgsl", include_str!("../../shaders/gtao.wgsl")),
 ];
 
 /// An error in a shader, located in its original file.

@@ -112,10 +112,10 @@ fn steady_frames_upload_nothing_and_changes_upload_their_bytes() {
     let stats = r.render(&camera(), SIZE).expect("frame");
     assert_eq!(stats.bytes_uploaded, 10 * 128);
     assert_eq!(stats.upload_writes, 10);
-    // Moving the camera writes only the view uniforms: the frame, the shadow uniform and the
-    // four cascades' culling views.
+    // Moving the camera writes only the view uniforms: the frame, the shadow uniform, the
+    // four cascades' culling views and the GTAO uniform.
     let moved = r.render(&Camera::look_at(Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, -1.0)), SIZE).expect("frame");
-    assert_eq!(moved.upload_writes, 6);
+    assert_eq!(moved.upload_writes, 7);
     assert!(moved.bytes_uploaded < 4096);
 }
 
@@ -185,7 +185,10 @@ fn every_pass_reports_timings() {
     r.wait_idle();
     let frame = r.pass_timings().back().expect("timings recorded").clone();
     let names: Vec<&str> = frame.iter().map(|t| t.name).collect();
-    assert_eq!(names, ["shadow_cull", "shadow_atlas", "cull", "depth_prepass", "gbuffer", "lighting", "tonemap"]);
+    assert_eq!(
+        names,
+        ["shadow_cull", "shadow_atlas", "cull", "depth_prepass", "gbuffer", "gtao", "lighting", "tonemap"]
+    );
     for t in &frame {
         assert!(t.cpu_ms > 0.0, "{} has a CPU time", t.name);
         if r.caps().timestamps {

@@ -13,12 +13,39 @@ struct Pipeline {
     pipeline: wgpu::RenderPipeline,
     shadow_sampler: wgpu::Sampler,
     lut_sampler: wgpu::Sampler,
+    /// Bound instead of the `ao` target while GTAO is off.
+    no_ao: wgpu::TextureView,
 }
+
+/// A 1x1 white `R8Unorm` texture: no occlusion.
+fn white_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
+    use wgpu::util::DeviceExt;
+    device
+        .create_texture_with_data(
+            queue,
+            &wgpu::TextureDescriptor {
+                label: Some("no ambient occlusion"),
+                size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::R8Unorm,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &[255],
+        )
+        .create_view(&wgpu::TextureViewDescriptor::default())
+}
+
+/// Generations the bind groups were built from, and whether GTAO is bound.
+type BindingKey = (u64, u64, u64, bool);
 
 #[derive(Default)]
 pub struct LightingPass {
     pipeline: Option<Pipeline>,
-    groups: Option<([wgpu::BindGroup; 4], (u64, u64, u64))>,
+    groups: Option<([wgpu::BindGroup; 4], BindingKey)>,
 }
 
 impl LightingPass {
@@ -35,6 +62,8 @@ impl LightingPass {
         for i in 0..GBUFFER_FORMATS.len() as u32 {
             entries.push(texture_entry(1 + i, unfilterable, d2));
         }
+        // The GTAO result (or the white fallback).
+        entries.push(texture_entry(1 + GBUFFER_FORMATS.len() as u32, unfilterable, d2));
         let gbuffer_layout = ctx
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("gbuffer"), entries: &entries });
@@ -93,6 +122,7 @@ impl LightingPass {
             pipeline,
             shadow_sampler,
             lut_sampler: crate::sky::lut_sampler(ctx.device),
+            no_ao: white_texture(ctx.device, ctx.queue),
         })
     }
 }
@@ -115,7 +145,9 @@ impl RenderPass for LightingPass {
             self.pipeline = Self::create(ctx);
         }
         let Some(p) = &self.pipeline else { return };
-        let key = (ctx.frame.generation, ctx.scene.lights_table.generation(), ctx.targets.generation);
+        // GTAO is applied when its pass ran this frame.
+        let ao = (ctx.written_before)("ao") && ctx.frame.ao.enabled;
+        let key = (ctx.frame.generation, ctx.scene.lights_table.generation(), ctx.targets.generation, ao);
         if self.groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
@@ -134,6 +166,10 @@ impl RenderPass for LightingPass {
                 resource: wgpu::BindingResource::TextureView(ctx.targets.view(name)),
             });
         }
+        entries.push(wgpu::BindGroupEntry {
+            binding: 1 + GBUFFER_TARGETS.len() as u32,
+            resource: wgpu::BindingResource::TextureView(if ao { ctx.targets.view("ao") } else { &p.no_ao }),
+        });
         let gbuffer_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("gbuffer"),
             layout: &p.layouts[1],

@@ -5,6 +5,7 @@
 pub mod cull;
 pub mod depth_prepass;
 pub mod gbuffer;
+pub mod gtao;
 pub mod ibl;
 pub mod lighting;
 pub mod shadow_atlas;
@@ -289,6 +290,18 @@ pub fn fullscreen_pipeline(
     layouts: &[&wgpu::BindGroupLayout],
     format: wgpu::TextureFormat,
 ) -> wgpu::RenderPipeline {
+    fullscreen_pipeline_entry(device, label, module, "fs_main", layouts, format)
+}
+
+/// [`fullscreen_pipeline`] with a named fragment entry point.
+pub fn fullscreen_pipeline_entry(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    fragment_entry: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
     let layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().copied().map(Some).collect();
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
@@ -306,7 +319,7 @@ pub fn fullscreen_pipeline(
         },
         fragment: Some(wgpu::FragmentState {
             module,
-            entry_point: Some("fs_main"),
+            entry_point: Some(fragment_entry),
             compilation_options: Default::default(),
             targets: &[Some(format.into())],
         }),
