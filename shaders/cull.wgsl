@@ -1,7 +1,10 @@
 // GPU culling: `cull` tests every instance's bounding sphere against the frustum and the hidden
 // groups, appending visible ones to their draw bucket's run of the visible list; `compact` turns
 // the per-bucket counts into DrawIndexedIndirect commands (compacted with a count in the full
-// tier, one per bucket with zero instance counts in the portable tier).
+// tier, one per bucket with zero instance counts in the portable tier). With occlusion culling
+// on (renderer::occlusion), `cull` also tests frustum survivors against last frame's Hi-Z
+// pyramid and lists the rejected ones; `cull_late` re-tests that list against this frame's
+// pyramid and appends the survivors to their buckets, and `compact` runs again.
 #import "common/camera.inc.wgsl"
 #import "common/scene.inc.wgsl"
 
@@ -13,7 +16,7 @@ struct DrawCommand {
     first_instance: u32,
 };
 
-// [0] single-sided draws, [1] double-sided draws, [2] visible instances, [3] unused.
+// [0] single-sided draws, [1] double-sided draws, [2] visible instances, [3] occlusion culled.
 struct DrawCounts {
     values: array<atomic<u32>, 4>,
 };
@@ -29,6 +32,77 @@ struct DrawCounts {
 // The culled view: the camera's frame again, or a shadow cascade's (only its planes are read,
 // so hidden groups and counts always come from the camera's frame above).
 @group(0) @binding(8) var<uniform> view: Frame;
+
+struct Occlusion {
+    prev_clip_from_world: mat4x4<f32>,
+    // pyramid width and height at mip 0, mip count, phase 1 tests (0/1; 0 for shadow cascades).
+    config: vec4<u32>,
+    // word where the pyramid starts in `occluded.words`, unused x3.
+    buffer_layout: vec4<u32>,
+};
+
+// One buffer (this shader is at the 8-storage-buffer limit): the count and indices of the
+// instances phase 1 rejected, then the Hi-Z pyramid from word `occlusion.buffer_layout.x`: farthest
+// (minimum, reverse-Z) depth per texel as f32 bits, mips one after the other (mip 0 first).
+// A buffer, not a mipmapped texture: llvmpipe (lavapipe) fetches wrong texels when
+// neighbouring invocations load from different mips.
+struct OccludedList {
+    count: atomic<u32>,
+    words: array<u32>,
+};
+
+@group(1) @binding(0) var<uniform> occlusion: Occlusion;
+@group(1) @binding(1) var<storage, read_write> occluded: OccludedList;
+
+fn hiz(texel: u32) -> f32 {
+    // words[] starts after the count word.
+    return bitcast<f32>(occluded.words[occlusion.buffer_layout.x - 1u + texel]);
+}
+
+// Whether the sphere lies behind everything the pyramid holds over its screen rectangle. The
+// sphere's bounding box corners give a conservative rectangle and nearest depth; a box that
+// reaches behind the camera is never occluded.
+fn occluded_by_hiz(sphere: vec4<f32>, clip_from_world: mat4x4<f32>) -> bool {
+    var uv_min = vec2<f32>(1e9);
+    var uv_max = vec2<f32>(-1e9);
+    var nearest = 0.0;
+    for (var i = 0u; i < 8u; i = i + 1u) {
+        let corner = vec3<f32>(
+            select(-1.0, 1.0, (i & 1u) != 0u),
+            select(-1.0, 1.0, (i & 2u) != 0u),
+            select(-1.0, 1.0, (i & 4u) != 0u),
+        );
+        let clip = clip_from_world * vec4<f32>(sphere.xyz + corner * sphere.w, 1.0);
+        if (clip.w <= 1e-4) {
+            return false;
+        }
+        let ndc = clip.xyz / clip.w;
+        let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+        uv_min = min(uv_min, uv);
+        uv_max = max(uv_max, uv);
+        nearest = max(nearest, ndc.z);
+    }
+    if (nearest >= 1.0) {
+        return false;
+    }
+    uv_min = clamp(uv_min, vec2<f32>(0.0), vec2<f32>(1.0));
+    uv_max = clamp(uv_max, vec2<f32>(0.0), vec2<f32>(1.0));
+    // The mip where the rectangle spans at most two texels per axis.
+    let extent = (uv_max - uv_min) * vec2<f32>(occlusion.config.xy);
+    let level = u32(clamp(ceil(log2(max(max(extent.x, extent.y), 1.0))), 0.0, f32(occlusion.config.z - 1u)));
+    var offset = 0u;
+    for (var l = 0u; l < level; l = l + 1u) {
+        offset = offset + max(occlusion.config.x >> l, 1u) * max(occlusion.config.y >> l, 1u);
+    }
+    let size = vec2<u32>(max(occlusion.config.x >> level, 1u), max(occlusion.config.y >> level, 1u));
+    let lo = min(vec2<u32>(uv_min * vec2<f32>(size)), size - vec2<u32>(1u));
+    let hi = min(vec2<u32>(uv_max * vec2<f32>(size)), size - vec2<u32>(1u));
+    let farthest = min(
+        min(hiz(offset + lo.y * size.x + lo.x), hiz(offset + lo.y * size.x + hi.x)),
+        min(hiz(offset + hi.y * size.x + lo.x), hiz(offset + hi.y * size.x + hi.x)),
+    );
+    return nearest < farthest;
+}
 
 fn sphere_visible(sphere: vec4<f32>) -> bool {
     for (var i = 0u; i < 6u; i = i + 1u) {
@@ -56,6 +130,28 @@ fn cull(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) g
     if (!sphere_visible(inst.bounding_sphere)) {
         return;
     }
+    if (occlusion.config.w != 0u && occluded_by_hiz(inst.bounding_sphere, occlusion.prev_clip_from_world)) {
+        occluded.words[atomicAdd(&occluded.count, 1u)] = index;
+        atomicAdd(&draw_counts.values[3], 1u);
+        return;
+    }
+    let slot = atomicAdd(&bucket_counts[inst.bucket], 1u);
+    visible_instances[bucket_offsets[inst.bucket] + slot] = index;
+}
+
+// Phase 2: the instances phase 1 rejected, against this frame's pyramid and matrix.
+@compute @workgroup_size(64)
+fn cull_late(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = id.x + id.y * groups.x * 64u;
+    if (i >= atomicLoad(&occluded.count)) {
+        return;
+    }
+    let index = occluded.words[i];
+    let inst = instances[index];
+    if (occluded_by_hiz(inst.bounding_sphere, frame.clip_from_world)) {
+        return;
+    }
+    atomicSub(&draw_counts.values[3], 1u);
     let slot = atomicAdd(&bucket_counts[inst.bucket], 1u);
     visible_instances[bucket_offsets[inst.bucket] + slot] = index;
 }

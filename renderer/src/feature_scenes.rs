@@ -98,7 +98,7 @@ pub const FRONT_CUBES: usize = 5;
 
 /// A wide wall 6 m in front of the camera hiding a 10x10x10 grid of small cubes, with
 /// [`FRONT_CUBES`] cubes between the camera and the wall. Returns the camera that sees only the
-/// wall and the front cubes, and one moved up above the wall that looks down on the grid.
+/// wall and the front cubes, and one moved over the wall that looks down on the grid.
 pub fn build_occlusion_scene(scene: &mut Scene) -> Result<(Camera, Camera), SceneError> {
     let plane = scene.insert_mesh(&primitives::plane(200.0, 1.0))?;
     let cube = scene.insert_mesh(&primitives::cube(1.0))?;
@@ -121,6 +121,6 @@ pub fn build_occlusion_scene(scene: &mut Scene) -> Result<(Camera, Camera), Scen
     }
     scene.insert_light(LightDesc::directional(Vec3::new(-0.3, -0.8, -0.5), Vec3::ONE, 4.0), Movability::Static);
     let hidden = Camera::look_at(Vec3::new(0.0, 1.6, 4.0), Vec3::new(0.0, 1.6, -10.0));
-    let revealed = Camera::look_at(Vec3::new(0.0, 16.0, 2.0), Vec3::new(0.0, 2.0, -12.0));
+    let revealed = Camera::look_at(Vec3::new(0.0, 7.0, -7.0), Vec3::new(0.0, 2.0, -13.0));
     Ok((hidden, revealed))
 }

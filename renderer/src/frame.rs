@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicU8, Ordering};
 use crate::ao::AoResources;
 use crate::environment::EnvironmentResources;
 use crate::gpu_types::{GpuCullStats, GpuFrame, GpuShadow};
+use crate::occlusion::HizResources;
 use crate::shadow::CASCADES;
 use crate::sky::SkyResources;
 
@@ -138,6 +139,8 @@ pub struct FrameResources {
     pub environment: EnvironmentResources,
     /// The GTAO uniform and this frame's occlusion settings.
     pub ao: AoResources,
+    /// The Hi-Z pyramid and the occlusion-culling list and uniforms.
+    pub hiz: HizResources,
     /// Changes whenever a buffer or texture above is replaced.
     pub generation: u64,
     /// Set in the CPU-driven baseline: the main view's culling was done on the CPU.
@@ -183,6 +186,7 @@ impl FrameResources {
             sky: SkyResources::new(device),
             environment: EnvironmentResources::new(device),
             ao: AoResources::new(device),
+            hiz: HizResources::new(device),
             generation: 0,
             cpu_draws: None,
             readback: StatsReadback::new(device),
@@ -222,6 +226,16 @@ impl FrameResources {
                 .collect();
             self.generation += 1;
         }
+    }
+
+    /// Sizes the Hi-Z pyramid for the viewport; returns whether it was replaced (its content,
+    /// last frame's depth, is then gone).
+    pub fn ensure_hiz(&mut self, device: &wgpu::Device, viewport: (u32, u32)) -> bool {
+        let replaced = self.hiz.ensure(device, viewport, self.instance_capacity);
+        if replaced {
+            self.generation += 1;
+        }
+        replaced
     }
 
     /// Reallocates the shadow atlas when the cascade map size changes.

@@ -224,7 +224,8 @@ pub struct GpuCullStats {
     /// Non-empty double-sided draw commands.
     pub double_sided_draws: u32,
     pub visible_instances: u32,
-    pub _pad: u32,
+    /// Frustum-visible instances that occlusion culling rejected (phase 1 minus phase 2).
+    pub occlusion_culled: u32,
 }
 
 #[cfg(test)]

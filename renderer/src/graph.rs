@@ -17,7 +17,7 @@ pub const EXTERNAL_RESOURCES: &[&str] = &["scene", "frame"];
 /// Resources that live in `FrameResources` rather than as viewport-sized targets (culling
 /// outputs, the shadow atlas): passes may write them; the graph orders and checks them but
 /// allocates nothing.
-pub const FRAME_RESOURCES: &[&str] = &["draws", "shadow_draws", "shadow_atlas", "sky_luts", "environment"];
+pub const FRAME_RESOURCES: &[&str] = &["draws", "shadow_draws", "shadow_atlas", "sky_luts", "environment", "hiz"];
 
 /// A transient render target the graph allocates at viewport size.
 #[derive(Clone, Copy, Debug)]

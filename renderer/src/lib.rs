@@ -44,6 +44,7 @@ pub mod graph;
 pub mod handles;
 pub mod headless;
 pub mod image_diff;
+pub mod occlusion;
 pub mod passes;
 pub mod primitives;
 mod renderer;

@@ -11,10 +11,11 @@ use crate::device::{Capabilities, GpuContext, Tier};
 use crate::frame::FrameResources;
 use crate::gpu_types::{GpuAtmosphere, GpuFrame, GpuShadow};
 use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
+use crate::occlusion::{self, GpuOcclusion};
 use crate::passes::{
     self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass, depth_prepass::DepthPrepass,
-    gbuffer::GBufferPass, gtao::GtaoPass, ibl::IblPass, lighting::LightingPass, shadow_atlas::ShadowAtlasPass,
-    sky_lut::SkyLutPass, tonemap::TonemapPass,
+    gbuffer::GBufferPass, gtao::GtaoPass, hiz::HizPass, ibl::IblPass, lighting::LightingPass,
+    shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass, tonemap::TonemapPass,
 };
 use crate::scene::Scene;
 use crate::shader::ShaderSource;
@@ -40,6 +41,9 @@ pub struct RenderSettings {
     pub ambient_intensity: f32,
     /// Screen-space ambient occlusion (GTAO) of the ambient and image-based light.
     pub ao: AoSettings,
+    /// Two-phase Hi-Z occlusion culling of the camera's view (the `hiz` and `occlusion_cull`
+    /// passes must be enabled too; shadow cascades are always culled by frustum only).
+    pub occlusion_culling: bool,
     /// Benchmark baseline: cull on the CPU and draw each visible instance with its own call.
     pub cpu_driven: bool,
 }
@@ -55,6 +59,7 @@ impl Default for RenderSettings {
             sky: SkySettings::default(),
             ambient_intensity: 1.0,
             ao: AoSettings::default(),
+            occlusion_culling: true,
         }
     }
 }
@@ -71,6 +76,8 @@ pub struct FrameStats {
     pub instances: u32,
     /// Visible instances after GPU culling (from the newest readback; may lag a few frames).
     pub visible_instances: u32,
+    /// Instances inside the frustum that Hi-Z occlusion culling did not draw (same readback).
+    pub occlusion_culled: u32,
     /// Non-empty draw commands after culling (from the same readback).
     pub draw_commands: u32,
     /// Indirect draw calls the CPU recorded (2 per geometry pass, whatever the scene).
@@ -116,6 +123,7 @@ pub struct Renderer {
     last_shadow: Option<(GpuShadow, [GpuFrame; shadow::CASCADES], u64)>,
     last_atmosphere: Option<GpuAtmosphere>,
     last_ao: Option<GpuAo>,
+    last_occlusion: Option<GpuOcclusion>,
     /// The camera's `clip_from_world` of the previous frame (temporal reprojection).
     prev_clip_from_world: Option<glam::Mat4>,
 }
@@ -143,6 +151,8 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         Box::new(IblPass::default()),
         Box::new(CullPass::default()),
         Box::new(DepthPrepass::default()),
+        Box::new(HizPass::default()),
+        Box::new(CullPass::occlusion_late()),
         Box::new(GBufferPass::default()),
         Box::new(GtaoPass::default()),
         Box::new(LightingPass::default()),
@@ -172,6 +182,7 @@ impl Renderer {
             last_shadow: None,
             last_atmosphere: None,
             last_ao: None,
+            last_occlusion: None,
             prev_clip_from_world: None,
             gpu,
         })
@@ -187,6 +198,7 @@ impl Renderer {
         self.last_shadow = None;
         self.last_atmosphere = None;
         self.last_ao = None;
+        self.last_occlusion = None;
         self.prev_clip_from_world = None;
         Ok(())
     }
@@ -260,6 +272,8 @@ impl Renderer {
         let upload = self.scene.flush();
         let flushed = Instant::now();
         self.frame.ensure_capacity(&device, self.scene.instance_slots(), self.scene.section_capacity());
+        // Before the uniforms that remember the frame generation.
+        self.frame.ensure_hiz(&device, size);
         self.graph.resize(&device, size);
         let uniform = self.frame_uniform(camera, size);
         let mut cpu_bytes = 0;
@@ -291,6 +305,10 @@ impl Renderer {
         let prev_clip_from_world = self.prev_clip_from_world.replace(clip_from_world).unwrap_or(clip_from_world);
         if self.write_ao_uniform(camera, size, prev_clip_from_world) {
             shadow_bytes += std::mem::size_of::<GpuAo>() as u64;
+            shadow_writes += 1;
+        }
+        if self.write_occlusion_uniform(prev_clip_from_world) {
+            shadow_bytes += std::mem::size_of::<GpuOcclusion>() as u64;
             shadow_writes += 1;
         }
 
@@ -402,6 +420,29 @@ impl Renderer {
         true
     }
 
+    /// Decides whether occlusion culling runs and writes the occlusion uniform when that or the
+    /// previous view changed. A pyramid that is new (zero, the farthest depth) or stale culls
+    /// less or wrongly in phase 1, and phase 2 draws whatever phase 1 wrongly rejected.
+    fn write_occlusion_uniform(&mut self, prev_clip_from_world: glam::Mat4) -> bool {
+        let graph = &self.graph;
+        let enabled = self.settings.occlusion_culling
+            && !self.settings.cpu_driven
+            && ["depth_prepass", "hiz", "occlusion_cull"].iter().all(|p| graph.is_enabled(p));
+        self.frame.hiz.enabled = enabled;
+        let pyramid = self.frame.hiz.size;
+        let uniform = GpuOcclusion {
+            prev_clip_from_world: prev_clip_from_world.to_cols_array_2d(),
+            config: [pyramid.0, pyramid.1, occlusion::mip_count(pyramid), u32::from(enabled)],
+            buffer_layout: [self.frame.hiz.pyramid_start(), 0, 0, 0],
+        };
+        if self.last_occlusion.is_some_and(|last| bytemuck::bytes_of(&last) == bytemuck::bytes_of(&uniform)) {
+            return false;
+        }
+        self.gpu.queue.write_buffer(&self.frame.hiz.uniform, 0, bytemuck::bytes_of(&uniform));
+        self.last_occlusion = Some(uniform);
+        true
+    }
+
     /// Writes the GTAO uniform when the view or the settings changed; returns whether it wrote.
     fn write_ao_uniform(&mut self, camera: &Camera, size: (u32, u32), prev_clip_from_world: glam::Mat4) -> bool {
         let settings = self.settings.ao;
@@ -423,11 +464,13 @@ impl Renderer {
     fn collect_results(&mut self, timings: Option<Vec<PassTiming>>) {
         if let Some(stats) = self.frame.poll_stats() {
             self.stats.visible_instances = stats.visible_instances;
+            self.stats.occlusion_culled = stats.occlusion_culled;
             self.stats.draw_commands = stats.single_sided_draws + stats.double_sided_draws;
         }
         if let Some(cpu) = &self.frame.cpu_draws {
             // The baseline culled on the CPU: its counts are known now.
             self.stats.visible_instances = cpu.visible.len() as u32;
+            self.stats.occlusion_culled = 0;
             self.stats.draw_commands = cpu.visible.len() as u32;
         }
         if let Some(timings) = timings {

@@ -30,6 +30,7 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
     ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
     ("gtao.wgsl", include_str!("../../shaders/gtao.wgsl")),
+    ("hiz.wgsl", include_str!("../../shaders/hiz.wgsl")),
 ];
 
 /// An error in a shader, located in its original file.

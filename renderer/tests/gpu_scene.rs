@@ -113,9 +113,13 @@ fn steady_frames_upload_nothing_and_changes_upload_their_bytes() {
     assert_eq!(stats.bytes_uploaded, 10 * 128);
     assert_eq!(stats.upload_writes, 10);
     // Moving the camera writes only the view uniforms: the frame, the shadow uniform, the
-    // four cascades' culling views and the GTAO uniform.
-    let moved = r.render(&Camera::look_at(Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, -1.0)), SIZE).expect("frame");
+    // four cascades' culling views and the GTAO uniform; the occlusion-culling uniform holds
+    // the previous view, so it follows a frame later (with the GTAO one again).
+    let moved_camera = Camera::look_at(Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, -1.0));
+    let moved = r.render(&moved_camera, SIZE).expect("frame");
     assert_eq!(moved.upload_writes, 7);
+    assert_eq!(r.render(&moved_camera, SIZE).expect("frame").upload_writes, 2);
+    assert_eq!(r.render(&moved_camera, SIZE).expect("frame").upload_writes, 0);
     assert!(moved.bytes_uploaded < 4096);
 }
 
@@ -187,7 +191,18 @@ fn every_pass_reports_timings() {
     let names: Vec<&str> = frame.iter().map(|t| t.name).collect();
     assert_eq!(
         names,
-        ["shadow_cull", "shadow_atlas", "cull", "depth_prepass", "gbuffer", "gtao", "lighting", "tonemap"]
+        [
+            "shadow_cull",
+            "shadow_atlas",
+            "cull",
+            "depth_prepass",
+            "hiz",
+            "occlusion_cull",
+            "gbuffer",
+            "gtao",
+            "lighting",
+            "tonemap"
+        ]
     );
     for t in &frame {
         assert!(t.cpu_ms > 0.0, "{} has a CPU time", t.name);
@@ -195,7 +210,11 @@ fn every_pass_reports_timings() {
             assert!(t.gpu_ms.is_some_and(|ms| ms >= 0.0), "{} has a GPU time", t.name);
         }
     }
-    // The depth prepass may be switched off; the G-buffer then writes depth itself.
+    // The depth prepass may be switched off (after the Hi-Z passes that read its depth); the
+    // G-buffer then writes depth itself.
+    assert!(r.set_pass_enabled("depth_prepass", false).is_err(), "the Hi-Z pyramid reads the prepass depth");
+    r.set_pass_enabled("occlusion_cull", false).expect("optional pass");
+    r.set_pass_enabled("hiz", false).expect("optional pass");
     r.set_pass_enabled("depth_prepass", false).expect("optional pass");
     assert!(r.set_pass_enabled("lighting", false).is_err(), "tonemap needs lighting's output");
     r.render(&camera(), SIZE).expect("frame without prepass");

@@ -1,7 +1,9 @@
 //! GPU culling passes: clear the per-bucket counters, run `cull` over every instance slot and
 //! `compact` over every draw bucket (see `shaders/cull.wgsl`), for the camera (`cull`) or for
-//! each shadow cascade with its own planes (`shadow_cull`). The CPU records the same handful
-//! of commands per view whatever the scene size.
+//! each shadow cascade with its own planes (`shadow_cull`, frustum only). With occlusion
+//! culling on, `cull` also tests against last frame's Hi-Z pyramid and `occlusion_cull` (phase
+//! 2, after `hiz`) re-tests what it rejected and compacts again (see `crate::occlusion`). The
+//! CPU records the same handful of commands per view whatever the scene size.
 
 use super::{buffer_binding, shader_module, storage_entry, uniform_entry};
 use crate::frame::{CullView, FrameResources};
@@ -11,8 +13,22 @@ const WORKGROUP: u32 = 64;
 
 struct Pipelines {
     layout: wgpu::BindGroupLayout,
+    occlusion_layout: wgpu::BindGroupLayout,
     cull: wgpu::ComputePipeline,
+    cull_late: wgpu::ComputePipeline,
     compact: wgpu::ComputePipeline,
+}
+
+/// Which culling a [`CullPass`] runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum CullKind {
+    /// The camera: frustum, then phase 1 of occlusion culling where enabled.
+    #[default]
+    Camera,
+    /// Each shadow cascade: frustum only.
+    Shadow,
+    /// Phase 2 of occlusion culling for the camera.
+    Late,
 }
 
 /// Buffer generations the bind groups were built from.
@@ -20,20 +36,27 @@ type CullKey = (u64, u64, u64, u64);
 
 #[derive(Default)]
 pub struct CullPass {
-    /// Culls for the shadow cascades instead of the camera.
-    shadow: bool,
+    kind: CullKind,
     pipelines: Option<Pipelines>,
-    bind_groups: Option<(Vec<wgpu::BindGroup>, CullKey)>,
+    /// Per view: the culling group and the occlusion group.
+    bind_groups: Option<(Vec<(wgpu::BindGroup, wgpu::BindGroup)>, CullKey)>,
+    /// Occlusion culling is on this frame.
+    occlusion: bool,
 }
 
 impl CullPass {
     /// The culling pass of the shadow cascades.
     pub fn shadow_cascades() -> Self {
-        Self { shadow: true, ..Self::default() }
+        Self { kind: CullKind::Shadow, ..Self::default() }
+    }
+
+    /// Phase 2 of occlusion culling: re-tests what `cull` rejected against this frame's pyramid.
+    pub fn occlusion_late() -> Self {
+        Self { kind: CullKind::Late, ..Self::default() }
     }
 
     fn views<'a>(&self, frame: &'a FrameResources) -> Vec<CullView<'a>> {
-        if self.shadow {
+        if self.kind == CullKind::Shadow {
             frame.cascades.iter().map(crate::frame::CascadeBuffers::view).collect()
         } else {
             vec![frame.main_view()]
@@ -57,9 +80,13 @@ impl CullPass {
                 uniform_entry(8, c),
             ],
         });
+        let occlusion_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("cull occlusion"),
+            entries: &[uniform_entry(0, c), storage_entry(1, c, false)],
+        });
         let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("cull"),
-            bind_group_layouts: &[Some(&layout)],
+            bind_group_layouts: &[Some(&layout), Some(&occlusion_layout)],
             immediate_size: 0,
         });
         let make = |entry: &str| {
@@ -72,7 +99,13 @@ impl CullPass {
                 cache: None,
             })
         };
-        Some(Pipelines { cull: make("cull"), compact: make("compact"), layout })
+        Some(Pipelines {
+            cull: make("cull"),
+            cull_late: make("cull_late"),
+            compact: make("compact"),
+            layout,
+            occlusion_layout,
+        })
     }
 }
 
@@ -84,22 +117,34 @@ pub fn dispatch_size(items: u32, workgroup: u32, max_per_dimension: u32) -> (u32
 
 impl RenderPass for CullPass {
     fn name(&self) -> &'static str {
-        if self.shadow { "shadow_cull" } else { "cull" }
+        match self.kind {
+            CullKind::Camera => "cull",
+            CullKind::Shadow => "shadow_cull",
+            CullKind::Late => "occlusion_cull",
+        }
     }
 
     fn reads(&self) -> &'static [&'static str] {
-        &["scene", "frame"]
+        match self.kind {
+            CullKind::Late => &["scene", "frame", "draws", "hiz"],
+            _ => &["scene", "frame"],
+        }
     }
 
     fn writes(&self) -> &'static [&'static str] {
-        if self.shadow { &["shadow_draws"] } else { &["draws"] }
+        if self.kind == CullKind::Shadow { &["shadow_draws"] } else { &["draws"] }
     }
 
     fn optional(&self) -> bool {
-        self.shadow
+        self.kind != CullKind::Camera
+    }
+
+    fn has_work(&self) -> bool {
+        self.kind != CullKind::Late || self.occlusion
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
+        self.occlusion = ctx.frame.hiz.enabled && ctx.frame.cpu_draws.is_none();
         if self.pipelines.is_none() {
             self.pipelines = Self::create_pipelines(ctx);
         }
@@ -116,11 +161,18 @@ impl RenderPass for CullPass {
         if self.bind_groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
+        let hiz = &ctx.frame.hiz;
+        let occlusion_uniform = if self.kind == CullKind::Shadow { &hiz.off_uniform } else { &hiz.uniform };
         let groups = self
             .views(ctx.frame)
             .iter()
             .map(|view| {
-                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                let occlusion = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("cull occlusion"),
+                    layout: &pipelines.occlusion_layout,
+                    entries: &[buffer_binding(0, occlusion_uniform), buffer_binding(1, &hiz.buffer)],
+                });
+                let cull = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("cull"),
                     layout: &pipelines.layout,
                     entries: &[
@@ -134,7 +186,8 @@ impl RenderPass for CullPass {
                         buffer_binding(7, view.draw_counts),
                         buffer_binding(8, view.uniform),
                     ],
-                })
+                });
+                (cull, occlusion)
             })
             .collect();
         self.bind_groups = Some((groups, key));
@@ -144,11 +197,31 @@ impl RenderPass for CullPass {
         let (Some(pipelines), Some((groups, _))) = (&self.pipelines, &self.bind_groups) else {
             return;
         };
-        if self.name() == "cull" && ctx.frame.cpu_draws.is_some() {
+        if self.kind != CullKind::Shadow && ctx.frame.cpu_draws.is_some() {
             // CPU-driven baseline: the main view was culled on the CPU.
             return;
         }
+        let slots = ctx.scene.instance_slots();
+        let buckets = ctx.scene.section_capacity() * 2;
+        let max_dim = 65_535;
         let views = self.views(ctx.frame);
+        if self.kind == CullKind::Late {
+            let (Some(view), Some((group, occlusion))) = (views.first(), groups.first()) else { return };
+            // Bucket counts carry on from phase 1; the commands and their counts are rebuilt.
+            ctx.encoder.clear_buffer(view.draw_counts, 0, Some(12));
+            let mut pass = ctx.begin_compute_pass("occlusion_cull");
+            pass.set_bind_group(0, group, &[]);
+            pass.set_bind_group(1, occlusion, &[]);
+            pass.set_pipeline(&pipelines.cull_late);
+            let (x, y) = dispatch_size(slots, WORKGROUP, max_dim);
+            pass.dispatch_workgroups(x, y, 1);
+            pass.set_pipeline(&pipelines.compact);
+            pass.dispatch_workgroups(buckets.div_ceil(WORKGROUP).max(1), 1, 1);
+            return;
+        }
+        if self.kind == CullKind::Camera {
+            ctx.encoder.clear_buffer(&ctx.frame.hiz.buffer, 0, Some(4));
+        }
         for view in &views {
             ctx.encoder.clear_buffer(view.bucket_counts, 0, None);
             ctx.encoder.clear_buffer(view.draw_counts, 0, None);
@@ -157,13 +230,11 @@ impl RenderPass for CullPass {
                 ctx.encoder.clear_buffer(view.draw_commands, 0, None);
             }
         }
-        let slots = ctx.scene.instance_slots();
-        let buckets = ctx.scene.section_capacity() * 2;
-        let max_dim = 65_535;
         let label = self.name();
         let mut pass = ctx.begin_compute_pass(label);
-        for group in groups {
+        for (group, occlusion) in groups {
             pass.set_bind_group(0, group, &[]);
+            pass.set_bind_group(1, occlusion, &[]);
             pass.set_pipeline(&pipelines.cull);
             let (x, y) = dispatch_size(slots, WORKGROUP, max_dim);
             pass.dispatch_workgroups(x, y, 1);

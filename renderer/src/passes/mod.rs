@@ -6,6 +6,7 @@ pub mod cull;
 pub mod depth_prepass;
 pub mod gbuffer;
 pub mod gtao;
+pub mod hiz;
 pub mod ibl;
 pub mod lighting;
 pub mod shadow_atlas;
