@@ -26,6 +26,31 @@ pub struct RenderArgs {
     /// Image size as WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720")]
     pub size: Size,
+    /// Render quality preset: low, medium, high or ultra (default: the renderer's settings).
+    #[arg(long)]
+    pub quality: Option<renderer::QualityPreset>,
+    /// Screen-space ambient occlusion (GTAO) on or off, after the preset.
+    #[arg(long)]
+    pub ao: Option<OnOff>,
+    /// Frames to render before the one written (temporal effects settle; default 1).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=240))]
+    pub frames: u32,
+}
+
+/// `on` or `off`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+fn apply_settings(args: &RenderArgs, renderer: &mut Renderer) {
+    if let Some(preset) = args.quality {
+        preset.apply(&mut renderer.settings);
+    }
+    if let Some(ao) = args.ao {
+        renderer.settings.ao.enabled = ao == OnOff::On;
+    }
 }
 
 /// A renderer on the best adapter (`RENDERER_ADAPTER` may say otherwise).
@@ -42,15 +67,23 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let (image, stats) = match &args.project {
         None => {
             let mut renderer = headless_renderer()?;
+            apply_settings(args, &mut renderer);
             let camera = renderer::demo::build_demo_scene(&mut renderer.scene)?;
+            for _ in 1..args.frames {
+                renderer.render(&camera, size)?;
+            }
             let image = renderer.render_to_image(&camera, size)?;
             (image, renderer.stats())
         }
         Some(dir) => {
             let mut editor = Editor::new(headless_renderer()?);
+            apply_settings(args, &mut editor.renderer);
             editor.open_project(dir, args.scene.as_deref())?;
             if let Some(name) = &args.camera {
                 editor.look_through(name).ok_or_else(|| anyhow!("no camera named '{name}' in the scene"))?;
+            }
+            for _ in 1..args.frames {
+                editor.frame(size)?;
             }
             let image = editor.screenshot(size)?;
             (image, editor.renderer.stats())

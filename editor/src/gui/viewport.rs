@@ -185,7 +185,24 @@ fn shortcuts(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
     });
 }
 
-fn toolbar_ui(ui: &mut egui::Ui, editor: &Editor, state: &mut ViewportState) {
+/// The render quality preset combo; "Custom" when the settings match none.
+fn quality_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
+    let current = renderer::QualityPreset::detect(&editor.renderer.settings);
+    egui::ComboBox::from_id_salt("render quality")
+        .selected_text(current.map_or("Custom", renderer::QualityPreset::name))
+        .show_ui(ui, |ui| {
+            for preset in renderer::QualityPreset::ALL {
+                if ui.selectable_label(current == Some(preset), preset.name()).clicked() {
+                    preset.apply(&mut editor.renderer.settings);
+                    state.rendered_camera = None;
+                }
+            }
+        })
+        .response
+        .on_hover_text("Render quality: shadow filtering and resolution, ambient occlusion");
+}
+
+fn toolbar_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
     ui.horizontal(|ui| {
         ui.selectable_value(&mut state.gizmo.mode, GizmoMode::Translate, "Move (W)");
         ui.selectable_value(&mut state.gizmo.mode, GizmoMode::Rotate, "Rotate (E)");
@@ -196,6 +213,8 @@ fn toolbar_ui(ui: &mut egui::Ui, editor: &Editor, state: &mut ViewportState) {
             state.gizmo.local = !state.gizmo.local;
         }
         ui.checkbox(&mut state.show_grid, "Grid");
+        ui.separator();
+        quality_ui(ui, editor, state);
         ui.separator();
         let stats = editor.renderer.stats();
         ui.weak(format!(
