@@ -16,7 +16,11 @@
 //! sky-view LUTs, then the prefiltered specular and irradiance cubemaps and the BRDF LUT; a
 //! steady frame records neither), `cull` (compute: every instance's bounding sphere
 //! against the frustum and the hidden groups, compacted into `DrawIndexedIndirect` commands,
-//! one per mesh section and sidedness), `depth_prepass` (reverse-Z), `gbuffer`, `lighting`
+//! one per mesh section and sidedness; with [`occlusion`] culling also phase 1 against last
+//! frame's Hi-Z pyramid), `depth_prepass` (reverse-Z), `hiz` (the pyramid from that depth) and
+//! `occlusion_cull` (phase 2: what phase 1 rejected, against the new pyramid, drawn this frame),
+//! `gbuffer`, `gtao` ([`ao`]: ground-truth ambient occlusion, denoised and accumulated over
+//! frames, applied to ambient light only), `lighting`
 //! (Cook-Torrance with physical light units, cascaded PCF/PCSS shadows, the sun attenuated by
 //! the atmosphere, image-based ambient with specular occlusion, the sky behind geometry) and
 //! `tonemap` (ACES,
