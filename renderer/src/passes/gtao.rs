@@ -7,8 +7,9 @@ use super::{buffer_binding, fullscreen_pipeline_entry, shader_module, texture_en
 use crate::ao::{AoResolution, ao_size};
 use crate::graph::{PassContext, PrepareContext, RenderPass};
 
-/// Format of the full-resolution occlusion the lighting pass reads.
-pub const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+/// Format of the full-resolution occlusion the lighting pass reads (16-bit: 8 bits showed
+/// faint contour steps in bright ambient).
+pub const AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 /// Raw and denoised occlusion: visibility and linear depth.
 const WORK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
 /// History: visibility, linear depth, frame counter, frames averaged.
