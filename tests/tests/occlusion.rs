@@ -122,3 +122,61 @@ fn occlusion_passes_toggle() {
     assert!(names.contains(&"hiz") && names.contains(&"occlusion_cull"), "{names:?}");
     assert!(frame(&mut r, &hidden).1.occlusion_culled > 900, "back on");
 }
+
+/// A floating block hidden from the camera behind a low beam casts a shadow onto the visible
+/// ground: the camera's occlusion culling drops the block, the cascades' frustum-only culling
+/// keeps it, so the shadow is still there.
+#[test]
+fn shadow_casters_hidden_from_the_camera_still_cast() {
+    use glam::{Mat4, Quat, Vec3, Vec4};
+    use renderer::{LightDesc, MaterialDesc, Movability, ObjectDesc, primitives};
+    let build = |r: &mut Renderer| {
+        let plane = r.scene.insert_mesh(&primitives::plane(100.0, 1.0)).expect("mesh");
+        let cube = r.scene.insert_mesh(&primitives::cube(1.0)).expect("mesh");
+        let grey = r.scene.insert_material(MaterialDesc { base_color: Vec4::splat(0.7), ..Default::default() });
+        let grey = grey.expect("material");
+        let mut place = |mesh, world_from_local| {
+            r.scene
+                .insert_object(ObjectDesc {
+                    mesh,
+                    materials: vec![grey],
+                    world_from_local,
+                    movability: Movability::Static,
+                    groups: 1,
+                })
+                .expect("object");
+        };
+        place(plane, Mat4::IDENTITY);
+        // The beam hides everything more than about 8 degrees above the view direction.
+        place(
+            cube,
+            Mat4::from_scale_rotation_translation(Vec3::new(40.0, 4.7, 0.3), Quat::IDENTITY, Vec3::new(0.0, 3.65, 3.0)),
+        );
+        // A block floating 4.5 m up, 10 m ahead.
+        let block = Mat4::from_scale_rotation_translation(Vec3::splat(0.8), Quat::IDENTITY, Vec3::new(0.0, 4.5, -5.0));
+        place(cube, block);
+        r.scene.insert_light(LightDesc::directional(Vec3::new(0.25, -1.0, 0.15), Vec3::ONE, 5.0), Movability::Static);
+        Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::new(0.0, 0.6, -5.0))
+    };
+    let Some(mut r) = cpu_renderer(false) else { return };
+    let camera = build(&mut r);
+    for _ in 0..2 {
+        frame(&mut r, &camera);
+    }
+    let (with_occlusion, stats) = frame(&mut r, &camera);
+    let _ = with_occlusion.save(artefact_dir("occlusion").join("hidden_caster.png"));
+    assert_eq!(stats.occlusion_culled, 1, "the camera does not draw the hidden block: {stats:?}");
+    let Some(mut reference) = cpu_renderer(false) else { return };
+    reference.settings.occlusion_culling = false;
+    let camera = build(&mut reference);
+    let (expected, _) = frame(&mut reference, &camera);
+    let _ = with_occlusion.save(artefact_dir("occlusion").join("hidden_caster.png"));
+    let tolerance = Tolerance { pixel_delta_e: 2.0, max_differing: 0.0005, max_mean_delta_e: 0.05 };
+    let (cmp, _) = compare(&with_occlusion, &expected, &tolerance);
+    assert!(cmp.within(&tolerance), "its shadow is unchanged: {cmp:?}");
+    // And its shadow is in view on the lit ground.
+    let shadow = |image: &image::RgbaImage| {
+        (80..160).flat_map(|y| (0..160).map(move |x| (x, y))).filter(|&(x, y)| image.get_pixel(x, y)[0] < 120).count()
+    };
+    assert!(shadow(&expected) > 10, "the block's shadow is in view ({} px)", shadow(&expected));
+}
