@@ -48,3 +48,21 @@ fn unwritable_path_is_one_clear_line() {
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     assert!(stderr.starts_with("error: cannot write /nonexistent-dir/frame.png"), "{stderr}");
 }
+
+#[test]
+fn render_takes_a_quality_preset() {
+    let output = editor().args(["render", "--quality", "extreme", "--out", "/tmp/x.png"]).output().expect("run editor");
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("not a quality preset (low, medium, high, ultra)"), "{stderr}");
+    if !has_adapter() {
+        eprintln!("skipping: no GPU adapter");
+        return;
+    }
+    let out = std::env::temp_dir().join(format!("editor-cli-quality-{}.png", std::process::id()));
+    let args = ["render", "--quality", "low", "--ao", "off", "--frames", "2", "--size", "64x48", "--out"];
+    let status = editor().args(args).arg(&out).output().expect("run editor");
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert_eq!(image::open(&out).expect("a PNG").to_rgba8().dimensions(), (64, 48));
+    let _ = std::fs::remove_file(out);
+}

@@ -211,7 +211,10 @@ impl Shell {
             || !self.editor.world.journal().is_empty()
             || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups();
         if changed {
-            self.settle_frames = 3;
+            // Temporal ambient occlusion settles over its accumulation window.
+            let ao = self.editor.renderer.settings.ao;
+            let accumulate = u8::try_from(renderer::ao::MAX_ACCUMULATED_FRAMES).unwrap_or(u8::MAX);
+            self.settle_frames = if ao.enabled && ao.temporal { accumulate } else { 3 };
         } else if live || self.settle_frames > 0 {
             self.settle_frames = self.settle_frames.saturating_sub(1);
         } else {
