@@ -171,3 +171,30 @@ fn ao_look() {
         }
     }
 }
+
+/// Timings (not run by default): the corner scene at 256x256 without GTAO, at half and at full
+/// resolution; median GPU ms of the `gtao` and `lighting` passes on this device.
+#[test]
+#[ignore = "prints timings"]
+fn ao_timings() {
+    for (enabled, resolution) in [(false, AoResolution::Half), (true, AoResolution::Half), (true, AoResolution::Full)] {
+        let Some((mut r, camera)) = corner(false) else { return };
+        r.settings.ao.enabled = enabled;
+        r.settings.ao.resolution = resolution;
+        for _ in 0..25 {
+            r.render(&camera, (256, 256)).expect("render");
+        }
+        r.wait_idle();
+        let history = r.pass_timings();
+        for name in ["gtao", "lighting"] {
+            let mut v: Vec<f64> = history
+                .iter()
+                .rev()
+                .take(20)
+                .filter_map(|f| f.iter().find(|t| t.name == name).and_then(|t| t.gpu_ms))
+                .collect();
+            v.sort_by(f64::total_cmp);
+            println!("ao {enabled} {resolution:?}: {name} median {:?} ms", v.get(v.len() / 2));
+        }
+    }
+}

@@ -180,3 +180,34 @@ fn shadow_casters_hidden_from_the_camera_still_cast() {
     };
     assert!(shadow(&expected) > 10, "the block's shadow is in view ({} px)", shadow(&expected));
 }
+
+/// Median GPU milliseconds per pass over the last `frames` frames.
+fn median_gpu_ms(r: &Renderer, frames: usize) -> Vec<(&'static str, f64)> {
+    let history = r.pass_timings();
+    let recent: Vec<_> = history.iter().rev().take(frames).collect();
+    let names: Vec<&'static str> = recent.first().map(|f| f.iter().map(|t| t.name).collect()).unwrap_or_default();
+    names
+        .into_iter()
+        .map(|name| {
+            let mut v: Vec<f64> =
+                recent.iter().filter_map(|f| f.iter().find(|t| t.name == name).and_then(|t| t.gpu_ms)).collect();
+            v.sort_by(f64::total_cmp);
+            (name, v.get(v.len() / 2).copied().unwrap_or(f64::NAN))
+        })
+        .collect()
+}
+
+/// Timings (not run by default): the hidden view of the wall scene at 256x256 with occlusion
+/// culling on and off, median GPU ms per pass on this device.
+#[test]
+#[ignore = "prints timings"]
+fn occlusion_timings() {
+    for on in [true, false] {
+        let Some((mut r, hidden, _)) = scene(false, on) else { return };
+        for _ in 0..25 {
+            r.render(&hidden, (256, 256)).expect("render");
+        }
+        r.wait_idle();
+        println!("occlusion {on}: {:?} {:?}", r.stats(), median_gpu_ms(&r, 20));
+    }
+}
