@@ -120,6 +120,7 @@ pub struct AoResources {
     /// `AoSettings::enabled` this frame (the pass also has to be enabled in the graph).
     pub enabled: bool,
     pub resolution: AoResolution,
+    last: Option<GpuAo>,
 }
 
 impl AoResources {
@@ -133,7 +134,33 @@ impl AoResources {
             }),
             enabled: false,
             resolution: AoResolution::Half,
+            last: None,
         }
+    }
+
+    /// Takes this frame's settings and writes the uniform when the view or the settings
+    /// changed; returns whether it wrote.
+    pub fn update(
+        &mut self,
+        queue: &wgpu::Queue,
+        settings: &AoSettings,
+        enabled: bool,
+        camera: &Camera,
+        viewport: (u32, u32),
+        prev_clip_from_world: Mat4,
+    ) -> bool {
+        self.enabled = enabled;
+        self.resolution = settings.resolution;
+        if !enabled {
+            return false;
+        }
+        let uniform = ao_uniform(settings, camera, viewport, prev_clip_from_world);
+        if self.last.is_some_and(|last| bytemuck::bytes_of(&last) == bytemuck::bytes_of(&uniform)) {
+            return false;
+        }
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        self.last = Some(uniform);
+        true
     }
 }
 

@@ -65,6 +65,7 @@ pub struct HizResources {
     pub off_uniform: wgpu::Buffer,
     /// Occlusion culling runs this frame (set by the renderer before the graph runs).
     pub enabled: bool,
+    last: Option<GpuOcclusion>,
 }
 
 fn hiz_buffer(device: &wgpu::Device, size: (u32, u32), capacity: u32) -> wgpu::Buffer {
@@ -94,7 +95,27 @@ impl HizResources {
             uniform: uniform("occlusion uniform", GpuOcclusion::zeroed()),
             off_uniform: uniform("occlusion off", GpuOcclusion::zeroed()),
             enabled: false,
+            last: None,
         }
+    }
+
+    /// Takes whether occlusion culling runs this frame and writes the uniform when that or the
+    /// previous view changed; returns whether it wrote. A pyramid that is new (zero, the
+    /// farthest depth) or stale culls less or wrongly in phase 1, and phase 2 draws whatever
+    /// phase 1 wrongly rejected.
+    pub fn update(&mut self, queue: &wgpu::Queue, enabled: bool, prev_clip_from_world: glam::Mat4) -> bool {
+        self.enabled = enabled;
+        let uniform = GpuOcclusion {
+            prev_clip_from_world: prev_clip_from_world.to_cols_array_2d(),
+            config: [self.size.0, self.size.1, mip_count(self.size), u32::from(enabled)],
+            buffer_layout: [self.pyramid_start(), 0, 0, 0],
+        };
+        if self.last.is_some_and(|last| bytemuck::bytes_of(&last) == bytemuck::bytes_of(&uniform)) {
+            return false;
+        }
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        self.last = Some(uniform);
+        true
     }
 
     /// Sizes the pyramid for `viewport` and the occluded list for `instances`; returns whether

@@ -4,14 +4,14 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use crate::ao::{self, AoSettings, GpuAo};
+use crate::ao::{AoSettings, GpuAo};
 use crate::camera::{Camera, frustum_planes};
 pub use crate::debug_view::DebugView;
 use crate::device::{Capabilities, GpuContext, Tier};
 use crate::frame::FrameResources;
 use crate::gpu_types::{GpuAtmosphere, GpuFrame, GpuShadow};
 use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
-use crate::occlusion::{self, GpuOcclusion};
+use crate::occlusion::GpuOcclusion;
 use crate::passes::{
     self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass, depth_prepass::DepthPrepass,
     gbuffer::GBufferPass, gtao::GtaoPass, hiz::HizPass, ibl::IblPass, lighting::LightingPass,
@@ -122,8 +122,6 @@ pub struct Renderer {
     last_uniform: Option<GpuFrame>,
     last_shadow: Option<(GpuShadow, [GpuFrame; shadow::CASCADES], u64)>,
     last_atmosphere: Option<GpuAtmosphere>,
-    last_ao: Option<GpuAo>,
-    last_occlusion: Option<GpuOcclusion>,
     /// The camera's `clip_from_world` of the previous frame (temporal reprojection).
     prev_clip_from_world: Option<glam::Mat4>,
 }
@@ -181,8 +179,6 @@ impl Renderer {
             last_uniform: None,
             last_shadow: None,
             last_atmosphere: None,
-            last_ao: None,
-            last_occlusion: None,
             prev_clip_from_world: None,
             gpu,
         })
@@ -197,8 +193,6 @@ impl Renderer {
         self.last_uniform = None;
         self.last_shadow = None;
         self.last_atmosphere = None;
-        self.last_ao = None;
-        self.last_occlusion = None;
         self.prev_clip_from_world = None;
         Ok(())
     }
@@ -303,11 +297,16 @@ impl Renderer {
         }
         let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
         let prev_clip_from_world = self.prev_clip_from_world.replace(clip_from_world).unwrap_or(clip_from_world);
-        if self.write_ao_uniform(camera, size, prev_clip_from_world) {
+        let ao_enabled = self.settings.ao.enabled && self.graph.is_enabled("gtao");
+        if self.frame.ao.update(&queue, &self.settings.ao, ao_enabled, camera, size, prev_clip_from_world) {
             shadow_bytes += std::mem::size_of::<GpuAo>() as u64;
             shadow_writes += 1;
         }
-        if self.write_occlusion_uniform(prev_clip_from_world) {
+        let graph = &self.graph;
+        let occlusion = self.settings.occlusion_culling
+            && !self.settings.cpu_driven
+            && ["depth_prepass", "hiz", "occlusion_cull"].iter().all(|p| graph.is_enabled(p));
+        if self.frame.hiz.update(&queue, occlusion, prev_clip_from_world) {
             shadow_bytes += std::mem::size_of::<GpuOcclusion>() as u64;
             shadow_writes += 1;
         }
@@ -417,46 +416,6 @@ impl Renderer {
         self.gpu.queue.write_buffer(&self.frame.sky.uniform, 0, bytemuck::bytes_of(&uniform));
         self.frame.sky.version += 1;
         self.last_atmosphere = Some(uniform);
-        true
-    }
-
-    /// Decides whether occlusion culling runs and writes the occlusion uniform when that or the
-    /// previous view changed. A pyramid that is new (zero, the farthest depth) or stale culls
-    /// less or wrongly in phase 1, and phase 2 draws whatever phase 1 wrongly rejected.
-    fn write_occlusion_uniform(&mut self, prev_clip_from_world: glam::Mat4) -> bool {
-        let graph = &self.graph;
-        let enabled = self.settings.occlusion_culling
-            && !self.settings.cpu_driven
-            && ["depth_prepass", "hiz", "occlusion_cull"].iter().all(|p| graph.is_enabled(p));
-        self.frame.hiz.enabled = enabled;
-        let pyramid = self.frame.hiz.size;
-        let uniform = GpuOcclusion {
-            prev_clip_from_world: prev_clip_from_world.to_cols_array_2d(),
-            config: [pyramid.0, pyramid.1, occlusion::mip_count(pyramid), u32::from(enabled)],
-            buffer_layout: [self.frame.hiz.pyramid_start(), 0, 0, 0],
-        };
-        if self.last_occlusion.is_some_and(|last| bytemuck::bytes_of(&last) == bytemuck::bytes_of(&uniform)) {
-            return false;
-        }
-        self.gpu.queue.write_buffer(&self.frame.hiz.uniform, 0, bytemuck::bytes_of(&uniform));
-        self.last_occlusion = Some(uniform);
-        true
-    }
-
-    /// Writes the GTAO uniform when the view or the settings changed; returns whether it wrote.
-    fn write_ao_uniform(&mut self, camera: &Camera, size: (u32, u32), prev_clip_from_world: glam::Mat4) -> bool {
-        let settings = self.settings.ao;
-        self.frame.ao.enabled = settings.enabled && self.graph.is_enabled("gtao");
-        self.frame.ao.resolution = settings.resolution;
-        if !self.frame.ao.enabled {
-            return false;
-        }
-        let uniform = ao::ao_uniform(&settings, camera, size, prev_clip_from_world);
-        if self.last_ao.is_some_and(|last| bytemuck::bytes_of(&last) == bytemuck::bytes_of(&uniform)) {
-            return false;
-        }
-        self.gpu.queue.write_buffer(&self.frame.ao.uniform, 0, bytemuck::bytes_of(&uniform));
-        self.last_ao = Some(uniform);
         true
     }
 
