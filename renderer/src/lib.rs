@@ -16,7 +16,11 @@
 //! sky-view LUTs, then the prefiltered specular and irradiance cubemaps and the BRDF LUT; a
 //! steady frame records neither), `cull` (compute: every instance's bounding sphere
 //! against the frustum and the hidden groups, compacted into `DrawIndexedIndirect` commands,
-//! one per mesh section and sidedness), `depth_prepass` (reverse-Z), `gbuffer`, `lighting`
+//! one per mesh section and sidedness; with [`occlusion`] culling also phase 1 against last
+//! frame's Hi-Z pyramid), `depth_prepass` (reverse-Z), `hiz` (the pyramid from that depth) and
+//! `occlusion_cull` (phase 2: what phase 1 rejected, against the new pyramid, drawn this frame),
+//! `gbuffer`, `gtao` ([`ao`]: ground-truth ambient occlusion, denoised and accumulated over
+//! frames, applied to ambient light only), `lighting`
 //! (Cook-Torrance with physical light units, cascaded PCF/PCSS shadows, the sun attenuated by
 //! the atmosphere, image-based ambient with specular occlusion, the sky behind geometry) and
 //! `tonemap` (exposure from EV100; none, ACES fitted, Khronos PBR Neutral or AgX; sRGB or
@@ -37,6 +41,7 @@
 //! [`reloadable::Reloadable`] pipelines rebuild inside an error scope, keeping the last good
 //! ones on failure.
 
+pub mod ao;
 pub mod assets;
 pub mod baseline;
 pub mod camera;
@@ -51,11 +56,13 @@ pub mod graph;
 pub mod handles;
 pub mod headless;
 pub mod image_diff;
+pub mod occlusion;
 pub mod output;
 pub mod passes;
 pub mod picking;
 pub mod preset;
 pub mod primitives;
+pub mod quality;
 pub mod reloadable;
 mod renderer;
 pub mod scene;
@@ -66,12 +73,14 @@ pub mod shadow;
 pub mod sky;
 pub mod transparent;
 
+pub use ao::{AoResolution, AoSettings};
 pub use assets::*;
 pub use camera::Camera;
 pub use device::{AdapterPreference, Capabilities, GpuContext, Tier};
 pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId};
 pub use output::{DisplaySettings, OutputEncoding, Tonemapper, ViewSettings};
 pub use picking::PickResult;
+pub use quality::QualityPreset;
 pub use renderer::{DebugView, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
 pub use scene::{Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError};
 pub use shader_library::{ShaderLibrary, ShaderState, ShaderStatus};

@@ -5,17 +5,19 @@ use std::collections::VecDeque;
 use std::time::Instant;
 
 use crate::ObjectId;
+use crate::ao::{AoSettings, GpuAo};
 use crate::camera::{Camera, frustum_planes};
 pub use crate::debug_view::DebugView;
 use crate::device::{Capabilities, GpuContext, Tier};
 use crate::frame::FrameResources;
 use crate::gpu_types::{GpuAtmosphere, GpuFrame, GpuShadow};
 use crate::graph::{GraphError, PassTiming, RenderGraph, RenderPass, TargetDesc};
+use crate::occlusion::GpuOcclusion;
 use crate::passes::{
     self, DEPTH_FORMAT, GBUFFER_FORMATS, HDR_FORMAT, OUTPUT_FORMAT, cull::CullPass, depth_prepass::DepthPrepass,
-    gbuffer::GBufferPass, ibl::IblPass, lighting::LightingPass, overlay::OverlayPass, picking::PICK_FORMAT,
-    picking::PickingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass, tonemap::TonemapPass,
-    transparent::TransparentPass,
+    gbuffer::GBufferPass, gtao::GtaoPass, hiz::HizPass, ibl::IblPass, lighting::LightingPass, overlay::OverlayPass,
+    picking::PICK_FORMAT, picking::PickingPass, shadow_atlas::ShadowAtlasPass, sky_lut::SkyLutPass,
+    tonemap::TonemapPass, transparent::TransparentPass,
 };
 use crate::picking::{PickReadback, PickResult};
 use crate::scene::Scene;
@@ -41,6 +43,11 @@ pub struct RenderSettings {
     /// Multiplier of the ambient light: image-based from the sky, or the hemisphere colours
     /// when the sky is off.
     pub ambient_intensity: f32,
+    /// Screen-space ambient occlusion (GTAO) of the ambient and image-based light.
+    pub ao: AoSettings,
+    /// Two-phase Hi-Z occlusion culling of the camera's view (the `hiz` and `occlusion_cull`
+    /// passes must be enabled too; shadow cascades are always culled by frustum only).
+    pub occlusion_culling: bool,
     /// Benchmark baseline: cull on the CPU and draw each visible instance with its own call.
     pub cpu_driven: bool,
     /// The editor's ground grid, depth-tested over the output (off for headless renders).
@@ -64,6 +71,8 @@ impl Default for RenderSettings {
             ambient_intensity: 1.0,
             display: crate::output::DisplaySettings::default(),
             view: crate::output::ViewSettings::default(),
+            ao: AoSettings::default(),
+            occlusion_culling: true,
         }
     }
 }
@@ -80,6 +89,8 @@ pub struct FrameStats {
     pub instances: u32,
     /// Visible instances after GPU culling (from the newest readback; may lag a few frames).
     pub visible_instances: u32,
+    /// Instances inside the frustum that Hi-Z occlusion culling did not draw (same readback).
+    pub occlusion_culled: u32,
     /// Non-empty draw commands after culling (from the same readback).
     pub draw_commands: u32,
     /// Indirect draw calls the CPU recorded (2 per geometry pass, whatever the scene).
@@ -126,6 +137,8 @@ pub struct Renderer {
     last_atmosphere: Option<GpuAtmosphere>,
     pick: PickReadback,
     last_display: Option<crate::output::GpuDisplay>,
+    /// The camera's `clip_from_world` of the previous frame (temporal reprojection).
+    prev_clip_from_world: Option<glam::Mat4>,
 }
 
 fn default_graph() -> Result<RenderGraph, GraphError> {
@@ -149,6 +162,7 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         view_format: None,
     });
+    targets.push(TargetDesc { name: "ao", format: passes::gtao::AO_FORMAT, usage: sampled, view_format: None });
     let passes: Vec<Box<dyn RenderPass>> = vec![
         Box::new(CullPass::shadow_cascades()),
         Box::new(ShadowAtlasPass::default()),
@@ -156,8 +170,11 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
         Box::new(IblPass::default()),
         Box::new(CullPass::default()),
         Box::new(DepthPrepass::default()),
+        Box::new(HizPass::default()),
+        Box::new(CullPass::occlusion_late()),
         Box::new(GBufferPass::default()),
         Box::new(PickingPass::default()),
+        Box::new(GtaoPass::default()),
         Box::new(LightingPass::default()),
         Box::new(TonemapPass::default()),
         Box::new(OverlayPass::default()),
@@ -188,6 +205,7 @@ impl Renderer {
             last_atmosphere: None,
             pick: PickReadback::new(&gpu.device),
             last_display: None,
+            prev_clip_from_world: None,
             gpu,
         })
     }
@@ -202,6 +220,7 @@ impl Renderer {
         self.last_shadow = None;
         self.last_atmosphere = None;
         self.last_display = None;
+        self.prev_clip_from_world = None;
         Ok(())
     }
 
@@ -294,6 +313,8 @@ impl Renderer {
         let upload = self.scene.flush();
         let flushed = Instant::now();
         self.frame.ensure_capacity(&device, self.scene.instance_slots(), self.scene.section_capacity());
+        // Before the uniforms that remember the frame generation.
+        self.frame.ensure_hiz(&device, size);
         self.graph.resize(&device, size);
         let uniform = self.frame_uniform(camera, size);
         let mut cpu_bytes = 0;
@@ -334,6 +355,21 @@ impl Renderer {
         let (mut shadow_bytes, mut shadow_writes) = self.write_shadow_uniforms(camera, size);
         if self.write_atmosphere_uniform(camera) {
             shadow_bytes += std::mem::size_of::<GpuAtmosphere>() as u64;
+            shadow_writes += 1;
+        }
+        let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
+        let prev_clip_from_world = self.prev_clip_from_world.replace(clip_from_world).unwrap_or(clip_from_world);
+        let ao_enabled = self.settings.ao.enabled && self.graph.is_enabled("gtao");
+        if self.frame.ao.update(&queue, &self.settings.ao, ao_enabled, camera, size, prev_clip_from_world) {
+            shadow_bytes += std::mem::size_of::<GpuAo>() as u64;
+            shadow_writes += 1;
+        }
+        let graph = &self.graph;
+        let occlusion = self.settings.occlusion_culling
+            && !self.settings.cpu_driven
+            && ["depth_prepass", "hiz", "occlusion_cull"].iter().all(|p| graph.is_enabled(p));
+        if self.frame.hiz.update(&queue, occlusion, prev_clip_from_world) {
+            shadow_bytes += std::mem::size_of::<GpuOcclusion>() as u64;
             shadow_writes += 1;
         }
 
@@ -457,11 +493,13 @@ impl Renderer {
     fn collect_results(&mut self, timings: Option<Vec<PassTiming>>) {
         if let Some(stats) = self.frame.poll_stats() {
             self.stats.visible_instances = stats.visible_instances;
+            self.stats.occlusion_culled = stats.occlusion_culled;
             self.stats.draw_commands = stats.single_sided_draws + stats.double_sided_draws;
         }
         if let Some(cpu) = &self.frame.cpu_draws {
             // The baseline culled on the CPU: its counts are known now.
             self.stats.visible_instances = cpu.visible.len() as u32;
+            self.stats.occlusion_culled = 0;
             self.stats.draw_commands = cpu.visible.len() as u32;
         }
         if let Some(timings) = timings {

@@ -32,6 +32,8 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("ibl.wgsl", include_str!("../../shaders/ibl.wgsl")),
     ("picking.wgsl", include_str!("../../shaders/picking.wgsl")),
     ("overlay_grid.wgsl", include_str!("../../shaders/overlay_grid.wgsl")),
+    ("gtao.wgsl", include_str!("../../shaders/gtao.wgsl")),
+    ("hiz.wgsl", include_str!("../../shaders/hiz.wgsl")),
 ];
 
 /// An error in a shader, located in its original file.

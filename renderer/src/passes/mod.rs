@@ -5,6 +5,8 @@
 pub mod cull;
 pub mod depth_prepass;
 pub mod gbuffer;
+pub mod gtao;
+pub mod hiz;
 pub mod ibl;
 pub mod lighting;
 pub mod overlay;
@@ -300,14 +302,27 @@ pub fn fullscreen_pipeline(
     layouts: &[&wgpu::BindGroupLayout],
     format: wgpu::TextureFormat,
 ) -> wgpu::RenderPipeline {
-    fullscreen_pipeline_to(device, label, module, layouts, format.into())
+    fullscreen_pipeline_entry(device, label, module, "fs_main", layouts, format)
 }
 
-/// [`fullscreen_pipeline`] into a target with its own blend state (overlays).
+/// [`fullscreen_pipeline`] with a named fragment entry point.
+pub fn fullscreen_pipeline_entry(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    fragment_entry: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    fullscreen_pipeline_to(device, label, module, fragment_entry, layouts, format.into())
+}
+
+/// [`fullscreen_pipeline_entry`] into a target with its own blend state (overlays).
 pub fn fullscreen_pipeline_to(
     device: &wgpu::Device,
     label: &str,
     module: &wgpu::ShaderModule,
+    fragment_entry: &str,
     layouts: &[&wgpu::BindGroupLayout],
     target: wgpu::ColorTargetState,
 ) -> wgpu::RenderPipeline {
@@ -328,7 +343,7 @@ pub fn fullscreen_pipeline_to(
         },
         fragment: Some(wgpu::FragmentState {
             module,
-            entry_point: Some("fs_main"),
+            entry_point: Some(fragment_entry),
             compilation_options: Default::default(),
             targets: &[Some(target)],
         }),

@@ -60,8 +60,14 @@ impl RenderPass for OverlayPass {
                 blend: Some(wgpu::BlendState::ALPHA_BLENDING),
                 write_mask: wgpu::ColorWrites::COLOR,
             };
-            let pipeline =
-                fullscreen_pipeline_to(ctx.device, "overlay grid", &module, &[&frame_layout, &depth_layout], target);
+            let pipeline = fullscreen_pipeline_to(
+                ctx.device,
+                "overlay grid",
+                &module,
+                "fs_main",
+                &[&frame_layout, &depth_layout],
+                target,
+            );
             Some(Pipeline { layouts: [frame_layout, depth_layout], pipeline })
         });
         let Some(p) = self.pipeline.get() else { return };
