@@ -25,6 +25,13 @@ pub struct ProfileArgs {
     /// Scene of the project (default: the project's default scene).
     #[arg(long)]
     pub scene: Option<String>,
+    /// Render quality preset: low, medium, high or ultra (default: the scene's settings).
+    #[arg(long)]
+    pub quality: Option<renderer::QualityPreset>,
+    /// Switch these passes off (comma separated graph pass names, e.g. `gtao,hiz`), to see
+    /// what each costs.
+    #[arg(long, value_delimiter = ',')]
+    pub disable: Vec<String>,
 }
 
 pub fn run(args: &ProfileArgs) -> anyhow::Result<()> {
@@ -35,6 +42,12 @@ pub fn run(args: &ProfileArgs) -> anyhow::Result<()> {
     std::fs::File::create(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
     let mut editor = Editor::new(crate::render_cmd::headless_renderer()?);
     editor.open_project(&args.project, args.scene.as_deref())?;
+    if let Some(preset) = args.quality {
+        preset.apply(&mut editor.renderer.settings);
+    }
+    for pass in &args.disable {
+        editor.renderer.set_pass_enabled(pass, false).with_context(|| format!("cannot switch off '{pass}'"))?;
+    }
     let size = (args.size.width, args.size.height);
     for _ in 0..args.frames {
         editor.frame(size)?;

@@ -91,6 +91,8 @@ fn watched_scene(tag: &str) -> Option<(Editor, PathBuf)> {
     ed.camera.target = glam::Vec3::ZERO;
     ed.camera.pitch_rad = 0.3;
     ed.camera.distance_m = 5.0;
+    // GTAO accumulates over frames; the comparisons here are about pipelines, not convergence.
+    ed.renderer.settings.ao.enabled = false;
     Some((ed, dir))
 }
 
