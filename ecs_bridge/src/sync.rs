@@ -13,7 +13,8 @@ use renderer::{LightDesc, MaterialId, Movability, ObjectDesc, Scene};
 
 use crate::assets::AssetLibrary;
 use crate::components::{
-    GlobalTransform, Groups, Light, MaterialRef, MeshRef, MovabilityComponent, RenderLink, Transform, Visible,
+    Children, EntityId, GlobalTransform, Groups, Light, MaterialRef, MeshRef, MovabilityComponent, Parent, RenderLink,
+    Transform, Visible,
 };
 use crate::journal::ChangeKind;
 use crate::world::TrackedWorld;
@@ -45,6 +46,237 @@ pub struct SyncSystem {
     /// Syncs that found nothing to do.
     pub idle_frames: u64,
     reported: HashSet<String>,
+    scratch: Scratch,
+}
+
+/// Marks an entity index with no entry in [`Scratch::work`].
+const NO_WORK: u32 = u32::MAX;
+
+/// Everything the sync reads or writes of an entity, fetched through one hecs view: after the
+/// view is built (once per sync, per archetype) each entity costs one array lookup.
+type SyncQuery<'a> = (
+    Option<&'a EntityId>,
+    Option<&'a Parent>,
+    Option<&'a Transform>,
+    Option<&'a mut GlobalTransform>,
+    Option<&'a Children>,
+    Option<&'a RenderLink>,
+    Option<&'a Visible>,
+    Option<&'a MovabilityComponent>,
+    Option<&'a Groups>,
+    Option<&'a Light>,
+);
+
+/// One entity's row of [`SyncQuery`].
+type SyncItem<'a> = <SyncQuery<'a> as hecs::Query>::Item<'a>;
+
+/// What the sync applies for one entity: its changes and the components it needs.
+#[derive(Clone, Copy, Debug)]
+struct Work {
+    entity: hecs::Entity,
+    kind: ChangeKind,
+    /// Its world transform was recomputed in this sync.
+    propagated: bool,
+    id: Option<u64>,
+    link: RenderLink,
+    global: Mat4,
+    visible: bool,
+    movability: Movability,
+    groups: u64,
+    has_light: bool,
+}
+
+/// Buffers kept between syncs so that a frame allocates nothing and hashes nothing: the
+/// entities to apply are deduplicated through a table indexed by entity index (only live
+/// entities enter it, and live entities have distinct indices).
+#[derive(Default)]
+struct Scratch {
+    changes: Vec<(hecs::Entity, ChangeKind)>,
+    work: Vec<Work>,
+    work_by_index: Vec<u32>,
+    stack: Vec<(hecs::Entity, Mat4)>,
+    /// World transforms of entities that have no `GlobalTransform` component yet.
+    missing_globals: Vec<(hecs::Entity, Mat4)>,
+}
+
+/// Changes that only move an entity (a renamed entity's renderer state is unaffected).
+const MOVE_ONLY: ChangeKind = ChangeKind(ChangeKind::TRANSFORM.0 | ChangeKind::PARENT.0 | ChangeKind::NAME.0);
+
+/// Marks an entity index whose entity was moved and applied already (not in `work`).
+const APPLIED: u32 = u32::MAX - 1;
+
+/// Where an entity index stands in this sync.
+enum Seen {
+    No,
+    Applied,
+    Work(usize),
+}
+
+impl Scratch {
+    fn seen(&self, e: hecs::Entity) -> Seen {
+        match self.work_by_index.get(e.id() as usize).copied().unwrap_or(NO_WORK) {
+            NO_WORK => Seen::No,
+            APPLIED => Seen::Applied,
+            w => Seen::Work(w as usize),
+        }
+    }
+
+    fn mark(&mut self, e: hecs::Entity, value: u32) {
+        let index = e.id() as usize;
+        if index >= self.work_by_index.len() {
+            self.work_by_index.resize((index + 1).next_power_of_two(), NO_WORK);
+        }
+        self.work_by_index[index] = value;
+    }
+
+    /// Adds `e` to `work` with the components read from `item`; returns its position.
+    fn add(&mut self, e: hecs::Entity, item: &SyncItem<'_>) -> usize {
+        let (id, _, _, global, _, link, visible, movability, groups, light) = item;
+        self.work.push(Work {
+            entity: e,
+            kind: ChangeKind::default(),
+            propagated: false,
+            id: id.map(|i| i.0),
+            link: link.copied().unwrap_or_default(),
+            global: global.as_ref().map_or(Mat4::IDENTITY, |g| g.0),
+            visible: visible.is_none_or(|v| v.0),
+            movability: movability.map_or(Movability::Movable, |m| m.0),
+            groups: groups.map_or(1, |g| g.0),
+            has_light: light.is_some(),
+        });
+        self.mark(e, (self.work.len() - 1) as u32);
+        self.work.len() - 1
+    }
+
+    /// Forgets the entities of this sync (costs one store per entity, not per world).
+    fn reset(&mut self) {
+        let entities = self.work.iter().map(|w| w.entity).chain(self.changes.iter().map(|c| c.0));
+        for e in entities {
+            if let Some(slot) = self.work_by_index.get_mut(e.id() as usize) {
+                *slot = NO_WORK;
+            }
+        }
+        self.work.clear();
+    }
+
+    /// Finds every entity to apply and recomputes world transforms over changed subtrees,
+    /// each entity once, with one lookup per entity. Returns the number of world transforms
+    /// recomputed.
+    ///
+    /// The common case, a Movable object without children or light that only moved, is
+    /// applied to the renderer right here, while its components are in cache: the renderer
+    /// call is the same in any order, so it needs no place in the sorted `work`.
+    fn propagate(&mut self, world: &mut hecs::World, scene: &mut Scene, report: &mut SyncReport) {
+        let mut view = world.view_mut::<SyncQuery<'_>>();
+        let changes = std::mem::take(&mut self.changes);
+        for &(e, kind) in &changes {
+            let moved = kind.intersects(ChangeKind::TRANSFORM | ChangeKind::PARENT | ChangeKind::SPAWNED);
+            let (w, parent) = match self.seen(e) {
+                // Another entity with the same index is live, so this one is not.
+                Seen::Work(w) if self.work[w].entity != e => continue,
+                Seen::Applied => continue,
+                Seen::Work(w) => (w, None),
+                Seen::No => {
+                    let Some(item) = view.get_mut(e) else {
+                        continue;
+                    };
+                    let (_, parent, _, _, children, link, _, movability, _, light) = &item;
+                    let parent = parent.map(|p| p.0);
+                    let leaf = children.is_none_or(|c| c.0.is_empty());
+                    let link = link.copied().unwrap_or_default();
+                    let plain = movability.is_none_or(|m| m.0 == Movability::Movable) && light.is_none();
+                    if moved && !kind.intersects(ChangeKind(!MOVE_ONLY.0)) && leaf && plain && link.light.is_none() {
+                        let parent_world = parent.map_or(Mat4::IDENTITY, |p| world_transform(&mut view, p));
+                        if let Some(world_from_local) = self.store_world_transform(&mut view, e, parent_world) {
+                            if let Some(o) = link.object {
+                                let _ = scene.update_object_transform(o, world_from_local);
+                                report.renderer_calls += 1;
+                            }
+                            report.transforms_recomputed += 1;
+                            self.mark(e, APPLIED);
+                        }
+                        continue;
+                    }
+                    (self.add(e, &item), parent)
+                }
+            };
+            self.work[w].kind |= kind;
+            if !moved || self.work[w].propagated {
+                continue;
+            }
+            // An entity seen before (as someone's descendant) is looked up again for its parent.
+            let parent = parent.or_else(|| view.get_mut(e).and_then(|item| item.1.map(|p| p.0)));
+            let parent_world = parent.map(|p| world_transform(&mut view, p));
+            self.stack.push((e, parent_world.unwrap_or(Mat4::IDENTITY)));
+            while let Some((x, parent_world)) = self.stack.pop() {
+                let existing = match self.seen(x) {
+                    Seen::Applied => continue,
+                    Seen::Work(w) if self.work[w].propagated => continue,
+                    Seen::Work(w) => Some(w),
+                    Seen::No => None,
+                };
+                if existing.is_none() {
+                    let Some(item) = view.get_mut(x) else {
+                        continue;
+                    };
+                    self.add(x, &item);
+                }
+                let wx = existing.unwrap_or(self.work.len() - 1);
+                let Some(world_from_local) = self.store_world_transform(&mut view, x, parent_world) else {
+                    continue;
+                };
+                let work = &mut self.work[wx];
+                work.propagated = true;
+                work.kind |= ChangeKind::TRANSFORM;
+                work.global = world_from_local;
+                report.transforms_recomputed += 1;
+            }
+        }
+        self.changes = changes;
+        drop(view);
+        for (e, m) in self.missing_globals.drain(..) {
+            let _ = world.insert_one(e, GlobalTransform(m));
+        }
+    }
+
+    /// Computes and stores `e`'s world transform from its parent's and pushes its children
+    /// onto the stack; `None` when the entity does not exist.
+    fn store_world_transform(
+        &mut self,
+        view: &mut hecs::View<'_, SyncQuery<'_>>,
+        e: hecs::Entity,
+        parent_world: Mat4,
+    ) -> Option<Mat4> {
+        let (_, _, local, global, children, ..) = view.get_mut(e)?;
+        let world_from_local = parent_world * local.map_or(Mat4::IDENTITY, Transform::matrix);
+        match global {
+            Some(g) => g.0 = world_from_local,
+            None => self.missing_globals.push((e, world_from_local)),
+        }
+        if let Some(children) = children {
+            self.stack.extend(children.0.iter().map(|&c| (c, world_from_local)));
+        }
+        Some(world_from_local)
+    }
+}
+
+/// World transform of `e` computed now from the local transforms up the hierarchy.
+fn world_transform(view: &mut hecs::View<'_, SyncQuery<'_>>, e: hecs::Entity) -> Mat4 {
+    let mut m = Mat4::IDENTITY;
+    let mut cursor = Some(e);
+    let mut guard = 0;
+    while let Some(c) = cursor {
+        let Some((_, parent, local, ..)) = view.get_mut(c) else {
+            break;
+        };
+        m = local.map_or(Mat4::IDENTITY, Transform::matrix) * m;
+        cursor = parent.map(|p| p.0);
+        guard += 1;
+        if guard > 100_000 {
+            break;
+        }
+    }
+    m
 }
 
 const STRUCTURE: ChangeKind = ChangeKind(
@@ -119,8 +351,9 @@ impl SyncSystem {
             self.idle_frames += u64::from(!report.did_work());
             return report;
         }
-        let (changes, changed_materials) = world.journal.drain();
-        report.changed_entities = changes.len();
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let changed_materials = world.journal.drain_into(&mut scratch.changes);
+        report.changed_entities = scratch.changes.len();
 
         for link in std::mem::take(&mut world.pending_removals) {
             if let Some(o) = link.object {
@@ -151,71 +384,29 @@ impl SyncSystem {
             }
         }
 
-        // Propagate world transforms over changed subtrees, each entity once.
-        let mut moved: HashSet<hecs::Entity> = HashSet::with_capacity(changes.len());
-        let mut kinds: HashMap<hecs::Entity, ChangeKind> = HashMap::with_capacity(changes.len());
-        let mut stack = Vec::new();
-        for (e, kind) in &changes {
-            if !world.contains(*e) {
-                continue;
-            }
-            kinds.entry(*e).or_default().0 |= kind.0;
-            if kind.intersects(ChangeKind::TRANSFORM | ChangeKind::PARENT | ChangeKind::SPAWNED) && !moved.contains(e) {
-                let parent_world = world.parent(*e).map_or(Mat4::IDENTITY, |p| world.compute_world_transform(p));
-                stack.push((*e, parent_world));
-                while let Some((x, parent)) = stack.pop() {
-                    if !moved.insert(x) {
-                        continue;
-                    }
-                    kinds.entry(x).or_default().0 |= ChangeKind::TRANSFORM.0;
-                    let local = world.get::<Transform>(x).map_or(Mat4::IDENTITY, |t| t.matrix());
-                    let global = parent * local;
-                    world.set_global_transform(x, global);
-                    report.transforms_recomputed += 1;
-                    for c in world.children(x) {
-                        stack.push((c, global));
-                    }
-                }
-            }
+        // Propagate world transforms over changed subtrees, then apply in stable-id order
+        // (so renderer slots are assigned deterministically; usually it is sorted already).
+        scratch.propagate(world.world_mut(), scene, &mut report);
+        if !scratch.work.is_sorted_by_key(|w| w.id) {
+            scratch.work.sort_by_key(|w| w.id);
         }
-
-        let mut order: Vec<(hecs::Entity, ChangeKind)> = kinds.into_iter().collect();
-        order.sort_by_cached_key(|(e, _)| world.id_of(*e));
-        for (e, kind) in order {
-            self.apply_entity(e, kind, world, scene, assets, &mut report);
+        for w in &scratch.work {
+            self.apply_entity(w, world, scene, assets, &mut report);
         }
+        scratch.reset();
+        self.scratch = scratch;
         report
     }
 
     fn apply_entity(
         &mut self,
-        e: hecs::Entity,
-        kind: ChangeKind,
+        work: &Work,
         world: &mut TrackedWorld,
         scene: &mut Scene,
         assets: &mut AssetLibrary,
         report: &mut SyncReport,
     ) {
-        // One lookup for everything the common case (a moved object) needs.
-        let (mut link, global, visible, movability, groups) = {
-            let mut query = world.world().query_one::<(
-                Option<&RenderLink>,
-                Option<&GlobalTransform>,
-                Option<&Visible>,
-                Option<&MovabilityComponent>,
-                Option<&Groups>,
-            )>(e);
-            match query.as_mut().ok().and_then(|q| q.get()) {
-                Some((l, g, v, m, gr)) => (
-                    l.copied().unwrap_or_default(),
-                    g.map_or(Mat4::IDENTITY, |g| g.0),
-                    v.is_none_or(|v| v.0),
-                    m.map_or(Movability::Movable, |m| m.0),
-                    gr.map_or(1, |g| g.0),
-                ),
-                None => return,
-            }
-        };
+        let Work { entity: e, kind, mut link, global, visible, movability, groups, has_light, .. } = *work;
         let link_before = link;
 
         // Objects. (The mesh reference is cloned only when the object is rebuilt.)
@@ -263,7 +454,7 @@ impl SyncSystem {
 
         // Lights.
         if kind.intersects(STRUCTURE | ChangeKind::LIGHT | ChangeKind::TRANSFORM | ChangeKind::GROUPS) {
-            let light = world.get::<Light>(e).filter(|_| visible);
+            let light = if has_light && visible { world.get::<Light>(e) } else { None };
             match (light, link.light) {
                 (Some(l), Some(id)) if movability == Movability::Movable => {
                     let _ = scene.set_light(id, light_desc(&l, global, groups));

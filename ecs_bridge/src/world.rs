@@ -402,8 +402,10 @@ impl TrackedWorld {
         self.write(e, link);
     }
 
-    pub(crate) fn set_global_transform(&mut self, e: hecs::Entity, m: Mat4) {
-        self.write(e, GlobalTransform(m));
+    /// Write access for the sync system, which writes only what it owns and never journals:
+    /// `GlobalTransform` (derived from the local transforms) and `RenderLink`.
+    pub(crate) fn world_mut(&mut self) -> &mut hecs::World {
+        &mut self.world
     }
 
     /// Overwrites a component in place when the entity has it (cheap), else inserts it

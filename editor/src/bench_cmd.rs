@@ -46,11 +46,13 @@ pub struct BenchArgs {
     pub json: Option<PathBuf>,
 }
 
-/// Median and 95th percentile of a sample, in milliseconds.
+/// Median, 95th percentile and minimum of a sample, in milliseconds. On a shared machine the
+/// minimum is the frame that nobody interrupted.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct Summary {
     pub median_ms: f64,
     pub p95_ms: f64,
+    pub min_ms: f64,
 }
 
 fn summarize(mut values: Vec<f64>) -> Summary {
@@ -59,7 +61,7 @@ fn summarize(mut values: Vec<f64>) -> Summary {
     }
     values.sort_by(f64::total_cmp);
     let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
-    Summary { median_ms: at(0.5), p95_ms: at(0.95) }
+    Summary { median_ms: at(0.5), p95_ms: at(0.95), min_ms: at(0.0) }
 }
 
 #[derive(Clone, Debug, Serialize)]

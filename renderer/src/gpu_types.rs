@@ -55,6 +55,33 @@ impl GpuInstance {
     }
 }
 
+impl GpuInstance {
+    /// This instance moved to `world_from_local`. When only the translation changed (the
+    /// common edit) the normal matrix and radius are kept and nothing is inverted; the result
+    /// equals [`GpuInstance::new`] either way.
+    pub fn moved(&self, old_world_from_local: &Mat4, world_from_local: Mat4, local_sphere: (Vec3, f32)) -> Self {
+        let same_basis = old_world_from_local.x_axis == world_from_local.x_axis
+            && old_world_from_local.y_axis == world_from_local.y_axis
+            && old_world_from_local.z_axis == world_from_local.z_axis;
+        if !same_basis {
+            return Self::new(world_from_local, local_sphere, self.bucket, self.material, self.groups());
+        }
+        let mut moved = *self;
+        let t = world_from_local.w_axis;
+        for (row, value) in moved.world_from_local_rows.iter_mut().zip([t.x, t.y, t.z]) {
+            row[3] = value;
+        }
+        let centre = world_from_local.transform_point3(local_sphere.0);
+        moved.bounding_sphere[..3].copy_from_slice(&centre.to_array());
+        moved
+    }
+
+    /// The 64-bit group mask.
+    pub fn groups(&self) -> u64 {
+        u64::from(self.groups_lo) | (u64::from(self.groups_hi) << 32)
+    }
+}
+
 /// One mesh section: its index range and where its visible instances are listed.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -248,5 +275,25 @@ mod tests {
         let m = Mat4::from_scale_rotation_translation(Vec3::splat(2.0), glam::Quat::IDENTITY, Vec3::X);
         let inst = GpuInstance::new(m, (Vec3::ZERO, 1.0), 0, 0, 1);
         assert_eq!(inst.bounding_sphere, [1.0, 0.0, 0.0, 2.0]);
+    }
+
+    #[test]
+    fn a_moved_instance_equals_a_new_one() {
+        let sphere = (Vec3::new(0.5, 0.0, -0.25), 1.5);
+        let rotated = Mat4::from_scale_rotation_translation(
+            Vec3::new(2.0, 1.0, 0.5),
+            glam::Quat::from_rotation_y(0.7),
+            Vec3::new(1.0, 2.0, 3.0),
+        );
+        let before = GpuInstance::new(rotated, sphere, 6, 3, 0x1_0000_0005);
+        let bits = |i: &GpuInstance| bytemuck::bytes_of(i).to_vec();
+        // Translation only: the fast path.
+        let translated = Mat4::from_translation(Vec3::new(-4.0, 0.5, 9.0)) * rotated;
+        let expected = GpuInstance::new(translated, sphere, 6, 3, 0x1_0000_0005);
+        assert_eq!(bits(&before.moved(&rotated, translated, sphere)), bits(&expected));
+        // A new rotation and scale: recomputed in full.
+        let turned = Mat4::from_scale_rotation_translation(Vec3::ONE, glam::Quat::from_rotation_x(1.2), Vec3::Y);
+        let expected = GpuInstance::new(turned, sphere, 6, 3, 0x1_0000_0005);
+        assert_eq!(bits(&before.moved(&rotated, turned, sphere)), bits(&expected));
     }
 }

@@ -103,6 +103,8 @@ struct TextureRecord {
 
 struct ObjectRecord {
     mesh: MeshId,
+    /// The mesh's bounding sphere, kept here so that moving an object needs no mesh lookup.
+    local_sphere: (Vec3, f32),
     materials: Vec<MaterialId>,
     world_from_local: Mat4,
     movability: Movability,
@@ -447,6 +449,7 @@ impl Scene {
         }
         let mut record = ObjectRecord {
             mesh: desc.mesh,
+            local_sphere: self.meshes.get(desc.mesh)?.local_sphere,
             materials: desc.materials,
             world_from_local: desc.world_from_local,
             movability: desc.movability,
@@ -533,11 +536,10 @@ impl Scene {
             }
             return Ok(());
         }
-        object.world_from_local = world_from_local;
-        let sphere = self.meshes.get(object.mesh)?.local_sphere;
+        let old = std::mem::replace(&mut object.world_from_local, world_from_local);
         for &slot in &object.instances {
             if let Some(inst) = self.instances.get_mut(slot) {
-                *inst = GpuInstance::new(world_from_local, sphere, inst.bucket, inst.material, object.groups);
+                *inst = inst.moved(&old, world_from_local, object.local_sphere);
             }
         }
         Ok(())
