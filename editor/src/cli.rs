@@ -24,6 +24,8 @@ pub enum Command {
     Script(crate::script_cmd::ScriptArgs),
     /// Benchmark the frame at scale: GPU-driven against the CPU-driven baseline.
     Bench(crate::bench_cmd::BenchArgs),
+    /// Benchmark import throughput on a large generated glTF (geometry and images apart).
+    BenchImport(crate::bench_import_cmd::BenchImportArgs),
     /// Render frames of a project headlessly and write per-pass times as a Chrome trace JSON.
     Profile(crate::profile_cmd::ProfileArgs),
 }
@@ -66,6 +68,7 @@ pub fn main() -> ExitCode {
         Some(Command::Import(args)) => crate::import_cmd::run(&args),
         Some(Command::Script(args)) => return crate::script_cmd::run(&args),
         Some(Command::Bench(args)) => crate::bench_cmd::run(&args),
+        Some(Command::BenchImport(args)) => crate::bench_import_cmd::run(&args),
         Some(Command::Profile(args)) => crate::profile_cmd::run(&args),
         None => crate::gui::run(cli.project),
     };

@@ -5,6 +5,7 @@
 //! subcommand (`render`, `import`, ...), or opens the GUI.
 
 pub mod bench_cmd;
+pub mod bench_import_cmd;
 pub mod cli;
 pub mod core;
 pub mod gui;

@@ -4,6 +4,7 @@
 //! are loaded by this importer with limits, and every index from the file is looked up with `get`.
 
 use std::borrow::Cow;
+use std::time::Instant;
 
 use glam::{Vec2, Vec3, Vec4};
 use gltf::json;
@@ -31,13 +32,17 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
     let root = parse_json(ctx, json_bytes)?;
     check_version_and_extensions(ctx, &root)?;
     ctx.check_time("parsing")?;
+    let mut stats = ImportStats::default();
+    let started = Instant::now();
     let buffers = load_buffers(ctx, &root, blob)?;
+    stats.buffer_load_time = started.elapsed();
     let doc = Doc { ctx, root: &root, buffers };
     ctx.check_time("loading buffers")?;
 
+    let started = Instant::now();
     let (meshes, mesh_map) = import_meshes(&doc)?;
+    stats.geometry_time = started.elapsed();
     ctx.check_time("reading meshes")?;
-    let mut stats = ImportStats::default();
     let (materials, textures) = gltf_material::import_materials(&doc, &mut stats)?;
     ctx.check_time("decoding images")?;
     let nodes = gltf_scene::import_nodes(&doc, &mesh_map)?;

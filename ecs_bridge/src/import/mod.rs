@@ -62,6 +62,13 @@ pub struct ImportStats {
     pub images_decoded: usize,
     /// Wall-clock time of the (parallel) image decoding step.
     pub image_decode_time: Duration,
+    /// Wall-clock time of loading buffers (reading external `.bin` files, decoding `data:` URIs).
+    pub buffer_load_time: Duration,
+    /// Wall-clock time of turning accessors into meshes (parallel across meshes): decoding,
+    /// index conversion, missing normals and tangents, merging primitives.
+    pub geometry_time: Duration,
+    /// Threads of the pool that decodes meshes and images in parallel.
+    pub threads: usize,
     /// Wall-clock time of the whole import.
     pub total_time: Duration,
 }
@@ -210,6 +217,7 @@ pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, 
     scene.files_read = std::mem::take(&mut *ctx.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
     scene.stats.bytes_read = ctx.bytes_read.load(Ordering::Relaxed);
     scene.stats.total_time = ctx.start.elapsed();
+    scene.stats.threads = rayon::current_num_threads();
     Ok(scene)
 }
 
