@@ -226,7 +226,7 @@ fn mikktspace_tangents(prim: &Primitive) -> Vec<Vec4> {
 
 /// Concatenates primitives into one mesh with one section per primitive.
 /// Returns `None` when there is no primitive; fails if the mesh outgrows u32 indices.
-pub(super) fn merge(label: String, prims: Vec<Primitive>) -> Result<Option<MeshData>, String> {
+pub(super) fn merge(label: String, mut prims: Vec<Primitive>) -> Result<Option<MeshData>, String> {
     if prims.is_empty() {
         return Ok(None);
     }
@@ -236,6 +236,22 @@ pub(super) fn merge(label: String, prims: Vec<Primitive>) -> Result<Option<MeshD
         return Err(format!("mesh '{label}' has {vertex_count} vertices, more than 32-bit indices hold"));
     }
     let any_colors = prims.iter().any(|p| p.colors.is_some());
+    if let [_] = prims.as_slice()
+        && let Some(prim) = prims.pop()
+    {
+        // One primitive (the common case): its arrays become the mesh's without a copy.
+        let index_count = u32::try_from(prim.indices.len()).unwrap_or(u32::MAX);
+        return Ok(Some(MeshData {
+            label,
+            positions: prim.positions,
+            normals: prim.normals,
+            tangents: prim.tangents,
+            uv0: prim.uv0,
+            colors: prim.colors.unwrap_or_default(),
+            indices: prim.indices,
+            sections: vec![MeshSection { first_index: 0, index_count }],
+        }));
+    }
     let mut mesh = MeshData {
         label,
         positions: Vec::with_capacity(vertex_count),

@@ -46,13 +46,13 @@ impl Doc<'_> {
         what: &str,
         types: &[Type],
     ) -> Result<(usize, Vec<f32>), ImportError> {
-        self.read_accessor(index, what, types, None, to_f32)
+        self.read_accessor(index, what, types, None)
     }
 
     /// Reads a scalar index accessor (unsigned byte, short or int).
     pub(super) fn read_indices(&self, index: usize, what: &str) -> Result<Vec<u32>, ImportError> {
         use ComponentType::{U8, U16, U32};
-        self.read_accessor(index, what, &[Type::Scalar], Some(&[U8, U16, U32]), to_u32).map(|(_, v)| v)
+        self.read_accessor(index, what, &[Type::Scalar], Some(&[U8, U16, U32])).map(|(_, v)| v)
     }
 
     /// Number of elements accessor `index` declares (no data is read).
@@ -64,13 +64,12 @@ impl Doc<'_> {
             .ok_or_else(|| self.ctx.malformed(format!("accessor {index} does not exist")))
     }
 
-    fn read_accessor<T: Copy + Default>(
+    fn read_accessor<T: Decode>(
         &self,
         index: usize,
         what: &str,
         types: &[Type],
         components: Option<&[ComponentType]>,
-        convert: fn(&[u8], ComponentType, bool) -> T,
     ) -> Result<(usize, Vec<T>), ImportError> {
         let ctx = self.ctx;
         let bad = |message: String| ctx.malformed(format!("{what}: accessor {index} {message}"));
@@ -123,14 +122,10 @@ impl Doc<'_> {
                     )));
                 }
                 let offset = usize::try_from(offset).map_err(|_| bad("offset is too large".into()))?;
-                let mut out = Vec::with_capacity(total);
-                for element in 0..count {
-                    let base = offset + element * stride;
-                    for c in 0..comps {
-                        let at = base + c * comp_size;
-                        let raw = bytes.get(at..at + comp_size).ok_or_else(|| bad("reads past its data".into()))?;
-                        out.push(convert(raw, component, normalized));
-                    }
+                let data = bytes.get(offset..).unwrap_or_default();
+                let out = T::dense(data, count, stride, elem_size, component, normalized);
+                if out.len() != total {
+                    return Err(bad("reads past its data".into()));
                 }
                 out
             }
@@ -173,7 +168,7 @@ impl Doc<'_> {
                     let raw =
                         value_bytes.get(at..at + comp_size).ok_or_else(|| bad("sparse value out of data".into()))?;
                     if let Some(slot) = out.get_mut(target * comps + c) {
-                        *slot = convert(raw, component, normalized);
+                        *slot = T::decode(raw, component, normalized);
                     }
                 }
             }
@@ -189,6 +184,102 @@ fn span(offset: u64, count: usize, stride: usize, elem_size: usize) -> Option<u6
     }
     let last = (count as u64 - 1).checked_mul(stride as u64)?;
     offset.checked_add(last)?.checked_add(elem_size as u64)
+}
+
+/// A value type accessors decode to, with a bulk path per component type so that the
+/// compiler specializes the inner loop (no per-value match or function pointer).
+pub(super) trait Decode: Copy + Default {
+    /// One value from its little-endian bytes.
+    fn decode(raw: &[u8], component: ComponentType, normalized: bool) -> Self;
+    /// `count` elements of `elem_size` bytes, `stride` apart from the start of `data`; stops
+    /// early (returns fewer values) when `data` is too short.
+    fn dense(
+        data: &[u8],
+        count: usize,
+        stride: usize,
+        elem_size: usize,
+        component: ComponentType,
+        normalized: bool,
+    ) -> Vec<Self>;
+}
+
+impl Decode for f32 {
+    fn decode(raw: &[u8], component: ComponentType, normalized: bool) -> Self {
+        to_f32(raw, component, normalized)
+    }
+
+    fn dense(
+        data: &[u8],
+        count: usize,
+        stride: usize,
+        elem_size: usize,
+        component: ComponentType,
+        normalized: bool,
+    ) -> Vec<Self> {
+        let scaled = |value: f32, scale: f32| if normalized { (value / scale).max(-1.0) } else { value };
+        let run = Run { data, count, stride, elem_size };
+        match component {
+            ComponentType::F32 => run.gather(f32::from_le_bytes),
+            ComponentType::I8 => run.gather(|b| scaled(f32::from(i8::from_le_bytes(b)), 127.0)),
+            ComponentType::U8 => run.gather(|b| scaled(f32::from(u8::from_le_bytes(b)), 255.0)),
+            ComponentType::I16 => run.gather(|b| scaled(f32::from(i16::from_le_bytes(b)), 32767.0)),
+            ComponentType::U16 => run.gather(|b| scaled(f32::from(u16::from_le_bytes(b)), 65535.0)),
+            #[allow(clippy::cast_precision_loss, reason = "u32 vertex data is rare and approximate")]
+            ComponentType::U32 => run.gather(|b| scaled(u32::from_le_bytes(b) as f32, u32::MAX as f32)),
+        }
+    }
+}
+
+impl Decode for u32 {
+    fn decode(raw: &[u8], component: ComponentType, normalized: bool) -> Self {
+        to_u32(raw, component, normalized)
+    }
+
+    fn dense(
+        data: &[u8],
+        count: usize,
+        stride: usize,
+        elem_size: usize,
+        component: ComponentType,
+        _normalized: bool,
+    ) -> Vec<Self> {
+        let run = Run { data, count, stride, elem_size };
+        match component {
+            ComponentType::U8 => run.gather(|b: [u8; 1]| u32::from(b[0])),
+            ComponentType::U16 => run.gather(|b| u32::from(u16::from_le_bytes(b))),
+            _ => run.gather(u32::from_le_bytes),
+        }
+    }
+}
+
+/// `count` elements of `elem_size` bytes, `stride` apart, at the start of `data`.
+struct Run<'a> {
+    data: &'a [u8],
+    count: usize,
+    stride: usize,
+    elem_size: usize,
+}
+
+impl Run<'_> {
+    /// Decodes every `N`-byte component with `f`; tightly packed data is one flat loop.
+    fn gather<const N: usize, T>(&self, f: impl Fn([u8; N]) -> T) -> Vec<T> {
+        let component = |c: &[u8]| f(c.try_into().unwrap_or([0; N]));
+        let mut out = Vec::with_capacity(self.count.saturating_mul(self.elem_size) / N);
+        if self.stride == self.elem_size {
+            let bytes = self.count.saturating_mul(self.elem_size);
+            if let Some(dense) = self.data.get(..bytes) {
+                out.extend(dense.chunks_exact(N).map(component));
+            }
+        } else {
+            for element in self.data.chunks(self.stride.max(1)).take(self.count) {
+                let Some(element) = element.get(..self.elem_size) else {
+                    break;
+                };
+                out.extend(element.chunks_exact(N).map(component));
+            }
+        }
+        out
+    }
 }
 
 fn le<const N: usize>(raw: &[u8]) -> [u8; N] {
@@ -229,6 +320,23 @@ mod tests {
         assert_eq!(span(0, 0, 12, 12), Some(0));
         assert_eq!(span(4, 2, 16, 12), Some(32));
         assert_eq!(span(u64::MAX, 2, 16, 12), None);
+    }
+
+    #[test]
+    fn bulk_decoding_matches_one_by_one() {
+        // Three elements of two u16 each, 6 bytes apart (2 bytes of padding), normalized.
+        let data: Vec<u8> = (0u8..18).map(|b| b.wrapping_mul(37)).collect();
+        let bulk = f32::dense(&data, 3, 6, 4, ComponentType::U16, true);
+        let single: Vec<f32> = (0..3)
+            .flat_map(|e| (0..2).map(move |c| e * 6 + c * 2))
+            .map(|at| to_f32(&data[at..at + 2], ComponentType::U16, true))
+            .collect();
+        assert_eq!(bulk, single);
+        let packed = u32::dense(&data, 9, 2, 2, ComponentType::U16, false);
+        assert_eq!(packed[4], u32::from(u16::from_le_bytes([data[8], data[9]])));
+        // Data that is too short gives fewer values (the caller reports it), never a panic.
+        assert!(u32::dense(&data[..5], 3, 2, 2, ComponentType::U16, false).len() < 3);
+        assert!(f32::dense(&data[..7], 2, 6, 4, ComponentType::U16, false).len() < 4);
     }
 
     #[test]
