@@ -156,7 +156,18 @@ impl Scratch {
                 *slot = NO_WORK;
             }
         }
+        // Keep the buffers for the next frame, but not the peak of a one-off (loading 10M
+        // objects must not leave gigabytes of scratch behind).
+        let keep = |used: usize| (used * 2).max(1 << 16);
+        let (work_used, changes_used) = (self.work.len(), self.changes.len());
         self.work.clear();
+        self.changes.clear();
+        if self.work.capacity() > 2 * keep(work_used) {
+            self.work.shrink_to(keep(work_used));
+        }
+        if self.changes.capacity() > 2 * keep(changes_used) {
+            self.changes.shrink_to(keep(changes_used));
+        }
     }
 
     /// Finds every entity to apply and recomputes world transforms over changed subtrees,

@@ -150,6 +150,46 @@ fn hierarchy_propagation_in_deep_and_wide_trees() {
     assert!(world.set_parent(chain[0], Some(tip), None, true).is_err(), "cycles are refused");
 }
 
+#[test]
+fn leaves_moved_with_their_parent_in_one_frame_end_where_the_hierarchy_says() {
+    let Some(mut r) = renderer() else { return };
+    let mut world = world_with_material();
+    let mut assets = AssetLibrary::new(std::env::temp_dir());
+    let mut sync = SyncSystem::new();
+    let parent = world.spawn(cube_record("parent", 0.0)).expect("parent");
+    let mut rec = cube_record("child", 1.0);
+    rec.parent = world.id_of(parent);
+    let child = world.spawn(rec).expect("child");
+    let loose = world.spawn(cube_record("loose", 5.0)).expect("loose");
+    sync.sync(&mut world, &mut r.scene, &mut assets);
+    let object =
+        |world: &TrackedWorld, e| world.get::<ecs_bridge::RenderLink>(e).and_then(|l| l.object).expect("object");
+    // The child (a leaf) moves before its parent in the journal, then a loose leaf moves.
+    world.set_transform(child, Transform::from_translation(Vec3::new(2.0, 0.0, 0.0))).expect("child");
+    world.set_transform(parent, Transform::from_translation(Vec3::new(0.0, 3.0, 0.0))).expect("parent");
+    world.set_transform(loose, Transform::from_translation(Vec3::new(0.0, 0.0, 7.0))).expect("loose");
+    let report = sync.sync(&mut world, &mut r.scene, &mut assets);
+    assert_eq!((report.changed_entities, report.transforms_recomputed, report.renderer_calls), (3, 3, 3));
+    let expect = |world: &TrackedWorld, scene: &renderer::Scene, e, at: Vec3| {
+        let got = scene.object_transform(object(world, e)).expect("alive");
+        assert!(got.abs_diff_eq(Mat4::from_translation(at), 1e-6), "{got} vs {at}");
+        assert!(world.global_transform(e).abs_diff_eq(Mat4::from_translation(at), 1e-6));
+    };
+    expect(&world, &r.scene, parent, Vec3::new(0.0, 3.0, 0.0));
+    expect(&world, &r.scene, child, Vec3::new(2.0, 3.0, 0.0));
+    expect(&world, &r.scene, loose, Vec3::new(0.0, 0.0, 7.0));
+    // A deleted leaf and a new entity that reuses its index in the same frame stay apart.
+    let loose_object = object(&world, loose);
+    world.set_transform(loose, Transform::from_translation(Vec3::ONE)).expect("move");
+    world.despawn_recursive(loose).expect("delete");
+    let fresh = world.spawn(cube_record("fresh", 9.0)).expect("fresh");
+    assert_eq!(fresh.id(), loose.id(), "hecs reuses the index");
+    sync.sync(&mut world, &mut r.scene, &mut assets);
+    assert!(r.scene.object_transform(loose_object).is_err(), "the deleted object is gone");
+    expect(&world, &r.scene, fresh, Vec3::new(9.0, 0.0, 0.0));
+    assert!(sync.sync(&mut world, &mut r.scene, &mut assets).changed_entities == 0, "a quiet frame after");
+}
+
 fn sample_world() -> TrackedWorld {
     let mut world = world_with_material();
     let root = world.spawn(EntityRecord::named(0, "Props")).expect("root");
