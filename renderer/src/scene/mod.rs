@@ -103,6 +103,8 @@ struct TextureRecord {
 
 struct ObjectRecord {
     mesh: MeshId,
+    /// The mesh's bounding sphere, kept here so that moving an object needs no mesh lookup.
+    local_sphere: (Vec3, f32),
     materials: Vec<MaterialId>,
     world_from_local: Mat4,
     movability: Movability,
@@ -468,6 +470,7 @@ impl Scene {
         }
         let mut record = ObjectRecord {
             mesh: desc.mesh,
+            local_sphere: self.meshes.get(desc.mesh)?.local_sphere,
             materials: desc.materials,
             world_from_local: desc.world_from_local,
             movability: desc.movability,
@@ -571,15 +574,14 @@ impl Scene {
             return Ok(());
         }
         let flipped = (object.world_from_local.determinant() < 0.0) != (world_from_local.determinant() < 0.0);
-        object.world_from_local = world_from_local;
+        let old = std::mem::replace(&mut object.world_from_local, world_from_local);
         if flipped {
             // The winding changed: the instances move between draw buckets.
             return self.rebuild_instances(id);
         }
-        let sphere = self.meshes.get(object.mesh)?.local_sphere;
         for &slot in &object.instances {
             if let Some(inst) = self.instances.get_mut(slot) {
-                *inst = GpuInstance::new(world_from_local, sphere, inst.bucket, inst.material, object.groups);
+                *inst = inst.moved(&old, world_from_local, object.local_sphere);
             }
         }
         Ok(())
