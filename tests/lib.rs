@@ -11,7 +11,7 @@
 use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
-use renderer::{AdapterPreference, GpuContext, Renderer};
+use renderer::Renderer;
 
 // The one comparison helper lives in the renderer so scripts' `AssertImage` shares it.
 pub use renderer::image_diff::{Comparison, Tolerance, compare, lab};
@@ -69,19 +69,10 @@ pub fn check_golden(name: &str, actual: &RgbaImage, tolerance: &Tolerance) -> Re
 /// (`r.settings.sky.enabled = true`). Screen-space ambient occlusion is off for the same reason;
 /// the AO tests turn it on (`r.settings.ao.enabled = true`).
 pub fn cpu_renderer(force_portable: bool) -> Option<Renderer> {
-    match GpuContext::new_headless_with_tier(AdapterPreference::Cpu, force_portable) {
-        Ok(gpu) => {
-            let mut r = Renderer::new(gpu).expect("renderer");
-            r.settings.sky.enabled = false;
-            r.settings.ao.enabled = false;
-            Some(r)
-        }
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping: no GPU adapter ({e})");
-            None
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    }
+    let mut r = renderer::headless::test_renderer(force_portable)?;
+    r.settings.sky.enabled = false;
+    r.settings.ao.enabled = false;
+    Some(r)
 }
 
 #[cfg(test)]

@@ -6,17 +6,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use editor::core::{CreateKind, Editor, EditorCommand};
-use renderer::{AdapterPreference, GpuContext, Renderer};
 
+/// A headless editor on the CPU adapter (see `renderer::headless::test_renderer`).
 fn editor() -> Option<Editor> {
-    match GpuContext::new_headless(AdapterPreference::Cpu) {
-        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping: {e}");
-            None
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    }
+    renderer::headless::test_renderer(false).map(Editor::new)
 }
 
 fn demo_dir() -> PathBuf {

@@ -8,17 +8,10 @@ use editor::gui::picking;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::{Mat4, Vec3};
-use renderer::{AdapterPreference, GpuContext, Renderer};
 
+/// A headless editor on the CPU adapter (see `renderer::headless::test_renderer`).
 fn editor() -> Option<Editor> {
-    match GpuContext::new_headless(AdapterPreference::Cpu) {
-        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping: {e}");
-            None
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    }
+    renderer::headless::test_renderer(false).map(Editor::new)
 }
 
 fn create_at(ed: &mut Editor, kind: CreateKind, position: [f32; 3]) -> u64 {

@@ -11,19 +11,13 @@ use editor::core::{CreateKind, Editor, EditorCommand};
 use editor::gui::shaders::{ShadersState, shaders_ui};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use renderer::{AdapterPreference, GpuContext, Renderer, ShaderState};
+use renderer::ShaderState;
 
 const SIZE: (u32, u32) = (96, 96);
 
+/// A headless editor on the CPU adapter (see `renderer::headless::test_renderer`).
 fn editor() -> Option<Editor> {
-    match GpuContext::new_headless(AdapterPreference::Cpu) {
-        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping: {e}");
-            None
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    }
+    renderer::headless::test_renderer(false).map(Editor::new)
 }
 
 fn copy_dir(from: &Path, to: &Path) {

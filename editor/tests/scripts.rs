@@ -7,21 +7,14 @@ use std::path::{Path, PathBuf};
 
 use editor::core::Editor;
 use editor::script::{LoadedScript, Outcome, run_script};
-use renderer::{AdapterPreference, GpuContext, Renderer};
 
 fn scripts_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/scripts")
 }
 
+/// A headless editor on the CPU adapter (see `renderer::headless::test_renderer`).
 fn editor() -> Option<Editor> {
-    match GpuContext::new_headless(AdapterPreference::Cpu) {
-        Ok(gpu) => Some(Editor::new(Renderer::new(gpu).expect("renderer"))),
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping: {e}");
-            None
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    }
+    renderer::headless::test_renderer(false).map(Editor::new)
 }
 
 fn expectation(text: &str, key: &str) -> Option<String> {

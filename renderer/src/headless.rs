@@ -45,3 +45,21 @@ pub fn read_texture(
     buffer.unmap();
     image::RgbaImage::from_raw(width, height, pixels).ok_or_else(|| "readback size mismatch".to_owned())
 }
+
+/// A renderer on the CPU adapter (lavapipe) for tests, or `None` with the reason printed where
+/// this machine has no adapter. Under CI (`CI` set) a missing adapter is a failure, never a
+/// silent skip. `force_portable` asks for the portable tier whatever the adapter offers.
+pub fn test_renderer(force_portable: bool) -> Option<crate::Renderer> {
+    let gpu = match crate::GpuContext::new_headless_with_tier(crate::AdapterPreference::Cpu, force_portable) {
+        Ok(gpu) => gpu,
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping GPU test: no adapter ({e})");
+            return None;
+        }
+        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
+    };
+    match crate::Renderer::new(gpu) {
+        Ok(renderer) => Some(renderer),
+        Err(e) => panic!("the renderer does not start on the CPU adapter: {e}"),
+    }
+}

@@ -4,23 +4,12 @@
 
 use glam::{Mat4, Vec3, Vec4};
 use renderer::preset::Preset;
-use renderer::{
-    AdapterPreference, AlphaMode, Camera, GpuContext, MaterialDesc, Movability, ObjectDesc, Renderer, primitives,
-};
+use renderer::{AlphaMode, Camera, MaterialDesc, Movability, ObjectDesc, Renderer, primitives};
 
 fn renderer() -> Option<Renderer> {
-    match GpuContext::new_headless(AdapterPreference::Cpu) {
-        Ok(gpu) => {
-            let mut r = Renderer::new(gpu).expect("renderer");
-            r.settings = Preset::Reference.settings();
-            Some(r)
-        }
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping GPU test: {e}");
-            None
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    }
+    let mut r = renderer::headless::test_renderer(false)?;
+    r.settings = Preset::Reference.settings();
+    Some(r)
 }
 
 fn plane(r: &mut Renderer, material: MaterialDesc, world_from_local: Mat4) {

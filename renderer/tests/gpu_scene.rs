@@ -3,21 +3,12 @@
 
 use glam::{Mat4, Vec3};
 use renderer::{
-    AdapterPreference, Camera, GpuContext, LightDesc, MaterialDesc, Movability, ObjectDesc, Renderer, SceneActor,
-    SceneActorId, SceneError, primitives,
+    Camera, LightDesc, MaterialDesc, Movability, ObjectDesc, Renderer, SceneActor, SceneActorId, SceneError, primitives,
 };
 
-/// A renderer on the CPU adapter, or `None` (with the reason printed) where no adapter exists.
-/// Under CI a missing adapter is a failure, not a skip.
+/// A renderer on the CPU adapter (see `renderer::headless::test_renderer`).
 fn renderer() -> Option<Renderer> {
-    match GpuContext::new_headless(AdapterPreference::Cpu) {
-        Ok(gpu) => Some(Renderer::new(gpu).expect("renderer")),
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping GPU test: {e}");
-            None
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    }
+    renderer::headless::test_renderer(false)
 }
 
 const SIZE: (u32, u32) = (64, 64);

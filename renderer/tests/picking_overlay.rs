@@ -3,20 +3,11 @@
 //! grid overlay is drawn over the ground but hidden by geometry in front of it.
 
 use glam::{Mat4, Vec3};
-use renderer::{
-    AdapterPreference, Camera, GpuContext, LightDesc, MaterialDesc, Movability, ObjectDesc, ObjectId, Renderer,
-    primitives,
-};
+use renderer::{Camera, LightDesc, MaterialDesc, Movability, ObjectDesc, ObjectId, Renderer, primitives};
 
+/// A renderer on the CPU adapter (see `renderer::headless::test_renderer`).
 fn renderer() -> Option<Renderer> {
-    match GpuContext::new_headless(AdapterPreference::Cpu) {
-        Ok(gpu) => Some(Renderer::new(gpu).expect("renderer")),
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping GPU test: {e}");
-            None
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    }
+    renderer::headless::test_renderer(false)
 }
 
 const SIZE: (u32, u32) = (96, 64);
