@@ -46,16 +46,25 @@ pub fn load_model(scene: &mut Scene, path: &Path, limits: &ImportLimits) -> Resu
     let mut sync = SyncSystem::new();
     let report = sync.sync(&mut world, scene, &mut assets);
     warnings.extend(report.errors);
-    let bounds = bounds(&world, &assets);
+    let bounds = world_bounds(&world, &assets, world.hierarchy_order(), None);
     Ok(LoadedModel { world, assets, sync, warnings, bounds })
 }
 
-fn bounds(world: &TrackedWorld, assets: &AssetLibrary) -> Option<(Vec3, Vec3)> {
+/// World-space box around the bounding spheres of `entities` (from the assets' mesh bounds);
+/// an entity without a mesh counts as a sphere of `meshless_radius_m` at its origin, or not at
+/// all when that is `None`. `None` when nothing counted.
+pub fn world_bounds(
+    world: &TrackedWorld,
+    assets: &AssetLibrary,
+    entities: impl IntoIterator<Item = hecs::Entity>,
+    meshless_radius_m: Option<f32>,
+) -> Option<(Vec3, Vec3)> {
     let mut lo = Vec3::splat(f32::MAX);
     let mut hi = Vec3::splat(f32::MIN);
     let mut any = false;
-    for e in world.hierarchy_order() {
-        let Some((centre, radius)) = world.get::<MeshRef>(e).and_then(|m| assets.mesh_bounds(&m.0)) else {
+    for e in entities {
+        let sphere = world.get::<MeshRef>(e).and_then(|m| assets.mesh_bounds(&m.0));
+        let Some((centre, radius)) = sphere.or_else(|| meshless_radius_m.map(|r| (Vec3::ZERO, r))) else {
             continue;
         };
         let m = world.global_transform(e);

@@ -207,31 +207,16 @@ impl Editor {
         Ok(self.renderer.render_to_image(&camera, size)?)
     }
 
-    /// World-space bounds of everything with a mesh (from the assets' bounding spheres).
+    /// World-space bounds of `ids` and their subtrees, or of everything (bounding spheres).
     pub fn bounds(&self, ids: Option<&[u64]>) -> Option<(Vec3, Vec3)> {
-        let mut lo = Vec3::splat(f32::MAX);
-        let mut hi = Vec3::splat(f32::MIN);
-        let mut any = false;
         let entities: Vec<hecs::Entity> = match ids {
             Some(ids) => {
                 ids.iter().filter_map(|id| self.world.entity(*id)).flat_map(|e| self.world.subtree(e)).collect()
             }
             None => self.world.hierarchy_order(),
         };
-        for e in entities {
-            let m = self.world.global_transform(e);
-            let (centre, radius) = self
-                .world
-                .get::<ecs_bridge::MeshRef>(e)
-                .and_then(|mesh| self.assets.mesh_bounds(&mesh.0))
-                .map_or((Vec3::ZERO, 0.25), |(c, r)| (c, r));
-            let scale = m.to_scale_rotation_translation().0.abs().max_element();
-            let c = m.transform_point3(centre);
-            lo = lo.min(c - Vec3::splat(radius * scale));
-            hi = hi.max(c + Vec3::splat(radius * scale));
-            any = true;
-        }
-        any.then_some((lo, hi))
+        // Entities without a mesh (lights, empties) still count, as small spheres.
+        ecs_bridge::model_view::world_bounds(&self.world, &self.assets, entities, Some(0.25))
     }
 
     /// The outliner path of an entity: names from the root joined by `/`; a name shared by
