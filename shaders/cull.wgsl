@@ -114,46 +114,118 @@ fn sphere_visible(sphere: vec4<f32>) -> bool {
     return true;
 }
 
-@compute @workgroup_size(64)
-fn cull(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let index = id.x + id.y * groups.x * 64u;
-    if (index >= frame.counts.z) {
-        return;
+// Appending is aggregated per workgroup: each invocation takes a rank among its workgroup's
+// survivors of the same draw bucket (a small hash table in workgroup memory), then one
+// invocation per bucket reserves the whole run with a single global atomic. In a wide view
+// nearly every instance survives into a handful of buckets, and one global atomic per instance
+// would serialise on those few addresses. At most `WORKGROUP` invocations insert, so a table of
+// `WORKGROUP` slots never fills.
+const WORKGROUP: u32 = 64u;
+const EMPTY_SLOT: u32 = 0xffffffffu;
+
+// Key (bucket + 1; 0 is empty), survivors and reserved base of each table slot.
+var<workgroup> wg_bucket: array<atomic<u32>, WORKGROUP>;
+var<workgroup> wg_count: array<atomic<u32>, WORKGROUP>;
+var<workgroup> wg_base: array<u32, WORKGROUP>;
+// Phase 1's occlusion rejects: how many, and where their run starts in the occluded list.
+var<workgroup> wg_occluded_count: atomic<u32>;
+var<workgroup> wg_occluded_base: u32;
+
+// This invocation's rank in its bucket's table slot; returns the slot.
+fn claim_slot(bucket: u32) -> u32 {
+    let key = bucket + 1u;
+    var slot = (bucket * 2654435761u) % WORKGROUP;
+    for (var probe = 0u; probe < WORKGROUP; probe = probe + 1u) {
+        var result = atomicCompareExchangeWeak(&wg_bucket[slot], 0u, key);
+        // A weak exchange may fail spuriously while the slot is still empty: try again.
+        while (!result.exchanged && result.old_value == 0u) {
+            result = atomicCompareExchangeWeak(&wg_bucket[slot], 0u, key);
+        }
+        if (result.exchanged || result.old_value == key) {
+            return slot;
+        }
+        slot = (slot + 1u) % WORKGROUP;
     }
-    let inst = instances[index];
-    if (inst.bucket == INACTIVE_SECTION) {
-        return;
+    return EMPTY_SLOT;
+}
+
+// Appends `index` to `bucket`'s run of the visible list if `visible`, or to the occluded list
+// if `rejected`. Every invocation of the workgroup must call it (it has barriers).
+fn append(local: u32, index: u32, bucket: u32, visible: bool, rejected: bool) {
+    var slot = EMPTY_SLOT;
+    var rank = 0u;
+    if (visible) {
+        slot = claim_slot(bucket);
+        rank = atomicAdd(&wg_count[slot], 1u);
+    } else if (rejected) {
+        rank = atomicAdd(&wg_occluded_count, 1u);
     }
-    if ((inst.groups_lo & frame.counts.x) != 0u || (inst.groups_hi & frame.counts.y) != 0u) {
-        return;
+    workgroupBarrier();
+    let key = atomicLoad(&wg_bucket[local]);
+    if (key != 0u) {
+        wg_base[local] = atomicAdd(&bucket_counts[key - 1u], atomicLoad(&wg_count[local]));
     }
-    if (!sphere_visible(inst.bounding_sphere)) {
-        return;
+    if (local == 0u) {
+        let rejects = atomicLoad(&wg_occluded_count);
+        if (rejects != 0u) {
+            wg_occluded_base = atomicAdd(&occluded.count, rejects);
+            atomicAdd(&draw_counts.values[3], rejects);
+        }
     }
-    if (occlusion.config.w != 0u && occluded_by_hiz(inst.bounding_sphere, occlusion.prev_clip_from_world)) {
-        occluded.words[atomicAdd(&occluded.count, 1u)] = index;
-        atomicAdd(&draw_counts.values[3], 1u);
-        return;
+    workgroupBarrier();
+    if (visible) {
+        visible_instances[bucket_offsets[bucket] + wg_base[slot] + rank] = index;
+    } else if (rejected) {
+        occluded.words[wg_occluded_base + rank] = index;
     }
-    let slot = atomicAdd(&bucket_counts[inst.bucket], 1u);
-    visible_instances[bucket_offsets[inst.bucket] + slot] = index;
+}
+
+@compute @workgroup_size(WORKGROUP)
+fn cull(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+    @builtin(num_workgroups) groups: vec3<u32>,
+) {
+    let index = id.x + id.y * groups.x * WORKGROUP;
+    var visible = false;
+    var occluded_now = false;
+    var bucket = 0u;
+    if (index < frame.counts.z) {
+        let inst = instances[index];
+        bucket = inst.bucket;
+        visible = inst.bucket != INACTIVE_SECTION
+            && (inst.groups_lo & frame.counts.x) == 0u
+            && (inst.groups_hi & frame.counts.y) == 0u
+            && sphere_visible(inst.bounding_sphere);
+        if (visible && occlusion.config.w != 0u && occluded_by_hiz(inst.bounding_sphere, occlusion.prev_clip_from_world)) {
+            visible = false;
+            occluded_now = true;
+        }
+    }
+    append(local, index, bucket, visible, occluded_now);
 }
 
 // Phase 2: the instances phase 1 rejected, against this frame's pyramid and matrix.
-@compute @workgroup_size(64)
-fn cull_late(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let i = id.x + id.y * groups.x * 64u;
-    if (i >= atomicLoad(&occluded.count)) {
-        return;
+@compute @workgroup_size(WORKGROUP)
+fn cull_late(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+    @builtin(num_workgroups) groups: vec3<u32>,
+) {
+    let i = id.x + id.y * groups.x * WORKGROUP;
+    var visible = false;
+    var index = 0u;
+    var bucket = 0u;
+    if (i < atomicLoad(&occluded.count)) {
+        index = occluded.words[i];
+        let inst = instances[index];
+        bucket = inst.bucket;
+        visible = !occluded_by_hiz(inst.bounding_sphere, frame.clip_from_world);
     }
-    let index = occluded.words[i];
-    let inst = instances[index];
-    if (occluded_by_hiz(inst.bounding_sphere, frame.clip_from_world)) {
-        return;
+    if (visible) {
+        atomicSub(&draw_counts.values[3], 1u);
     }
-    atomicSub(&draw_counts.values[3], 1u);
-    let slot = atomicAdd(&bucket_counts[inst.bucket], 1u);
-    visible_instances[bucket_offsets[inst.bucket] + slot] = index;
+    append(local, index, bucket, visible, false);
 }
 
 @compute @workgroup_size(64)

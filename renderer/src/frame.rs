@@ -149,6 +149,9 @@ pub struct FrameResources {
     pub pick_pixel: Option<[u32; 2]>,
     /// Whether the editor overlay (ground grid) is drawn over the output.
     pub grid: bool,
+    /// Whether a light casts shadows this frame. Without one, `shadow_cull` and
+    /// `shadow_atlas` record nothing: no instance is culled for cascades nobody samples.
+    pub shadows: bool,
     /// `GpuDisplay` of the tonemap and transparent passes.
     pub display_uniform: wgpu::Buffer,
     /// Blended instances of this frame, back to front.
@@ -199,6 +202,7 @@ impl FrameResources {
             cpu_draws: None,
             pick_pixel: None,
             grid: false,
+            shadows: false,
             display_uniform: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("display uniform"),
                 size: std::mem::size_of::<crate::output::GpuDisplay>() as u64,

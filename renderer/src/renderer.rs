@@ -408,11 +408,7 @@ impl Renderer {
         self.stats.upload_writes = upload.writes + uniform_writes + shadow_writes;
         self.stats.instances = self.scene.instance_count();
         // Two indirect draws per geometry pass and per shadow cascade.
-        self.stats.draw_calls = 4 + if shadow_writes > 0 || self.graph.is_enabled("shadow_atlas") {
-            2 * shadow::CASCADES as u32
-        } else {
-            0
-        };
+        self.stats.draw_calls = 4 + if self.frame.shadows { 2 * shadow::CASCADES as u32 } else { 0 };
         let end = Instant::now();
         self.stats.cpu_frame_ms_x1000 = (end.duration_since(start).as_secs_f64() * 1e6) as u64;
         self.stats.flush_us = flushed.duration_since(start).as_micros() as u64;
@@ -430,6 +426,7 @@ impl Renderer {
         self.frame.ensure_shadow_atlas(&self.gpu.device, map_size);
         let light =
             self.scene.shadow_casting_light().filter(|_| settings.enabled && self.graph.is_enabled("shadow_atlas"));
+        self.frame.shadows = light.is_some();
         let aspect = size.0 as f32 / size.1 as f32;
         let direction = light.map_or(glam::Vec3::NEG_Y, |(_, d)| d);
         let settings = ShadowSettings { map_size_px: map_size, ..settings };

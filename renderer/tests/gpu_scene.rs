@@ -174,6 +174,16 @@ fn hiding_a_group_removes_exactly_its_objects() {
 fn every_pass_reports_timings() {
     let Some(mut r) = renderer() else { return };
     cubes(&mut r, 10, -5.0, 1);
+    // Without a shadow-casting light the cascades are neither culled nor drawn.
+    for _ in 0..3 {
+        r.render(&camera(), SIZE).expect("frame");
+    }
+    r.wait_idle();
+    let frame = r.pass_timings().back().expect("timings recorded").clone();
+    let names: Vec<&str> = frame.iter().map(|t| t.name).collect();
+    assert_eq!(names, ["cull", "depth_prepass", "hiz", "occlusion_cull", "gbuffer", "gtao", "lighting", "tonemap"]);
+    let sun = LightDesc::directional(Vec3::new(0.3, -1.0, -0.2), Vec3::ONE, 5.0);
+    r.scene.insert_actor(SceneActor::Light(sun, Movability::Movable)).expect("sun");
     for _ in 0..6 {
         r.render(&camera(), SIZE).expect("frame");
     }

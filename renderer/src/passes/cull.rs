@@ -43,6 +43,8 @@ pub struct CullPass {
     bind_groups: Option<(Vec<(wgpu::BindGroup, wgpu::BindGroup)>, CullKey)>,
     /// Occlusion culling is on this frame.
     occlusion: bool,
+    /// A light casts shadows this frame (what the shadow cascades' culling waits for).
+    shadows: bool,
 }
 
 impl CullPass {
@@ -141,11 +143,16 @@ impl RenderPass for CullPass {
     }
 
     fn has_work(&self) -> bool {
-        self.kind != CullKind::Late || self.occlusion
+        match self.kind {
+            CullKind::Camera => true,
+            CullKind::Shadow => self.shadows,
+            CullKind::Late => self.occlusion,
+        }
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
         self.occlusion = ctx.frame.hiz.enabled && ctx.frame.cpu_draws.is_none();
+        self.shadows = ctx.frame.shadows;
         self.pipelines.prepare(ctx, Self::create_pipelines);
         let Some(pipelines) = self.pipelines.get() else {
             return;

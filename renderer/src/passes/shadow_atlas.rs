@@ -10,6 +10,8 @@ use crate::reloadable::Reloadable;
 pub struct ShadowAtlasPass {
     bindings: Option<GeometryBindings>,
     pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
+    /// A light casts shadows this frame.
+    active: bool,
 }
 
 impl RenderPass for ShadowAtlasPass {
@@ -29,7 +31,12 @@ impl RenderPass for ShadowAtlasPass {
         true
     }
 
+    fn has_work(&self) -> bool {
+        self.active
+    }
+
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {
+        self.active = ctx.frame.shadows;
         let bindings =
             self.bindings.get_or_insert_with(|| GeometryBindings::new(ctx.device, ctx.caps.bindless_textures));
         self.pipelines.prepare(ctx, |ctx| {
