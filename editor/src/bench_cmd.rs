@@ -32,6 +32,15 @@ pub struct BenchArgs {
     /// Warm-up frames per case.
     #[arg(long, default_value_t = 10)]
     pub warmup: u32,
+    /// Keep warming up until this many milliseconds have passed too: a GPU that idled while
+    /// the scene was built needs time to raise its clocks, and cheap frames give it little.
+    #[arg(long, default_value_t = 1500)]
+    pub warmup_ms: u64,
+    /// Camera: `patch` looks down on a patch of the field about 90 m across (about 1,400
+    /// objects visible whatever N is); `wide` looks across the whole field from one corner,
+    /// so most objects are in the frustum.
+    #[arg(long, default_value = "patch")]
+    pub view: BenchView,
     /// Frame size.
     #[arg(long, default_value = "1280x720")]
     pub size: Size,
@@ -76,6 +85,7 @@ pub struct CaseReport {
     pub objects: u32,
     pub moving: u32,
     pub path: String,
+    pub view: BenchView,
     pub frames: u32,
     pub device: String,
     pub sync: Summary,
@@ -140,11 +150,31 @@ fn build_world(objects: u32, shadows: bool) -> TrackedWorld {
     world
 }
 
-/// Looks down on a patch of the field (about 90 m across): at large N most objects are off
-/// screen, and the visible count stays comparable between cases.
-fn bench_camera(_objects: u32) -> Camera {
-    let target = Vec3::new(40.0, 0.0, 40.0);
-    Camera { position: Vec3::new(40.0, 70.0, 10.0), target, near_m: 0.1, ..Camera::default() }
+/// Where the bench camera looks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BenchView {
+    /// Down on a patch of the field (about 90 m across): at large N most objects are off
+    /// screen, and the visible count stays comparable between cases.
+    #[default]
+    Patch,
+    /// Across the whole field from a low corner: most objects are in the frustum, and the
+    /// near rows hide many behind them from occlusion culling.
+    Wide,
+}
+
+fn bench_camera(objects: u32, view: BenchView) -> Camera {
+    match view {
+        BenchView::Patch => {
+            let target = Vec3::new(40.0, 0.0, 40.0);
+            Camera { position: Vec3::new(40.0, 70.0, 10.0), target, near_m: 0.1, ..Camera::default() }
+        }
+        BenchView::Wide => {
+            let side_m = f64::from(objects).sqrt().ceil() as f32 * SPACING_M;
+            let target = Vec3::new(side_m * 0.5, 0.0, side_m * 0.5).min(Vec3::new(60.0, 0.0, 60.0));
+            Camera { position: Vec3::new(-8.0, 14.0, -8.0), target, near_m: 0.1, ..Camera::default() }
+        }
+    }
 }
 
 fn run_case(
@@ -164,7 +194,7 @@ fn run_case(
     if let Some(e) = report.errors.first() {
         bail!("building the bench scene: {e}");
     }
-    let camera = bench_camera(objects);
+    let camera = bench_camera(objects, args.view);
     let size = (args.size.width, args.size.height);
     renderer.render(&camera, size)?;
     renderer.wait_idle();
@@ -173,8 +203,12 @@ fn run_case(
 
     let (mut sync_ms, mut flush_ms, mut encode_ms, mut submit_ms) = (vec![], vec![], vec![], vec![]);
     let (mut cpu_ms, mut frame_ms, mut uploaded) = (vec![], vec![], vec![]);
-    for frame in 0..args.warmup + args.frames {
+    let warmup_until = Instant::now() + std::time::Duration::from_millis(args.warmup_ms);
+    let mut frame = 0u32;
+    while (sync_ms.len() as u32) < args.frames {
         let start = Instant::now();
+        let warming = frame < args.warmup || start < warmup_until;
+        frame += 1;
         let y = 0.5 + 0.25 * (frame as f32 * 0.1).sin();
         for (k, e) in movers.iter().enumerate() {
             if let Some(mut t) = world.get::<Transform>(*e) {
@@ -187,7 +221,7 @@ fn run_case(
         let sync_end = Instant::now();
         let stats = renderer.render(&camera, size)?;
         let end = Instant::now();
-        if frame >= args.warmup {
+        if !warming {
             let sync = sync_end.duration_since(sync_start).as_secs_f64() * 1e3;
             sync_ms.push(sync);
             flush_ms.push(stats.flush_us as f64 / 1e3);
@@ -224,6 +258,7 @@ fn run_case(
         objects,
         moving,
         path: if cpu_path { "cpu" } else { "gpu" }.into(),
+        view: args.view,
         frames: args.frames,
         device: renderer.gpu.describe(),
         sync: summarize(sync_ms),

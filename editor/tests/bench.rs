@@ -12,7 +12,8 @@ fn bench_runs_a_tiny_case_and_steady_frames_upload_nothing() {
     }
     let json = std::env::temp_dir().join(format!("editor-bench-{}.json", std::process::id()));
     let output = Command::new(env!("CARGO_BIN_EXE_editor"))
-        .args(["bench", "--objects", "1000", "--moving", "0,10", "--frames", "5", "--warmup", "1", "--size", "64x36"])
+        .args(["bench", "--objects", "1000", "--moving", "0,10", "--frames", "5", "--warmup", "1", "--warmup-ms", "0"])
+        .args(["--size", "64x36"])
         .args(["--path", "both", "--json"])
         .arg(&json)
         .env("RENDERER_ADAPTER", "cpu")
