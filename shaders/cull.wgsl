@@ -205,6 +205,25 @@ fn cull(
     append(local, index, bucket, visible, occluded_now);
 }
 
+// The workgroup count of `cull_late`, written by `late_args` from phase 1's reject count so
+// phase 2 costs what was rejected, not what exists. Split over x and y like every dispatch.
+struct DispatchArgs {
+    x: u32,
+    y: u32,
+    z: u32,
+};
+
+@group(2) @binding(0) var<storage, read_write> late_dispatch: DispatchArgs;
+
+const MAX_WORKGROUPS_PER_DIMENSION: u32 = 65535u;
+
+@compute @workgroup_size(1)
+fn late_args() {
+    let groups = (atomicLoad(&occluded.count) + WORKGROUP - 1u) / WORKGROUP;
+    let y = (groups + MAX_WORKGROUPS_PER_DIMENSION - 1u) / MAX_WORKGROUPS_PER_DIMENSION;
+    late_dispatch = DispatchArgs(select(0u, (groups + y - 1u) / max(y, 1u), groups != 0u), y, 1u);
+}
+
 // Phase 2: the instances phase 1 rejected, against this frame's pyramid and matrix.
 @compute @workgroup_size(WORKGROUP)
 fn cull_late(

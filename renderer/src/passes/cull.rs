@@ -18,6 +18,9 @@ struct Pipelines {
     cull: wgpu::ComputePipeline,
     cull_late: wgpu::ComputePipeline,
     compact: wgpu::ComputePipeline,
+    /// Writes `cull_late`'s workgroup count from phase 1's reject count.
+    late_args: wgpu::ComputePipeline,
+    late_args_layout: wgpu::BindGroupLayout,
 }
 
 /// Which culling a [`CullPass`] runs.
@@ -41,6 +44,8 @@ pub struct CullPass {
     pipelines: Reloadable<Pipelines>,
     /// Per view: the culling group and the occlusion group.
     bind_groups: Option<(Vec<(wgpu::BindGroup, wgpu::BindGroup)>, CullKey)>,
+    /// Phase 2's indirect dispatch arguments and the group `late_args` writes them through.
+    late_dispatch: Option<(wgpu::Buffer, wgpu::BindGroup)>,
     /// Occlusion culling is on this frame.
     occlusion: bool,
     /// A light casts shadows this frame (what the shadow cascades' culling waits for).
@@ -92,10 +97,19 @@ impl CullPass {
             bind_group_layouts: &[Some(&layout), Some(&occlusion_layout)],
             immediate_size: 0,
         });
-        let make = |entry: &str| {
+        let late_args_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("cull late args"),
+            entries: &[storage_entry(0, c, false)],
+        });
+        let late_args_pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("cull late args"),
+            bind_group_layouts: &[None, Some(&occlusion_layout), Some(&late_args_layout)],
+            immediate_size: 0,
+        });
+        let make = |entry: &str, layout: &wgpu::PipelineLayout| {
             ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
-                layout: Some(&pipeline_layout),
+                layout: Some(layout),
                 module: &module,
                 entry_point: Some(entry),
                 compilation_options: Default::default(),
@@ -103,11 +117,13 @@ impl CullPass {
             })
         };
         Some(Pipelines {
-            cull: make("cull"),
-            cull_late: make("cull_late"),
-            compact: make("compact"),
+            cull: make("cull", &pipeline_layout),
+            cull_late: make("cull_late", &pipeline_layout),
+            compact: make("compact", &pipeline_layout),
+            late_args: make("late_args", &late_args_pipeline_layout),
             layout,
             occlusion_layout,
+            late_args_layout,
         })
     }
 }
@@ -168,6 +184,20 @@ impl RenderPass for CullPass {
         if self.bind_groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
+        if self.kind == CullKind::Late {
+            let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("occlusion_cull dispatch"),
+                size: 12,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
+                mapped_at_creation: false,
+            });
+            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("cull late args"),
+                layout: &pipelines.late_args_layout,
+                entries: &[buffer_binding(0, &buffer)],
+            });
+            self.late_dispatch = Some((buffer, group));
+        }
         let hiz = &ctx.frame.hiz;
         let occlusion_uniform = if self.kind == CullKind::Shadow { &hiz.off_uniform } else { &hiz.uniform };
         let groups = self
@@ -213,15 +243,22 @@ impl RenderPass for CullPass {
         let max_dim = 65_535;
         let views = self.views(ctx.frame);
         if self.kind == CullKind::Late {
-            let (Some(view), Some((group, occlusion))) = (views.first(), groups.first()) else { return };
+            let (Some(view), Some((group, occlusion)), Some((args, args_group))) =
+                (views.first(), groups.first(), &self.late_dispatch)
+            else {
+                return;
+            };
             // Bucket counts carry on from phase 1; the commands and their counts are rebuilt.
             ctx.encoder.clear_buffer(view.draw_counts, 0, Some(12));
             let mut pass = ctx.begin_compute_pass("occlusion_cull");
-            pass.set_bind_group(0, group, &[]);
             pass.set_bind_group(1, occlusion, &[]);
+            pass.set_bind_group(2, args_group, &[]);
+            pass.set_pipeline(&pipelines.late_args);
+            pass.dispatch_workgroups(1, 1, 1);
+            // Phase 2 runs over phase 1's rejects only.
+            pass.set_bind_group(0, group, &[]);
             pass.set_pipeline(&pipelines.cull_late);
-            let (x, y) = dispatch_size(slots, WORKGROUP, max_dim);
-            pass.dispatch_workgroups(x, y, 1);
+            pass.dispatch_workgroups_indirect(args, 0);
             pass.set_pipeline(&pipelines.compact);
             pass.dispatch_workgroups(buckets.div_ceil(WORKGROUP).max(1), 1, 1);
             return;
