@@ -9,7 +9,7 @@
 # frustum, both paths), wide_old_cull (the same 1M case with the shaders in OLD_SHADERS, for
 # an A/B of a shader change on the same card), shadows (1M and the demo with cascades),
 # profile (the demo project at 1920x1080 per quality preset and with passes switched off),
-# scale10m (10M objects). The GPU's clocks are logged every 250 ms to clocks.csv, so slow
+# scale10m (10M objects), in the order given. The GPU's clocks are logged every 250 ms to clocks.csv, so slow
 # rows can be told from a GPU that had not raised its clocks.
 set -uo pipefail
 bin=$1
@@ -56,6 +56,8 @@ for section in "$@"; do
     scale10m) bench scale10m --objects 10000000 --moving 0,10000 --frames 100 --path gpu ;;
     *) echo "unknown section $section" ;;
     esac
+    # After every section, so a call stopped at its time limit still brings back what ran.
+    tar -czf "$out/results.tar.gz" -C "$out" results
 done
 
 kill "$clocks" 2>/dev/null
