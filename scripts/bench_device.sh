@@ -43,7 +43,10 @@ for section in "$@"; do
             --frames 100 --path gpu
         bench wide_new_cull --view wide --objects 1000000 --moving 0 --frames 100 --path gpu
         ;;
-    shadows) bench shadows --shadows --objects 1000000 --moving 0 --frames 100 --path gpu ;;
+    shadows)
+        bench shadows --shadows --objects 1000000,10000000 --moving 0 --frames 100 --path gpu
+        bench shadows_wide --shadows --view wide --objects 1000000 --moving 0 --frames 60 --path gpu
+        ;;
     profile)
         for q in low medium high ultra; do
             "$bin" profile projects/demo --frames 120 --size 1920x1080 --quality "$q" --out "$res/demo_$q.json" 2>&1
