@@ -7,7 +7,7 @@
 #
 # Sections: patch (1k/100k/1M, 0 and 10k moving, both paths), wide (most objects in the
 # frustum, both paths), wide_old_cull (the same 1M case with the shaders in OLD_SHADERS, for
-# an A/B of a shader change on the same card), shadows (1M and the demo with cascades),
+# an A/B of a shader change on the same card), shadows (1M and 10M with the sun's cascades, and 1M in the wide view),
 # profile (the demo project at 1920x1080 per quality preset and with passes switched off),
 # scale10m (10M objects), in the order given. The GPU's clocks are logged every 250 ms to clocks.csv, so slow
 # rows can be told from a GPU that had not raised its clocks.
