@@ -1,5 +1,6 @@
 //! GPU scene behaviour on a real (software) device: stale handles, dirty tracking read from
-//! the upload counters, GPU culling read back from the GPU, visibility groups and pass timing.
+//! the upload counters, GPU culling read back from the GPU, visibility groups, pass timing, and
+//! the GPU-driven path against the CPU-driven baseline.
 
 use glam::{Mat4, Vec3};
 use renderer::{
@@ -222,4 +223,79 @@ fn every_pass_reports_timings() {
     r.wait_idle();
     assert_eq!(r.stats().visible_instances, 10);
     assert_eq!(r.gpu.error_count(), 0, "no wgpu validation errors");
+}
+
+/// The GPU-driven path and the CPU-driven baseline draw the same image of a scene whose every
+/// culling workgroup mixes several draw buckets (three meshes, one of them double-sided), and
+/// between them account for the same frustum survivors: the GPU's visible count plus what
+/// occlusion culling dropped equals the CPU's count, so no instance is appended twice or lost.
+#[test]
+fn gpu_driven_and_cpu_driven_paths_draw_the_same_image() {
+    for portable in [false, true] {
+        let Some(mut r) = renderer::headless::test_renderer(portable) else { return };
+        r.settings.ao.enabled = false;
+        let meshes = [
+            r.scene.insert_mesh(&primitives::cube(0.3)).expect("cube"),
+            r.scene.insert_mesh(&primitives::sphere(0.2, 12, 8)).expect("sphere"),
+            r.scene.insert_mesh(&primitives::plane(0.35, 1.0)).expect("plane"),
+        ];
+        let colors = [Vec3::new(0.8, 0.2, 0.1), Vec3::new(0.1, 0.7, 0.2), Vec3::new(0.2, 0.3, 0.9)];
+        let materials: Vec<_> = colors
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let desc = MaterialDesc { base_color: c.extend(1.0), double_sided: i == 2, ..MaterialDesc::default() };
+                r.scene.insert_material(desc).expect("material")
+            })
+            .collect();
+        let sun = LightDesc::directional(Vec3::new(0.3, -1.0, -0.4), Vec3::ONE, 5.0);
+        r.scene.insert_actor(SceneActor::Light(sun, Movability::Movable)).expect("sun");
+        // A 40 x 25 grid in front of the camera, and a block of 200 behind it.
+        let mut count = 0;
+        for (row, z) in
+            (0..25).map(|row| (row, -3.0 - row as f32 * 0.6)).chain((0..5).map(|row| (row, 4.0 + row as f32)))
+        {
+            for column in 0..40 {
+                let i = count;
+                count += 1;
+                let x = (column as f32 - 20.0) * 0.5 + if row % 2 == 0 { 0.0 } else { 0.25 };
+                let y = ((column * 7 + row * 3) % 5) as f32 * 0.3 - 0.6;
+                r.scene
+                    .insert_object(ObjectDesc {
+                        mesh: meshes[i % 3],
+                        materials: vec![materials[(i / 3) % 3]],
+                        world_from_local: Mat4::from_translation(Vec3::new(x, y, z))
+                            * Mat4::from_rotation_x(if i % 3 == 2 { 1.2 } else { 0.3 }),
+                        movability: Movability::Static,
+                        groups: 1,
+                    })
+                    .expect("object");
+            }
+        }
+        let camera = Camera::look_at(Vec3::new(0.0, 1.5, 0.0), Vec3::new(0.0, -0.5, -8.0));
+        let size = (128, 96);
+        let render = |r: &mut Renderer, cpu_driven: bool| {
+            r.settings.cpu_driven = cpu_driven;
+            for _ in 0..2 {
+                r.render(&camera, size).expect("frame");
+            }
+            let image = r.render_to_image(&camera, size).expect("image");
+            r.wait_idle();
+            (image, r.stats())
+        };
+        let (gpu_image, gpu) = render(&mut r, false);
+        let (cpu_image, cpu) = render(&mut r, true);
+        let tier = if portable { "portable" } else { "full" };
+        println!("{tier}: GPU-driven {gpu:?}, CPU-driven {cpu:?}");
+        assert_eq!(gpu.instances, 1200, "{tier}");
+        assert!(cpu.visible_instances > 500 && cpu.visible_instances < 1000, "{tier}: {cpu:?}");
+        assert_eq!(
+            gpu.visible_instances + gpu.occlusion_culled,
+            cpu.visible_instances,
+            "{tier}: the GPU's frustum survivors are the CPU's"
+        );
+        let differing = gpu_image.pixels().zip(cpu_image.pixels()).filter(|(a, b)| a != b).count();
+        assert_eq!(differing, 0, "{tier}: {differing} pixels differ between the GPU-driven and CPU-driven images");
+        assert_eq!(r.gpu.error_count(), 0, "{tier}: no wgpu validation errors");
+    }
 }
