@@ -4,7 +4,10 @@
 // tier, one per bucket with zero instance counts in the portable tier). With occlusion culling
 // on (renderer::occlusion), `cull` also tests frustum survivors against last frame's Hi-Z
 // pyramid and lists the rejected ones; `cull_late` re-tests that list against this frame's
-// pyramid and appends the survivors to their buckets, and `compact` runs again.
+// pyramid and appends the survivors to their buckets, and `compact` runs again. The shadow
+// cascades are culled together: `cull_cascades` reads each instance once, tests it against
+// every cascade's frustum and appends it to each cascade's run of shared buffers, and
+// `compact_cascades` writes every cascade's commands.
 #import "common/camera.inc.wgsl"
 #import "common/scene.inc.wgsl"
 
@@ -16,9 +19,10 @@ struct DrawCommand {
     first_instance: u32,
 };
 
-// [0] single-sided draws, [1] double-sided draws, [2] visible instances, [3] occlusion culled.
+// [0] single-sided draws, [1] double-sided draws, [2] visible instances, [3] occlusion culled;
+// for the shadow cascades, four such words per cascade.
 struct DrawCounts {
-    values: array<atomic<u32>, 4>,
+    values: array<atomic<u32>>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -53,6 +57,18 @@ struct OccludedList {
 
 @group(1) @binding(0) var<uniform> occlusion: Occlusion;
 @group(1) @binding(1) var<storage, read_write> occluded: OccludedList;
+
+const CASCADES: u32 = 4u;
+
+struct CascadeCull {
+    planes: array<array<vec4<f32>, 6>, CASCADES>,
+    // Words between cascades' bucket counts, slots between their visible lists, section
+    // capacity, unused.
+    strides: vec4<u32>,
+};
+
+// Read by the cascade entries only (the camera's group binds it too, unused).
+@group(1) @binding(2) var<uniform> cascade_cull: CascadeCull;
 
 fn hiz(texel: u32) -> f32 {
     // words[] starts after the count word.
@@ -104,9 +120,9 @@ fn occluded_by_hiz(sphere: vec4<f32>, clip_from_world: mat4x4<f32>) -> bool {
     return nearest < farthest;
 }
 
-fn sphere_visible(sphere: vec4<f32>) -> bool {
+fn sphere_in_planes(sphere: vec4<f32>, planes: array<vec4<f32>, 6>) -> bool {
     for (var i = 0u; i < 6u; i = i + 1u) {
-        let plane = view.frustum_planes[i];
+        let plane = planes[i];
         if (dot(plane.xyz, sphere.xyz) + plane.w < -sphere.w) {
             return false;
         }
@@ -114,30 +130,46 @@ fn sphere_visible(sphere: vec4<f32>) -> bool {
     return true;
 }
 
+fn sphere_visible(sphere: vec4<f32>) -> bool {
+    return sphere_in_planes(sphere, view.frustum_planes);
+}
+
 // Appending is aggregated per workgroup: each invocation takes a rank among its workgroup's
 // survivors of the same draw bucket (a small hash table in workgroup memory), then one
 // invocation per bucket reserves the whole run with a single global atomic. In a wide view
 // nearly every instance survives into a handful of buckets, and one global atomic per instance
-// would serialise on those few addresses. At most `WORKGROUP` invocations insert, so a table of
-// `WORKGROUP` slots never fills.
+// would serialise on those few addresses. Each invocation inserts at most one key per view it
+// is culled for, so a table of views x `WORKGROUP` slots never fills. The camera's entries
+// and `cull_cascades` have tables of their own, so each entry allocates only its own.
 const WORKGROUP: u32 = 64u;
+const CASCADE_SLOTS: u32 = CASCADES * WORKGROUP;
 const EMPTY_SLOT: u32 = 0xffffffffu;
 
-// Key (bucket + 1; 0 is empty), survivors and reserved base of each table slot.
+// Key (bucket counter index + 1; 0 is empty), survivors and reserved base of each table slot.
 var<workgroup> wg_bucket: array<atomic<u32>, WORKGROUP>;
 var<workgroup> wg_count: array<atomic<u32>, WORKGROUP>;
 var<workgroup> wg_base: array<u32, WORKGROUP>;
+var<workgroup> wg_cascade_bucket: array<atomic<u32>, CASCADE_SLOTS>;
+var<workgroup> wg_cascade_count: array<atomic<u32>, CASCADE_SLOTS>;
+var<workgroup> wg_cascade_base: array<u32, CASCADE_SLOTS>;
 // Phase 1's occlusion rejects: how many, and where their run starts in the occluded list.
 var<workgroup> wg_occluded_count: atomic<u32>;
 var<workgroup> wg_occluded_base: u32;
 
-// This invocation's rank in its bucket's table slot; returns the slot.
+// The first slot to probe for bucket counter `bucket` in a table of `size` slots.
+fn home_slot(bucket: u32, size: u32) -> u32 {
+    return (bucket * 2654435761u) % size;
+}
+
+// Both claims below insert `key` (bucket counter + 1) by linear probing from the home slot. A
+// weak exchange may fail spuriously while the slot is still empty, so it is retried.
+
+// The camera's table slot of bucket counter `bucket`.
 fn claim_slot(bucket: u32) -> u32 {
     let key = bucket + 1u;
-    var slot = (bucket * 2654435761u) % WORKGROUP;
+    var slot = home_slot(bucket, WORKGROUP);
     for (var probe = 0u; probe < WORKGROUP; probe = probe + 1u) {
         var result = atomicCompareExchangeWeak(&wg_bucket[slot], 0u, key);
-        // A weak exchange may fail spuriously while the slot is still empty: try again.
         while (!result.exchanged && result.old_value == 0u) {
             result = atomicCompareExchangeWeak(&wg_bucket[slot], 0u, key);
         }
@@ -145,6 +177,23 @@ fn claim_slot(bucket: u32) -> u32 {
             return slot;
         }
         slot = (slot + 1u) % WORKGROUP;
+    }
+    return EMPTY_SLOT;
+}
+
+// The cascades' table slot of bucket counter `bucket` (cascade * bucket stride + bucket).
+fn claim_cascade_slot(bucket: u32) -> u32 {
+    let key = bucket + 1u;
+    var slot = home_slot(bucket, CASCADE_SLOTS);
+    for (var probe = 0u; probe < CASCADE_SLOTS; probe = probe + 1u) {
+        var result = atomicCompareExchangeWeak(&wg_cascade_bucket[slot], 0u, key);
+        while (!result.exchanged && result.old_value == 0u) {
+            result = atomicCompareExchangeWeak(&wg_cascade_bucket[slot], 0u, key);
+        }
+        if (result.exchanged || result.old_value == key) {
+            return slot;
+        }
+        slot = (slot + 1u) % CASCADE_SLOTS;
     }
     return EMPTY_SLOT;
 }
@@ -245,6 +294,86 @@ fn cull_late(
         atomicSub(&draw_counts.values[3], 1u);
     }
     append(local, index, bucket, visible, false);
+}
+
+// The shadow cascades, all in one pass: each instance is read once and appended to the run of
+// every cascade whose frustum it touches (frustum only: no occlusion test for shadows).
+@compute @workgroup_size(WORKGROUP)
+fn cull_cascades(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+    @builtin(num_workgroups) groups: vec3<u32>,
+) {
+    let index = id.x + id.y * groups.x * WORKGROUP;
+    let bucket_stride = cascade_cull.strides.x;
+    let visible_stride = cascade_cull.strides.y;
+    var bucket = 0u;
+    var slots = array<u32, CASCADES>(EMPTY_SLOT, EMPTY_SLOT, EMPTY_SLOT, EMPTY_SLOT);
+    var ranks = array<u32, CASCADES>(0u, 0u, 0u, 0u);
+    if (index < frame.counts.z) {
+        let inst = instances[index];
+        bucket = inst.bucket;
+        if (inst.bucket != INACTIVE_SECTION
+            && (inst.groups_lo & frame.counts.x) == 0u
+            && (inst.groups_hi & frame.counts.y) == 0u) {
+            for (var c = 0u; c < CASCADES; c = c + 1u) {
+                if (sphere_in_planes(inst.bounding_sphere, cascade_cull.planes[c])) {
+                    slots[c] = claim_cascade_slot(c * bucket_stride + bucket);
+                    ranks[c] = atomicAdd(&wg_cascade_count[slots[c]], 1u);
+                }
+            }
+        }
+    }
+    workgroupBarrier();
+    for (var k = 0u; k < CASCADES; k = k + 1u) {
+        let slot = local + k * WORKGROUP;
+        let key = atomicLoad(&wg_cascade_bucket[slot]);
+        if (key != 0u) {
+            wg_cascade_base[slot] = atomicAdd(&bucket_counts[key - 1u], atomicLoad(&wg_cascade_count[slot]));
+        }
+    }
+    workgroupBarrier();
+    for (var c = 0u; c < CASCADES; c = c + 1u) {
+        if (slots[c] != EMPTY_SLOT) {
+            visible_instances[c * visible_stride + bucket_offsets[bucket] + wg_cascade_base[slots[c]] + ranks[c]] = index;
+        }
+    }
+}
+
+// Every cascade's draw commands from its bucket counts: cascade c's commands start at
+// c * 2 * section capacity, its counts at word 4c, and its instances at c * visible stride.
+@compute @workgroup_size(64)
+fn compact_cascades(@builtin(global_invocation_id) id: vec3<u32>) {
+    let bucket_stride = cascade_cull.strides.x;
+    let section_capacity = cascade_cull.strides.z;
+    let cascade = id.x / bucket_stride;
+    let bucket = id.x % bucket_stride;
+    if (cascade >= CASCADES) {
+        return;
+    }
+    let count = atomicLoad(&bucket_counts[cascade * bucket_stride + bucket]);
+    let double_sided = bucket & 1u;
+    let section_index = bucket >> 1u;
+    let section = sections[section_index];
+    var cmd: DrawCommand;
+    cmd.index_count = section.index_count;
+    cmd.instance_count = count;
+    cmd.first_index = section.first_index;
+    cmd.base_vertex = section.base_vertex;
+    cmd.first_instance = cascade * cascade_cull.strides.y + bucket_offsets[bucket];
+    let commands = (cascade * 2u + double_sided) * section_capacity;
+#if FULL_TIER
+    if (count == 0u) {
+        return;
+    }
+    let slot = atomicAdd(&draw_counts.values[cascade * 4u + double_sided], 1u);
+    draw_commands[commands + slot] = cmd;
+#else
+    draw_commands[commands + section_index] = cmd;
+    if (count != 0u) {
+        atomicAdd(&draw_counts.values[cascade * 4u + double_sided], 1u);
+    }
+#endif
 }
 
 @compute @workgroup_size(64)

@@ -24,56 +24,101 @@ pub struct CullView<'a> {
     pub visible_instances: &'a wgpu::Buffer,
     pub draw_commands: &'a wgpu::Buffer,
     pub draw_counts: &'a wgpu::Buffer,
+    /// Where this view's commands start in `draw_commands`, bytes (cascades share one buffer).
+    pub command_offset: u64,
+    /// Where this view's `[single-sided, double-sided, ..]` counts start in `draw_counts`, bytes.
+    pub count_offset: u64,
 }
 
-/// Culling buffers owned by one shadow cascade.
+/// The uniform of `cull_cascades`: every cascade's frustum planes, and where each cascade's
+/// run sits in the shared buffers.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuCascadeCull {
+    /// Each cascade's six frustum planes.
+    pub planes: [[[f32; 4]; 6]; CASCADES],
+    /// Words between cascades' bucket counts, slots between their visible lists, section
+    /// capacity, 0.
+    pub layout: [u32; 4],
+}
+
+/// Culling buffers of the shadow cascades. All cascades are culled by one dispatch that reads
+/// each instance once, so their outputs share buffers, one run per cascade: bucket counts
+/// `[cascade][bucket]`, visible lists `[cascade][instance capacity]`, commands
+/// `[cascade][sidedness][section]` and counts `[cascade][4]`. Each cascade keeps its own
+/// `GpuFrame` for the draws.
 pub struct CascadeBuffers {
-    pub uniform: wgpu::Buffer,
+    pub uniforms: Vec<wgpu::Buffer>,
+    /// `GpuCascadeCull`, read by `cull_cascades`.
+    pub cull_uniform: wgpu::Buffer,
     pub bucket_counts: wgpu::Buffer,
     pub visible_instances: wgpu::Buffer,
     pub draw_commands: wgpu::Buffer,
     pub draw_counts: wgpu::Buffer,
+    pub instance_capacity: u32,
+    pub section_capacity: u32,
 }
 
 impl CascadeBuffers {
     fn new(device: &wgpu::Device, instances: u32, sections: u32) -> Self {
-        Self {
-            uniform: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("cascade frame uniform"),
-                size: std::mem::size_of::<GpuFrame>() as u64,
+        let cascades = CASCADES as u64;
+        let uniform = |label, size| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
-            }),
+            })
+        };
+        Self {
+            uniforms: (0..CASCADES)
+                .map(|_| uniform("cascade frame uniform", std::mem::size_of::<GpuFrame>() as u64))
+                .collect(),
+            cull_uniform: uniform("cascade cull uniform", std::mem::size_of::<GpuCascadeCull>() as u64),
             bucket_counts: storage(
                 device,
                 "cascade bucket counts",
-                u64::from(sections) * 2 * 4,
+                cascades * u64::from(sections) * 2 * 4,
                 wgpu::BufferUsages::empty(),
             ),
             visible_instances: storage(
                 device,
                 "cascade visible instances",
-                u64::from(instances) * 4,
+                cascades * u64::from(instances) * 4,
                 wgpu::BufferUsages::empty(),
             ),
             draw_commands: storage(
                 device,
                 "cascade draw commands",
-                u64::from(sections) * 2 * DRAW_COMMAND_BYTES,
+                cascades * u64::from(sections) * 2 * DRAW_COMMAND_BYTES,
                 wgpu::BufferUsages::INDIRECT,
             ),
-            draw_counts: storage(device, "cascade draw counts", 16, wgpu::BufferUsages::INDIRECT),
+            draw_counts: storage(device, "cascade draw counts", cascades * 16, wgpu::BufferUsages::INDIRECT),
+            instance_capacity: instances,
+            section_capacity: sections,
         }
     }
 
-    pub fn view(&self) -> CullView<'_> {
+    /// Cascade `index`'s view into the shared buffers.
+    pub fn view(&self, index: usize) -> CullView<'_> {
         CullView {
-            uniform: &self.uniform,
+            uniform: &self.uniforms[index],
             bucket_counts: &self.bucket_counts,
             visible_instances: &self.visible_instances,
             draw_commands: &self.draw_commands,
             draw_counts: &self.draw_counts,
+            command_offset: index as u64 * u64::from(self.section_capacity) * 2 * DRAW_COMMAND_BYTES,
+            count_offset: index as u64 * 16,
         }
+    }
+
+    pub fn views(&self) -> Vec<CullView<'_>> {
+        (0..CASCADES).map(|i| self.view(i)).collect()
+    }
+
+    /// The layout words of `GpuCascadeCull`.
+    pub fn layout(&self) -> [u32; 4] {
+        [self.section_capacity * 2, self.instance_capacity, self.section_capacity, 0]
     }
 }
 
@@ -128,8 +173,8 @@ pub struct FrameResources {
     pub draw_counts: wgpu::Buffer,
     pub instance_capacity: u32,
     pub section_capacity: u32,
-    /// Culling outputs of each shadow cascade.
-    pub cascades: Vec<CascadeBuffers>,
+    /// Culling outputs of the shadow cascades.
+    pub cascades: CascadeBuffers,
     /// `GpuShadow` for the lighting pass.
     pub shadow_uniform: wgpu::Buffer,
     pub shadow_atlas: ShadowAtlas,
@@ -186,7 +231,7 @@ impl FrameResources {
             draw_counts,
             instance_capacity: 0,
             section_capacity: 0,
-            cascades: Vec::new(),
+            cascades: CascadeBuffers::new(device, 0, 0),
             shadow_uniform: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("shadow uniform"),
                 size: std::mem::size_of::<GpuShadow>() as u64,
@@ -238,13 +283,10 @@ impl FrameResources {
             self.section_capacity = capacity;
             self.generation += 1;
         }
-        if self.cascades.len() != CASCADES
-            || self.cascades[0].visible_instances.size() < u64::from(self.instance_capacity) * 4
-            || self.cascades[0].draw_commands.size() < u64::from(self.section_capacity) * 2 * DRAW_COMMAND_BYTES
+        if (self.cascades.instance_capacity, self.cascades.section_capacity)
+            != (self.instance_capacity, self.section_capacity)
         {
-            self.cascades = (0..CASCADES)
-                .map(|_| CascadeBuffers::new(device, self.instance_capacity, self.section_capacity))
-                .collect();
+            self.cascades = CascadeBuffers::new(device, self.instance_capacity, self.section_capacity);
             self.generation += 1;
         }
     }
@@ -275,6 +317,8 @@ impl FrameResources {
             visible_instances: &self.visible_instances,
             draw_commands: &self.draw_commands,
             draw_counts: &self.draw_counts,
+            command_offset: 0,
+            count_offset: 0,
         }
     }
 

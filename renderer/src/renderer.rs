@@ -456,12 +456,19 @@ impl Renderer {
         }
         let queue = &self.gpu.queue;
         queue.write_buffer(&self.frame.shadow_uniform, 0, bytemuck::bytes_of(&new.0));
-        for (buffers, view) in self.frame.cascades.iter().zip(&new.1) {
-            queue.write_buffer(&buffers.uniform, 0, bytemuck::bytes_of(view));
+        for (buffer, view) in self.frame.cascades.uniforms.iter().zip(&new.1) {
+            queue.write_buffer(buffer, 0, bytemuck::bytes_of(view));
         }
+        let cull = crate::frame::GpuCascadeCull {
+            planes: new.1.map(|view| view.frustum_planes),
+            layout: self.frame.cascades.layout(),
+        };
+        queue.write_buffer(&self.frame.cascades.cull_uniform, 0, bytemuck::bytes_of(&cull));
         self.last_shadow = Some(new);
-        let bytes = std::mem::size_of::<GpuShadow>() + shadow::CASCADES * std::mem::size_of::<GpuFrame>();
-        (bytes as u64, 1 + shadow::CASCADES as u32)
+        let bytes = std::mem::size_of::<GpuShadow>()
+            + shadow::CASCADES * std::mem::size_of::<GpuFrame>()
+            + std::mem::size_of::<crate::frame::GpuCascadeCull>();
+        (bytes as u64, 2 + shadow::CASCADES as u32)
     }
 
     /// Writes the atmosphere uniform when the sun or the sky settings changed and bumps the

@@ -105,11 +105,12 @@ fn steady_frames_upload_nothing_and_changes_upload_their_bytes() {
     assert_eq!(stats.bytes_uploaded, 10 * 128);
     assert_eq!(stats.upload_writes, 10);
     // Moving the camera writes only the view uniforms: the frame, the shadow uniform, the
-    // four cascades' culling views and the GTAO uniform; the occlusion-culling uniform holds
-    // the previous view, so it follows a frame later (with the GTAO one again).
+    // four cascades' views, their shared culling uniform and the GTAO uniform; the
+    // occlusion-culling uniform holds the previous view, so it follows a frame later (with the
+    // GTAO one again).
     let moved_camera = Camera::look_at(Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, -1.0));
     let moved = r.render(&moved_camera, SIZE).expect("frame");
-    assert_eq!(moved.upload_writes, 7);
+    assert_eq!(moved.upload_writes, 8);
     assert_eq!(r.render(&moved_camera, SIZE).expect("frame").upload_writes, 2);
     assert_eq!(r.render(&moved_camera, SIZE).expect("frame").upload_writes, 0);
     assert!(moved.bytes_uploaded < 4096);

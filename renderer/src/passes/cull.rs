@@ -1,6 +1,7 @@
 //! GPU culling passes: clear the per-bucket counters, run `cull` over every instance slot and
 //! `compact` over every draw bucket (see `shaders/cull.wgsl`), for the camera (`cull`) or for
-//! each shadow cascade with its own planes (`shadow_cull`, frustum only). With occlusion
+//! all shadow cascades at once (`shadow_cull`: `cull_cascades` reads each instance once and
+//! tests it against every cascade's frustum, `compact_cascades` writes every cascade's draws). With occlusion
 //! culling on, `cull` also tests against last frame's Hi-Z pyramid and `occlusion_cull` (phase
 //! 2, after `hiz`) re-tests what it rejected and compacts again (see `crate::occlusion`). The
 //! CPU records the same handful of commands per view whatever the scene size.
@@ -18,6 +19,8 @@ struct Pipelines {
     cull: wgpu::ComputePipeline,
     cull_late: wgpu::ComputePipeline,
     compact: wgpu::ComputePipeline,
+    cull_cascades: wgpu::ComputePipeline,
+    compact_cascades: wgpu::ComputePipeline,
     /// Writes `cull_late`'s workgroup count from phase 1's reject count.
     late_args: wgpu::ComputePipeline,
     late_args_layout: wgpu::BindGroupLayout,
@@ -29,7 +32,7 @@ enum CullKind {
     /// The camera: frustum, then phase 1 of occlusion culling where enabled.
     #[default]
     Camera,
-    /// Each shadow cascade: frustum only.
+    /// The shadow cascades, together: frustum only.
     Shadow,
     /// Phase 2 of occlusion culling for the camera.
     Late,
@@ -42,8 +45,8 @@ type CullKey = (u64, u64, u64, u64, u64);
 pub struct CullPass {
     kind: CullKind,
     pipelines: Reloadable<Pipelines>,
-    /// Per view: the culling group and the occlusion group.
-    bind_groups: Option<(Vec<(wgpu::BindGroup, wgpu::BindGroup)>, CullKey)>,
+    /// The culling group and the occlusion group.
+    bind_groups: Option<((wgpu::BindGroup, wgpu::BindGroup), CullKey)>,
     /// Phase 2's indirect dispatch arguments and the group `late_args` writes them through.
     late_dispatch: Option<(wgpu::Buffer, wgpu::BindGroup)>,
     /// Occlusion culling is on this frame.
@@ -63,12 +66,10 @@ impl CullPass {
         Self { kind: CullKind::Late, ..Self::default() }
     }
 
-    fn views<'a>(&self, frame: &'a FrameResources) -> Vec<CullView<'a>> {
-        if self.kind == CullKind::Shadow {
-            frame.cascades.iter().map(crate::frame::CascadeBuffers::view).collect()
-        } else {
-            vec![frame.main_view()]
-        }
+    /// The views this pass binds: the camera's, or the cascades' shared buffers (cascade 0's
+    /// view of them; the cascade entries find each cascade's run from `GpuCascadeCull`).
+    fn view<'a>(&self, frame: &'a FrameResources) -> CullView<'a> {
+        if self.kind == CullKind::Shadow { frame.cascades.view(0) } else { frame.main_view() }
     }
 
     fn create_pipelines(ctx: &PrepareContext<'_>) -> Option<Pipelines> {
@@ -90,7 +91,7 @@ impl CullPass {
         });
         let occlusion_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("cull occlusion"),
-            entries: &[uniform_entry(0, c), storage_entry(1, c, false)],
+            entries: &[uniform_entry(0, c), storage_entry(1, c, false), uniform_entry(2, c)],
         });
         let pipeline_layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("cull"),
@@ -120,6 +121,8 @@ impl CullPass {
             cull: make("cull", &pipeline_layout),
             cull_late: make("cull_late", &pipeline_layout),
             compact: make("compact", &pipeline_layout),
+            cull_cascades: make("cull_cascades", &pipeline_layout),
+            compact_cascades: make("compact_cascades", &pipeline_layout),
             late_args: make("late_args", &late_args_pipeline_layout),
             layout,
             occlusion_layout,
@@ -200,38 +203,36 @@ impl RenderPass for CullPass {
         }
         let hiz = &ctx.frame.hiz;
         let occlusion_uniform = if self.kind == CullKind::Shadow { &hiz.off_uniform } else { &hiz.uniform };
-        let groups = self
-            .views(ctx.frame)
-            .iter()
-            .map(|view| {
-                let occlusion = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("cull occlusion"),
-                    layout: &pipelines.occlusion_layout,
-                    entries: &[buffer_binding(0, occlusion_uniform), buffer_binding(1, &hiz.buffer)],
-                });
-                let cull = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("cull"),
-                    layout: &pipelines.layout,
-                    entries: &[
-                        buffer_binding(0, &ctx.frame.frame_uniform),
-                        buffer_binding(1, scene.instances.buffer()),
-                        buffer_binding(2, scene.sections.buffer()),
-                        buffer_binding(3, view.bucket_counts),
-                        buffer_binding(4, scene.bucket_offsets.buffer()),
-                        buffer_binding(5, view.visible_instances),
-                        buffer_binding(6, view.draw_commands),
-                        buffer_binding(7, view.draw_counts),
-                        buffer_binding(8, view.uniform),
-                    ],
-                });
-                (cull, occlusion)
-            })
-            .collect();
-        self.bind_groups = Some((groups, key));
+        let view = self.view(ctx.frame);
+        let occlusion = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("cull occlusion"),
+            layout: &pipelines.occlusion_layout,
+            entries: &[
+                buffer_binding(0, occlusion_uniform),
+                buffer_binding(1, &hiz.buffer),
+                buffer_binding(2, &ctx.frame.cascades.cull_uniform),
+            ],
+        });
+        let cull = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("cull"),
+            layout: &pipelines.layout,
+            entries: &[
+                buffer_binding(0, &ctx.frame.frame_uniform),
+                buffer_binding(1, scene.instances.buffer()),
+                buffer_binding(2, scene.sections.buffer()),
+                buffer_binding(3, view.bucket_counts),
+                buffer_binding(4, scene.bucket_offsets.buffer()),
+                buffer_binding(5, view.visible_instances),
+                buffer_binding(6, view.draw_commands),
+                buffer_binding(7, view.draw_counts),
+                buffer_binding(8, view.uniform),
+            ],
+        });
+        self.bind_groups = Some(((cull, occlusion), key));
     }
 
     fn execute(&mut self, ctx: &mut PassContext<'_>) {
-        let (Some(pipelines), Some((groups, _))) = (self.pipelines.get(), &self.bind_groups) else {
+        let (Some(pipelines), Some(((group, occlusion), _))) = (self.pipelines.get(), &self.bind_groups) else {
             return;
         };
         if self.kind != CullKind::Shadow && ctx.frame.cpu_draws.is_some() {
@@ -241,11 +242,9 @@ impl RenderPass for CullPass {
         let slots = ctx.scene.instance_slots();
         let buckets = ctx.scene.section_capacity() * 2;
         let max_dim = 65_535;
-        let views = self.views(ctx.frame);
+        let view = self.view(ctx.frame);
         if self.kind == CullKind::Late {
-            let (Some(view), Some((group, occlusion)), Some((args, args_group))) =
-                (views.first(), groups.first(), &self.late_dispatch)
-            else {
+            let Some((args, args_group)) = &self.late_dispatch else {
                 return;
             };
             // Bucket counts carry on from phase 1; the commands and their counts are rebuilt.
@@ -266,25 +265,26 @@ impl RenderPass for CullPass {
         if self.kind == CullKind::Camera {
             ctx.encoder.clear_buffer(&ctx.frame.hiz.buffer, 0, Some(4));
         }
-        for view in &views {
-            ctx.encoder.clear_buffer(view.bucket_counts, 0, None);
-            ctx.encoder.clear_buffer(view.draw_counts, 0, None);
-            if !ctx.caps.indirect_count {
-                // Buckets without a compacted command keep zero instance counts.
-                ctx.encoder.clear_buffer(view.draw_commands, 0, None);
-            }
+        ctx.encoder.clear_buffer(view.bucket_counts, 0, None);
+        ctx.encoder.clear_buffer(view.draw_counts, 0, None);
+        if !ctx.caps.indirect_count {
+            // Buckets without a compacted command keep zero instance counts.
+            ctx.encoder.clear_buffer(view.draw_commands, 0, None);
         }
-        let label = self.name();
-        let mut pass = ctx.begin_compute_pass(label);
-        for (group, occlusion) in groups {
-            pass.set_bind_group(0, group, &[]);
-            pass.set_bind_group(1, occlusion, &[]);
-            pass.set_pipeline(&pipelines.cull);
-            let (x, y) = dispatch_size(slots, WORKGROUP, max_dim);
-            pass.dispatch_workgroups(x, y, 1);
-            pass.set_pipeline(&pipelines.compact);
-            pass.dispatch_workgroups(buckets.div_ceil(WORKGROUP).max(1), 1, 1);
-        }
+        let (cull, compact, compact_items) = if self.kind == CullKind::Shadow {
+            let cascade_buckets = crate::shadow::CASCADES as u32 * ctx.frame.cascades.section_capacity * 2;
+            (&pipelines.cull_cascades, &pipelines.compact_cascades, cascade_buckets)
+        } else {
+            (&pipelines.cull, &pipelines.compact, buckets)
+        };
+        let mut pass = ctx.begin_compute_pass(self.name());
+        pass.set_bind_group(0, group, &[]);
+        pass.set_bind_group(1, occlusion, &[]);
+        pass.set_pipeline(cull);
+        let (x, y) = dispatch_size(slots, WORKGROUP, max_dim);
+        pass.dispatch_workgroups(x, y, 1);
+        pass.set_pipeline(compact);
+        pass.dispatch_workgroups(compact_items.div_ceil(WORKGROUP).max(1), 1, 1);
     }
 }
 

@@ -278,13 +278,14 @@ impl GeometryBindings {
         let sections = ctx_scene.section_capacity();
         for (double_sided, pipeline) in pipelines.into_iter().enumerate() {
             pass.set_pipeline(pipeline);
-            let offset = double_sided as u64 * u64::from(frame.section_capacity) * crate::frame::DRAW_COMMAND_BYTES;
+            let offset = view.command_offset
+                + double_sided as u64 * u64::from(frame.section_capacity) * crate::frame::DRAW_COMMAND_BYTES;
             if caps.indirect_count {
                 pass.multi_draw_indexed_indirect_count(
                     view.draw_commands,
                     offset,
                     view.draw_counts,
-                    double_sided as u64 * 4,
+                    view.count_offset + double_sided as u64 * 4,
                     sections,
                 );
             } else {

@@ -50,7 +50,7 @@ impl RenderPass for ShadowAtlasPass {
                 wgpu::DepthBiasState { constant: 0, slope_scale: 1.5, clamp: 0.0 },
             ))
         });
-        let views: Vec<_> = ctx.frame.cascades.iter().map(crate::frame::CascadeBuffers::view).collect();
+        let views = ctx.frame.cascades.views();
         bindings.prepare_views(ctx, &views);
     }
 
@@ -59,7 +59,7 @@ impl RenderPass for ShadowAtlasPass {
             return;
         };
         let (scene, frame, caps) = (ctx.scene, ctx.frame, ctx.caps);
-        for (index, (cascade, layer)) in frame.cascades.iter().zip(&frame.shadow_atlas.layer_views).enumerate() {
+        for (index, layer) in frame.shadow_atlas.layer_views.iter().enumerate() {
             let mut pass = ctx.begin_render_pass(wgpu::RenderPassDescriptor {
                 label: Some("shadow cascade"),
                 color_attachments: &[],
@@ -70,7 +70,8 @@ impl RenderPass for ShadowAtlasPass {
                 }),
                 ..Default::default()
             });
-            bindings.draw_view(&mut pass, scene, frame, index, cascade.view(), caps, [&pipelines[0], &pipelines[1]]);
+            let view = frame.cascades.view(index);
+            bindings.draw_view(&mut pass, scene, frame, index, view, caps, [&pipelines[0], &pipelines[1]]);
         }
     }
 }
