@@ -39,7 +39,7 @@ pub struct GpuCascadeCull {
     pub planes: [[[f32; 4]; 6]; CASCADES],
     /// Words between cascades' bucket counts, slots between their visible lists, section
     /// capacity, 0.
-    pub layout: [u32; 4],
+    pub strides: [u32; 4],
 }
 
 /// Culling buffers of the shadow cascades. All cascades are culled by one dispatch that reads
@@ -116,8 +116,8 @@ impl CascadeBuffers {
         (0..CASCADES).map(|i| self.view(i)).collect()
     }
 
-    /// The layout words of `GpuCascadeCull`.
-    pub fn layout(&self) -> [u32; 4] {
+    /// `GpuCascadeCull::strides` for these buffers.
+    pub fn strides(&self) -> [u32; 4] {
         [self.section_capacity * 2, self.instance_capacity, self.section_capacity, 0]
     }
 }

@@ -461,7 +461,7 @@ impl Renderer {
         }
         let cull = crate::frame::GpuCascadeCull {
             planes: new.1.map(|view| view.frustum_planes),
-            layout: self.frame.cascades.layout(),
+            strides: self.frame.cascades.strides(),
         };
         queue.write_buffer(&self.frame.cascades.cull_uniform, 0, bytemuck::bytes_of(&cull));
         self.last_shadow = Some(new);

@@ -1,10 +1,11 @@
 //! GPU culling passes: clear the per-bucket counters, run `cull` over every instance slot and
 //! `compact` over every draw bucket (see `shaders/cull.wgsl`), for the camera (`cull`) or for
 //! all shadow cascades at once (`shadow_cull`: `cull_cascades` reads each instance once and
-//! tests it against every cascade's frustum, `compact_cascades` writes every cascade's draws). With occlusion
-//! culling on, `cull` also tests against last frame's Hi-Z pyramid and `occlusion_cull` (phase
-//! 2, after `hiz`) re-tests what it rejected and compacts again (see `crate::occlusion`). The
-//! CPU records the same handful of commands per view whatever the scene size.
+//! tests it against every cascade's frustum, `compact_cascades` writes every cascade's
+//! draws). With occlusion culling on, `cull` also tests against last frame's Hi-Z pyramid and
+//! `occlusion_cull` (phase 2, after `hiz`) re-tests what it rejected, dispatched indirectly
+//! over the rejects, and compacts again (see `crate::occlusion`). The CPU records the same
+//! handful of commands per view whatever the scene size.
 
 use super::{buffer_binding, shader_module, storage_entry, uniform_entry};
 use crate::frame::{CullView, FrameResources};
@@ -21,9 +22,10 @@ struct Pipelines {
     compact: wgpu::ComputePipeline,
     cull_cascades: wgpu::ComputePipeline,
     compact_cascades: wgpu::ComputePipeline,
-    /// Writes `cull_late`'s workgroup count from phase 1's reject count.
+    /// Writes `cull_late`'s workgroup count from phase 1's reject count into `late_dispatch`.
     late_args: wgpu::ComputePipeline,
-    late_args_layout: wgpu::BindGroupLayout,
+    /// Phase 2's indirect dispatch arguments, and the group `late_args` writes them through.
+    late_dispatch: (wgpu::Buffer, wgpu::BindGroup),
 }
 
 /// Which culling a [`CullPass`] runs.
@@ -47,8 +49,6 @@ pub struct CullPass {
     pipelines: Reloadable<Pipelines>,
     /// The culling group and the occlusion group.
     bind_groups: Option<((wgpu::BindGroup, wgpu::BindGroup), CullKey)>,
-    /// Phase 2's indirect dispatch arguments and the group `late_args` writes them through.
-    late_dispatch: Option<(wgpu::Buffer, wgpu::BindGroup)>,
     /// Occlusion culling is on this frame.
     occlusion: bool,
     /// A light casts shadows this frame (what the shadow cascades' culling waits for).
@@ -107,6 +107,17 @@ impl CullPass {
             bind_group_layouts: &[None, Some(&occlusion_layout), Some(&late_args_layout)],
             immediate_size: 0,
         });
+        let late_dispatch = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("occlusion_cull dispatch"),
+            size: 12,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
+            mapped_at_creation: false,
+        });
+        let late_dispatch_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("cull late args"),
+            layout: &late_args_layout,
+            entries: &[buffer_binding(0, &late_dispatch)],
+        });
         let make = |entry: &str, layout: &wgpu::PipelineLayout| {
             ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
@@ -126,7 +137,7 @@ impl CullPass {
             late_args: make("late_args", &late_args_pipeline_layout),
             layout,
             occlusion_layout,
-            late_args_layout,
+            late_dispatch: (late_dispatch, late_dispatch_group),
         })
     }
 }
@@ -187,20 +198,6 @@ impl RenderPass for CullPass {
         if self.bind_groups.as_ref().is_some_and(|(_, k)| *k == key) {
             return;
         }
-        if self.kind == CullKind::Late {
-            let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("occlusion_cull dispatch"),
-                size: 12,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT,
-                mapped_at_creation: false,
-            });
-            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("cull late args"),
-                layout: &pipelines.late_args_layout,
-                entries: &[buffer_binding(0, &buffer)],
-            });
-            self.late_dispatch = Some((buffer, group));
-        }
         let hiz = &ctx.frame.hiz;
         let occlusion_uniform = if self.kind == CullKind::Shadow { &hiz.off_uniform } else { &hiz.uniform };
         let view = self.view(ctx.frame);
@@ -244,9 +241,7 @@ impl RenderPass for CullPass {
         let max_dim = 65_535;
         let view = self.view(ctx.frame);
         if self.kind == CullKind::Late {
-            let Some((args, args_group)) = &self.late_dispatch else {
-                return;
-            };
+            let (args, args_group) = &pipelines.late_dispatch;
             // Bucket counts carry on from phase 1; the commands and their counts are rebuilt.
             ctx.encoder.clear_buffer(view.draw_counts, 0, Some(12));
             let mut pass = ctx.begin_compute_pass("occlusion_cull");
