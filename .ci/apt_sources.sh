@@ -1,0 +1,43 @@
+# Helpers of `.ci/run` that read the machine's apt sources; sourced, not run. `APT_ETC`
+# (default /etc/apt) lets tests/tests/ci_script.rs point them at fixture folders.
+APT_ETC=${APT_ETC:-/etc/apt}
+
+# Prints the Debian mirror that the machine's active apt sources use for `bookworm`: deb822
+# `.sources` stanzas and one-line `.list` entries, with commented lines and disabled files
+# skipped (a fresh image's sources carry a commented snapshot address that nothing serves).
+debian_mirror() {
+    local f
+    for f in "$APT_ETC"/sources.list.d/*.sources; do
+        [ -f "$f" ] || continue
+        awk '
+            function flush() {
+                if (uris != "" && enabled != "no" && suites ~ /(^| )bookworm( |$)/) {
+                    n = split(uris, u, " ");
+                    for (i = 1; i <= n; i++) if (u[i] !~ /security/) { print u[i]; found = 1; exit }
+                }
+                uris = ""; suites = ""; enabled = ""
+            }
+            /^[[:space:]]*#/ { next }
+            /^[[:space:]]*$/ { flush(); next }
+            tolower($1) == "uris:"    { $1 = ""; uris = $0 }
+            tolower($1) == "suites:"  { $1 = ""; suites = $0 " " }
+            tolower($1) == "enabled:" { enabled = tolower($2) }
+            END { if (!found) flush() }
+        ' "$f"
+    done
+    for f in "$APT_ETC"/sources.list "$APT_ETC"/sources.list.d/*.list; do
+        [ -f "$f" ] || continue
+        # deb [options] URI SUITE COMPONENTS...
+        awk '$1 == "deb" {
+                 i = 2; if ($i ~ /^\[/) { while ($i !~ /\]$/) i++; i++ }
+                 if ($(i + 1) == "bookworm" && $i !~ /security/) print $i
+             }' "$f"
+    done
+}
+
+# True when an active (uncommented) apt source already names bookworm-backports.
+debian_sources_have_backports() {
+    grep -hsvE '^[[:space:]]*#' "$APT_ETC"/sources.list "$APT_ETC"/sources.list.d/*.list "$APT_ETC"/sources.list.d/*.sources \
+        | grep -qw "bookworm-backports"
+}
+
