@@ -35,9 +35,16 @@ debian_mirror() {
     done
 }
 
-# True when an active (uncommented) apt source already names bookworm-backports.
+# True when an active (uncommented) apt source already names bookworm-backports. One awk per
+# file, no pipes: under `set -o pipefail` a grep pipeline fails on missing files or SIGPIPE.
 debian_sources_have_backports() {
-    grep -hsvE '^[[:space:]]*#' "$APT_ETC"/sources.list "$APT_ETC"/sources.list.d/*.list "$APT_ETC"/sources.list.d/*.sources \
-        | grep -qw "bookworm-backports"
+    local f
+    for f in "$APT_ETC"/sources.list "$APT_ETC"/sources.list.d/*.list "$APT_ETC"/sources.list.d/*.sources; do
+        [ -f "$f" ] || continue
+        if awk '!/^[[:space:]]*#/ && /(^|[[:space:]])bookworm-backports([[:space:]]|$)/ { found = 1 }
+                END { exit !found }' "$f"; then
+            return 0
+        fi
+    done
+    return 1
 }
-

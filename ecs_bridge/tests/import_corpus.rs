@@ -1,7 +1,7 @@
 //! Import tests over the shared corpora (real models, the glTF validator's bad files, the
 //! tinyobjloader regressions, the glTF Asset Generator) and over bad files made on the fly.
 //!
-//! Corpus tests skip with a printed reason when `../shared/testdata` is absent.
+//! Corpus tests skip with a printed reason when `../shared/testdata` is absent (under CI they fail).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -14,12 +14,7 @@ const PER_FILE_TIME: Duration = Duration::from_secs(5);
 
 fn testdata() -> Option<PathBuf> {
     let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/testdata"));
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipped: test data folder {} is absent", dir.display());
-        None
-    }
+    renderer::headless::test_data_present(&dir).then_some(dir)
 }
 
 fn files_with(dir: &Path, extensions: &[&str]) -> Vec<PathBuf> {

@@ -60,8 +60,7 @@ fn preset_applies_undoes_saves_and_reloads() {
 fn render_command_draws_a_model_file_with_the_reference_preset() {
     let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/testdata/gltf-asset-generator/Material_AlphaBlend/Material_AlphaBlend_06.gltf");
-    if !model.exists() {
-        println!("skipping: {} is absent", model.display());
+    if !renderer::headless::test_data_present(&model) {
         return;
     }
     if GpuContext::new_headless(AdapterPreference::Cpu).is_err() {

@@ -1,7 +1,7 @@
 //! Runs every script in `tests/scripts/`. A script must pass, unless its header says
 //! `// expect-fail: step N (Name)` (an assertion must fail there, exit code 1) or
 //! `// expect-error: step N (Name)` (a script error there, exit code 2). Scripts that use the
-//! shared test data are skipped with a printed reason when it is absent.
+//! shared test data are skipped with a printed reason when it is absent (a failure under CI).
 
 use std::path::{Path, PathBuf};
 
@@ -37,8 +37,8 @@ fn every_script_behaves_as_its_header_says() {
     let mut problems = Vec::new();
     for path in entries {
         let text = std::fs::read_to_string(&path).expect("read script");
-        if text.contains("shared/testdata") && !shared.is_dir() {
-            println!("skipping {}: {} is absent", path.display(), shared.display());
+        if text.contains("shared/testdata") && !renderer::headless::test_data_present(&shared) {
+            println!("skipping {}", path.display());
             continue;
         }
         let Some(mut ed) = editor() else { return };

@@ -54,10 +54,10 @@ struct FolderRow {
 #[test]
 fn asset_generator_models_import_and_render_recognisably() {
     let root = corpus();
-    let Ok(manifest) = std::fs::read_to_string(root.join("Manifest.json")) else {
-        println!("skipping: {} is absent", root.display());
+    if !renderer::headless::test_data_present(&root.join("Manifest.json")) {
         return;
-    };
+    }
+    let manifest = std::fs::read_to_string(root.join("Manifest.json")).expect("read the manifest");
     let Some(mut r) = cpu_renderer(false) else {
         return;
     };

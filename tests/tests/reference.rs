@@ -4,7 +4,7 @@
 //! metric, the `nv-flip` crate). Writes `target/conformance/reference-<tier>.md` (model, FLIP,
 //! pass; then per folder) and `reference-<tier>-worst.png`, a contact sheet of the ten worst
 //! (reference | ours | FLIP error map per row). Fails when fewer than [`MIN_PASSING`] of the
-//! models are within [`MAX_MEAN_FLIP`]. Skips with a message when `../shared` is absent.
+//! models are within [`MAX_MEAN_FLIP`]. Skips with a message when `../shared` is absent (fails under CI).
 //!
 //! Renders are [`SIZE`] square, the references' own size (a smaller `SIZE` box-filters the
 //! references down to it, but shading fine textures at a lower resolution alone costs up to
@@ -127,8 +127,7 @@ fn contact_sheet(rows: &[&Row]) -> RgbImage {
 fn reference_preset_matches_the_sample_viewer() {
     let data = testdata();
     let references = data.join("reference-renders");
-    if !references.is_dir() {
-        println!("skipping: {} is absent (the shared test data is not checked out)", references.display());
+    if !renderer::headless::test_data_present(&references) {
         return;
     }
     let portable = std::env::var("RENDERER_TIER").is_ok_and(|t| t == "portable");
