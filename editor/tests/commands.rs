@@ -135,19 +135,15 @@ fn import_save_and_reopen_restore_the_scene() {
     let Some(mut ed) = editor() else { return };
     let dir = temp_project("io");
     ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
-    let duck = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/testdata/models/gltf/Duck.glb");
-    if duck.exists() {
-        ed.execute(EditorCommand::Import { file: duck, parent: None, position: Some([1.0, 0.0, 0.0]) })
-            .expect("import");
-        assert!(ed.world.len() >= 2);
-        ed.execute(EditorCommand::Undo).expect("undo import");
-        assert_eq!(ed.world.len(), 0);
-        ed.execute(EditorCommand::Redo).expect("redo import");
-        assert!(ed.world.len() >= 2);
-        assert!(dir.join("assets/Duck/Duck.glb").exists(), "the model is copied into the project");
-    } else {
-        println!("skipping the import part: shared testdata is absent");
-    }
+    // A built-in starter model: this test needs nothing outside the repository.
+    let model = editor::core::builtin::asset("models/BoxTextured/BoxTextured.glb");
+    ed.execute(EditorCommand::Import { file: model, parent: None, position: Some([1.0, 0.0, 0.0]) }).expect("import");
+    assert!(ed.world.len() >= 2);
+    ed.execute(EditorCommand::Undo).expect("undo import");
+    assert_eq!(ed.world.len(), 0);
+    ed.execute(EditorCommand::Redo).expect("redo import");
+    assert!(ed.world.len() >= 2);
+    assert!(dir.join("assets/BoxTextured/BoxTextured.glb").exists(), "the model is copied into the project");
     let cube = create(&mut ed, CreateKind::Cube);
     ed.execute(EditorCommand::SetField { id: cube, field: "translation.1".into(), value: "1.25".into() })
         .expect("move");
@@ -166,5 +162,25 @@ fn import_save_and_reopen_restore_the_scene() {
     let image_after = reopened.screenshot((64, 64)).expect("render");
     let differing = image_before.pixels().zip(image_after.pixels()).filter(|(a, b)| a != b).count();
     assert!(differing < 64, "the reopened scene renders the same ({differing} pixels differ)");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_new_starter_project_opens_on_the_built_in_default_environment() {
+    let Some(mut ed) = editor() else { return };
+    let dir = temp_project("starter");
+    ed.execute(EditorCommand::NewStarterProject { path: dir.clone() }).expect("new project");
+    let names: Vec<String> = ed.world.hierarchy_order().into_iter().map(|e| ed.world.name(e).to_string()).collect();
+    assert_eq!(names, ["Ground", "Sun"], "File > New starts from assets/environments/default.scene.ron");
+    assert!(!ed.dirty, "a new project is saved");
+    assert!(ed.undo.is_empty(), "and has nothing to undo");
+    let report = ed.sync_now().clone();
+    assert!(report.errors.is_empty(), "{:?}", report.errors);
+    assert!(ed.renderer.scene.light_count() >= 1, "the sun is a light");
+    let saved = ecs_bridge::SceneFile::load(&dir.join("scenes/main.scene.ron")).expect("saved scene");
+    assert_eq!(saved.entities.len(), 2);
+    let image = ed.screenshot((96, 96)).expect("render");
+    let mean = image.pixels().map(|p| u32::from(p[0]) + u32::from(p[1]) + u32::from(p[2])).sum::<u32>() / (96 * 96 * 3);
+    assert!(mean > 30, "the default environment is lit (mean {mean})");
     let _ = std::fs::remove_dir_all(dir);
 }

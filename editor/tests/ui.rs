@@ -157,21 +157,10 @@ fn a_recorded_ui_session_replays_to_the_same_scene() {
     assert_eq!(a, b, "the replay saves the same scene");
 }
 
-/// The shared test models, or `None` (with the reason printed) where `../shared` is absent.
-fn shared_model(name: &str) -> Option<std::path::PathBuf> {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/testdata/models/gltf").join(name);
-    if path.exists() {
-        Some(path)
-    } else {
-        eprintln!("skipping: {} is absent", path.display());
-        None
-    }
-}
-
 #[test]
 fn a_dropped_model_imports_on_a_worker_thread_under_the_cursor() {
     let Some(mut ed) = editor() else { return };
-    let Some(model) = shared_model("BoxTextured.glb") else { return };
+    let model = editor::core::builtin::asset("models/BoxTextured/BoxTextured.glb");
     let dir = std::env::temp_dir().join(format!("editor-ui-drop-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");

@@ -92,6 +92,11 @@ pub enum EditorCommand {
     NewProject {
         path: PathBuf,
     },
+    /// Create a project folder whose first scene is the built-in default environment (ground,
+    /// sun, sky: `assets/environments/default.scene.ron`) and open it: File > New.
+    NewStarterProject {
+        path: PathBuf,
+    },
     OpenProject {
         path: PathBuf,
         scene: Option<String>,
@@ -182,7 +187,12 @@ impl EditorCommand {
     pub fn edits_scene(&self) -> bool {
         !matches!(
             self,
-            Self::NewProject { .. } | Self::OpenProject { .. } | Self::Save | Self::SaveAs { .. } | Self::Select { .. }
+            Self::NewProject { .. }
+                | Self::NewStarterProject { .. }
+                | Self::OpenProject { .. }
+                | Self::Save
+                | Self::SaveAs { .. }
+                | Self::Select { .. }
         )
     }
 }

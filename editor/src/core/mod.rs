@@ -2,6 +2,7 @@
 //! The window shell, the CLI, scripts and tests all drive this one type the same way:
 //! build an [`EditorCommand`], call [`Editor::execute`], render with [`Editor::frame`].
 
+pub mod builtin;
 pub mod commands;
 mod render_settings;
 pub mod undo;
@@ -124,6 +125,19 @@ impl Editor {
             Some(v) => self.camera.set_viewpoint(&v),
             None => self.frame_all(),
         }
+        Ok(())
+    }
+
+    /// Creates a project in `path` and opens it: an empty scene, or the built-in default
+    /// environment when `starter`.
+    fn new_project(&mut self, path: &Path, starter: bool) -> Result<()> {
+        let name = path.file_name().map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned());
+        let project = Project::create(path, &name)?;
+        if starter {
+            builtin::write_default_environment(&project.scene_path(&project.file.default_scene))?;
+        }
+        self.open_project(path, None)?;
+        self.save()?;
         Ok(())
     }
 
@@ -351,14 +365,8 @@ impl Editor {
             }
         }
         match command {
-            EditorCommand::NewProject { path } => {
-                Project::create(
-                    &path,
-                    &path.file_name().map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned()),
-                )?;
-                self.open_project(&path, None)?;
-                self.save()?;
-            }
+            EditorCommand::NewProject { path } => self.new_project(&path, false)?,
+            EditorCommand::NewStarterProject { path } => self.new_project(&path, true)?,
             EditorCommand::OpenProject { path, scene } => {
                 self.open_project(&path, scene.as_deref())?;
             }

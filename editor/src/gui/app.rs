@@ -395,7 +395,7 @@ fn open_or_create(editor: &mut Editor, gui: &mut GuiState, project: &Path) {
     let is_project = project.join(ecs_bridge::project::PROJECT_FILE).exists();
     let empty = std::fs::read_dir(project).map_or(true, |mut d| d.next().is_none());
     if !is_project && empty {
-        match editor.execute(EditorCommand::NewProject { path: project.to_path_buf() }) {
+        match editor.execute(EditorCommand::NewStarterProject { path: project.to_path_buf() }) {
             Ok(()) => super::after_open(editor, gui),
             Err(e) => console::report(log::Level::Error, &format!("{e:#}")),
         }

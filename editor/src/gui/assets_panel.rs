@@ -1,5 +1,6 @@
-//! The Assets panel: the files under the project's `assets/` folder as a tree; model files
-//! (glTF, GLB, OBJ) have an Import button that brings them into the scene.
+//! The Assets panel: the files under the project's `assets/` folder as a tree, then the editor's
+//! built-in starter models (`core::builtin`); model files (glTF, GLB, OBJ) have an Import button
+//! that brings them into the scene (an import copies the files into the project).
 
 use std::path::{Path, PathBuf};
 
@@ -37,6 +38,25 @@ fn dir_ui(ui: &mut egui::Ui, dir: &Path, depth: usize, import: &mut Option<PathB
     }
 }
 
+/// The built-in starter models, each with an Import button.
+fn starter_ui(ui: &mut egui::Ui, import: &mut Option<PathBuf>) {
+    let models = crate::core::builtin::starter_models();
+    egui::CollapsingHeader::new("Starter models").default_open(true).show(ui, |ui| {
+        if models.is_empty() {
+            ui.weak(format!("No built-in models at {}", crate::core::builtin::assets_dir().display()));
+        }
+        for model in models {
+            let name = model.file_stem().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            ui.horizontal(|ui| {
+                ui.label(format!("🗋 {name}"));
+                if ui.small_button("Import").on_hover_text(model.display().to_string()).clicked() {
+                    *import = Some(model.clone());
+                }
+            });
+        }
+    });
+}
+
 /// The Assets panel; returns a model file the user asked to import.
 pub fn assets_ui(ui: &mut egui::Ui, editor: &Editor) -> Option<PathBuf> {
     let Some(project) = &editor.project else {
@@ -53,6 +73,8 @@ pub fn assets_ui(ui: &mut egui::Ui, editor: &Editor) -> Option<PathBuf> {
         } else {
             ui.weak("The project has no assets yet; File > Import adds some.");
         }
+        ui.separator();
+        starter_ui(ui, &mut import);
     });
     import
 }

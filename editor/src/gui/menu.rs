@@ -195,7 +195,7 @@ fn path_dialog_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) 
             PathAction::OpenProject => super::open_project(editor, gui, &path),
             PathAction::NewProject => {
                 super::save_layout(editor, gui);
-                if run(editor, EditorCommand::NewProject { path: path.clone() }) {
+                if run(editor, EditorCommand::NewStarterProject { path: path.clone() }) {
                     super::after_open(editor, gui);
                 }
             }

@@ -29,6 +29,8 @@ pub enum Component {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Step {
     NewProject(String),
+    /// A new project that starts from the default environment (File > New).
+    NewStarterProject(String),
     OpenProject(String),
     OpenScene(String),
     Save,

@@ -20,6 +20,7 @@ fn text(p: &std::path::Path) -> String {
 pub fn step_from_command(editor: &Editor, command: &EditorCommand) -> Vec<Step> {
     let step = match command {
         EditorCommand::NewProject { path } => Step::NewProject(text(path)),
+        EditorCommand::NewStarterProject { path } => Step::NewStarterProject(text(path)),
         EditorCommand::OpenProject { path, scene: None } => Step::OpenProject(text(path)),
         EditorCommand::OpenProject { path, scene: Some(scene) } => {
             return vec![Step::OpenProject(text(path)), Step::OpenScene(scene.clone())];

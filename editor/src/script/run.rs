@@ -90,6 +90,7 @@ fn run_step(editor: &mut Editor, script: &LoadedScript, step: &Step) -> Result<(
     let path = |p: &str| script.resolve(p);
     match step {
         Step::NewProject(p) => editor.execute(EditorCommand::NewProject { path: path(p) })?,
+        Step::NewStarterProject(p) => editor.execute(EditorCommand::NewStarterProject { path: path(p) })?,
         Step::OpenProject(p) => editor.execute(EditorCommand::OpenProject { path: path(p), scene: None })?,
         Step::OpenScene(name) => {
             let root = editor.project.as_ref().map(|p| p.root.clone()).ok_or_else(|| anyhow!("no project is open"))?;
