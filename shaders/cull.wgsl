@@ -7,9 +7,15 @@
 // pyramid and appends the survivors to their buckets, and `compact` runs again. The shadow
 // cascades are culled together: `cull_cascades` reads each instance once, tests it against
 // every cascade's frustum and appends it to each cascade's run of shared buffers, and
-// `compact_cascades` writes every cascade's commands.
+// `compact_cascades` writes every cascade's commands. Where indirect draws cannot start at an
+// instance offset (no INDIRECT_FIRST_INSTANCE), `compact` and `compact_cascades` write every
+// bucket's command in place with a first instance of 0, and the geometry passes draw each
+// bucket on its own with its start in a uniform (renderer::passes::bucket_draws).
 #import "common/camera.inc.wgsl"
 #import "common/scene.inc.wgsl"
+
+// Whether an indirect command's first_instance is honoured (set when the pipelines are made).
+override indirect_first_instance: bool = true;
 
 struct DrawCommand {
     index_count: u32,
@@ -340,6 +346,16 @@ fn cull_cascades(
     }
 }
 
+// Whether `compact` and `compact_cascades` pack the non-empty commands at the front (drawn with a count). Without a
+// usable first instance every bucket keeps its own command, since each is drawn on its own.
+fn compacted() -> bool {
+#if FULL_TIER
+    return indirect_first_instance;
+#else
+    return false;
+#endif
+}
+
 // Every cascade's draw commands from its bucket counts: cascade c's commands start at
 // c * 2 * section capacity, its counts at word 4c, and its instances at c * visible stride.
 @compute @workgroup_size(64)
@@ -360,20 +376,22 @@ fn compact_cascades(@builtin(global_invocation_id) id: vec3<u32>) {
     cmd.instance_count = count;
     cmd.first_index = section.first_index;
     cmd.base_vertex = section.base_vertex;
-    cmd.first_instance = cascade * cascade_cull.strides.y + bucket_offsets[bucket];
+    // Counted from the cascade's own run: the geometry passes bind just that run of the list.
+    cmd.first_instance = select(0u, bucket_offsets[bucket], indirect_first_instance);
     let commands = (cascade * 2u + double_sided) * section_capacity;
+    var slot = section_index;
 #if FULL_TIER
-    if (count == 0u) {
-        return;
-    }
-    let slot = atomicAdd(&draw_counts.values[cascade * 4u + double_sided], 1u);
-    draw_commands[commands + slot] = cmd;
-#else
-    draw_commands[commands + section_index] = cmd;
-    if (count != 0u) {
-        atomicAdd(&draw_counts.values[cascade * 4u + double_sided], 1u);
+    if (indirect_first_instance) {
+        if (count == 0u) {
+            return;
+        }
+        slot = atomicAdd(&draw_counts.values[cascade * 4u + double_sided], 1u);
     }
 #endif
+    draw_commands[commands + slot] = cmd;
+    if (count != 0u && !compacted()) {
+        atomicAdd(&draw_counts.values[cascade * 4u + double_sided], 1u);
+    }
 }
 
 @compute @workgroup_size(64)
@@ -392,18 +410,19 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>) {
     cmd.instance_count = count;
     cmd.first_index = section.first_index;
     cmd.base_vertex = section.base_vertex;
-    cmd.first_instance = bucket_offsets[bucket];
+    cmd.first_instance = select(0u, bucket_offsets[bucket], indirect_first_instance);
+    var slot = section_index;
 #if FULL_TIER
-    if (count == 0u) {
-        return;
-    }
-    let slot = atomicAdd(&draw_counts.values[double_sided], 1u);
-    draw_commands[double_sided * section_capacity + slot] = cmd;
-#else
-    draw_commands[double_sided * section_capacity + section_index] = cmd;
-    if (count != 0u) {
-        atomicAdd(&draw_counts.values[double_sided], 1u);
+    if (indirect_first_instance) {
+        if (count == 0u) {
+            return;
+        }
+        slot = atomicAdd(&draw_counts.values[double_sided], 1u);
     }
 #endif
+    draw_commands[double_sided * section_capacity + slot] = cmd;
+    if (count != 0u && !compacted()) {
+        atomicAdd(&draw_counts.values[double_sided], 1u);
+    }
     atomicAdd(&draw_counts.values[2], count);
 }

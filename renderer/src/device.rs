@@ -11,6 +11,31 @@ use std::sync::{Arc, Mutex};
 pub const TIER_ENV: &str = "RENDERER_TIER";
 /// Environment variable choosing the adapter: `gpu`, `cpu` or `gl`.
 pub const ADAPTER_ENV: &str = "RENDERER_ADAPTER";
+/// Environment variable that, set to `1`, runs as if the adapter lacked
+/// `INDIRECT_FIRST_INSTANCE` (the per-bucket draw fallback of `passes::bucket_draws`).
+pub const NO_FIRST_INSTANCE_ENV: &str = "RENDERER_NO_FIRST_INSTANCE";
+
+/// What device creation may be told to leave out, whatever the adapter offers (tests cover
+/// the portable tier and the fallbacks this way on any machine).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DeviceOptions {
+    /// The portable tier (also forced by [`TIER_ENV`]).
+    pub force_portable: bool,
+    /// No `INDIRECT_FIRST_INSTANCE` (also forced by [`NO_FIRST_INSTANCE_ENV`]).
+    pub force_no_first_instance: bool,
+}
+
+impl DeviceOptions {
+    /// These options with whatever the environment variables force added.
+    fn with_env(self) -> Self {
+        Self {
+            force_portable: self.force_portable
+                || std::env::var(TIER_ENV).is_ok_and(|v| v.eq_ignore_ascii_case("portable")),
+            force_no_first_instance: self.force_no_first_instance
+                || std::env::var(NO_FIRST_INSTANCE_ENV).is_ok_and(|v| v == "1"),
+        }
+    }
+}
 
 /// Which adapters to try first.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -61,7 +86,9 @@ pub struct Capabilities {
     pub indirect_count: bool,
     /// GPU timestamps around passes.
     pub timestamps: bool,
-    /// `first_instance` honoured in indirect draws.
+    /// `first_instance` honoured in indirect draws. Without it the geometry passes issue one
+    /// indirect draw per draw bucket with the bucket's start in a uniform
+    /// (`passes::bucket_draws`).
     pub indirect_first_instance: bool,
     pub max_bindless_textures: u32,
     pub max_storage_binding_bytes: u64,
@@ -100,6 +127,14 @@ impl GpuContext {
 
     /// Like [`Self::new_headless`], with the portable tier forced when `force_portable`.
     pub fn new_headless_with_tier(preference: AdapterPreference, force_portable: bool) -> Result<Self, DeviceError> {
+        Self::new_headless_with_options(preference, DeviceOptions { force_portable, ..DeviceOptions::default() })
+    }
+
+    /// Like [`Self::new_headless`], leaving out what `options` force off.
+    pub fn new_headless_with_options(
+        preference: AdapterPreference,
+        options: DeviceOptions,
+    ) -> Result<Self, DeviceError> {
         // Native backends first; the GL backend only when they offer nothing (or GL is asked
         // for), which also keeps EGL's probing noise out of the log.
         let make = |backends| {
@@ -112,7 +147,7 @@ impl GpuContext {
         if preference != AdapterPreference::Gl {
             let instance = make(wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12);
             match pick_adapter(&instance, preference) {
-                Ok(adapter) => return Self::from_adapter(instance, adapter, force_portable),
+                Ok(adapter) => return Self::from_adapter_with_options(instance, adapter, options),
                 Err(DeviceError::NoAdapter(names)) => tried.push(names),
                 Err(e) => return Err(e),
             }
@@ -125,7 +160,7 @@ impl GpuContext {
             }
             other => other,
         })?;
-        Self::from_adapter(instance, adapter, force_portable)
+        Self::from_adapter_with_options(instance, adapter, options)
     }
 
     /// Creates the device on a chosen adapter, deciding the tier.
@@ -134,11 +169,20 @@ impl GpuContext {
         adapter: wgpu::Adapter,
         force_portable: bool,
     ) -> Result<Self, DeviceError> {
+        Self::from_adapter_with_options(instance, adapter, DeviceOptions { force_portable, ..DeviceOptions::default() })
+    }
+
+    /// Like [`Self::from_adapter`], leaving out what `options` force off.
+    pub fn from_adapter_with_options(
+        instance: wgpu::Instance,
+        adapter: wgpu::Adapter,
+        options: DeviceOptions,
+    ) -> Result<Self, DeviceError> {
         let info = adapter.get_info();
         let available = adapter.features();
         let limits = adapter.limits();
-        let forced_portable =
-            force_portable || std::env::var(TIER_ENV).is_ok_and(|v| v.eq_ignore_ascii_case("portable"));
+        let options = options.with_env();
+        let forced_portable = options.force_portable;
 
         // GL timestamps have come back with end before begin: treat them as unavailable.
         let timestamps_usable = info.backend != wgpu::Backend::Gl;
@@ -153,6 +197,9 @@ impl GpuContext {
         let mut features = wgpu::Features::empty();
         let optional = wgpu::Features::INDIRECT_FIRST_INSTANCE | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
         features |= available & optional;
+        if options.force_no_first_instance {
+            features.remove(wgpu::Features::INDIRECT_FIRST_INSTANCE);
+        }
         if !forced_portable && timestamps_usable && available.contains(wgpu::Features::TIMESTAMP_QUERY) {
             features |= wgpu::Features::TIMESTAMP_QUERY;
         }
@@ -197,16 +244,30 @@ impl GpuContext {
             max_storage_binding_bytes: required_limits.max_storage_buffer_binding_size,
         };
         log::info!(
-            "renderer: {} ({:?}, {:?}), tier {}{}: bindless {}, indirect-count {}, timestamps {}",
+            "renderer: {} ({:?}, {:?}), tier {}{}: bindless {}, indirect-count {}, timestamps {}, \
+             indirect first-instance {}",
             info.name,
             info.backend,
             info.device_type,
             caps.tier,
-            if forced_portable { " (forced by RENDERER_TIER)" } else { "" },
+            if forced_portable { " (forced)" } else { "" },
             caps.bindless_textures,
             caps.indirect_count,
-            caps.timestamps
+            caps.timestamps,
+            caps.indirect_first_instance,
         );
+        if !caps.indirect_first_instance {
+            let reason =
+                if options.force_no_first_instance && available.contains(wgpu::Features::INDIRECT_FIRST_INSTANCE) {
+                    "forced off (RENDERER_NO_FIRST_INSTANCE or DeviceOptions)"
+                } else {
+                    "the adapter lacks INDIRECT_FIRST_INSTANCE"
+                };
+            log::warn!(
+                "renderer: indirect draws cannot start at an instance offset ({reason}): each draw bucket is drawn \
+                 with its own indirect call and its start in the visible list passed in a uniform"
+            );
+        }
         let uncaptured_errors = Arc::new(Mutex::new(Vec::new()));
         let sink = uncaptured_errors.clone();
         device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
@@ -226,7 +287,8 @@ impl GpuContext {
     /// One line describing the adapter and tier, for logs and reports.
     pub fn describe(&self) -> String {
         let info = self.adapter.get_info();
-        format!("{} ({:?}), tier {}", info.name, info.backend, self.caps.tier)
+        let first_instance = if self.caps.indirect_first_instance { "" } else { ", per-bucket indirect draws" };
+        format!("{} ({:?}), tier {}{first_instance}", info.name, info.backend, self.caps.tier)
     }
 }
 

@@ -22,12 +22,28 @@ pub struct CullView<'a> {
     pub uniform: &'a wgpu::Buffer,
     pub bucket_counts: &'a wgpu::Buffer,
     pub visible_instances: &'a wgpu::Buffer,
+    /// Where this view's visible list starts in `visible_instances`, bytes, and how long it is
+    /// (`None`: to the end). The geometry passes bind just this run, so a command's first
+    /// instance counts from the view's own list.
+    pub visible_offset: u64,
+    pub visible_size: Option<wgpu::BufferSize>,
     pub draw_commands: &'a wgpu::Buffer,
     pub draw_counts: &'a wgpu::Buffer,
     /// Where this view's commands start in `draw_commands`, bytes (cascades share one buffer).
     pub command_offset: u64,
     /// Where this view's `[single-sided, double-sided, ..]` counts start in `draw_counts`, bytes.
     pub count_offset: u64,
+}
+
+impl CullView<'_> {
+    /// This view's visible list as a binding (what the geometry passes read by instance).
+    pub fn visible_binding(&self) -> wgpu::BindingResource<'_> {
+        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: self.visible_instances,
+            offset: self.visible_offset,
+            size: self.visible_size,
+        })
+    }
 }
 
 /// The uniform of `cull_cascades`: every cascade's frustum planes, and where each cascade's
@@ -105,6 +121,9 @@ impl CascadeBuffers {
             uniform: &self.uniforms[index],
             bucket_counts: &self.bucket_counts,
             visible_instances: &self.visible_instances,
+            // Instance capacities are powers of two of at least 1024: the offset is aligned.
+            visible_offset: index as u64 * u64::from(self.instance_capacity) * 4,
+            visible_size: wgpu::BufferSize::new(u64::from(self.instance_capacity) * 4),
             draw_commands: &self.draw_commands,
             draw_counts: &self.draw_counts,
             command_offset: index as u64 * u64::from(self.section_capacity) * 2 * DRAW_COMMAND_BYTES,
@@ -315,6 +334,8 @@ impl FrameResources {
             uniform: &self.frame_uniform,
             bucket_counts: &self.bucket_counts,
             visible_instances: &self.visible_instances,
+            visible_offset: 0,
+            visible_size: None,
             draw_commands: &self.draw_commands,
             draw_counts: &self.draw_counts,
             command_offset: 0,

@@ -6,6 +6,10 @@
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> instances: array<Instance>;
 @group(0) @binding(2) var<storage, read> visible_instances: array<u32>;
+// x: where this draw's run starts in the visible list, added to the instance index. 0 where the
+// draw's first instance carries it; the bucket's start where the device cannot use an indirect
+// first instance and each bucket is drawn on its own (renderer::passes::bucket_draws).
+@group(0) @binding(3) var<uniform> draw_base: vec4<u32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -34,7 +38,7 @@ fn is_front_face(in: VertexOut, front_facing: bool) -> bool {
 
 @vertex
 fn vs_main(vertex: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexOut {
-    let index = visible_instances[instance_index];
+    let index = visible_instances[draw_base.x + instance_index];
     let inst = instances[index];
     let world = transform_point(inst, vertex.position);
     var out: VertexOut;

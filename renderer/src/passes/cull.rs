@@ -118,22 +118,25 @@ impl CullPass {
             layout: &late_args_layout,
             entries: &[buffer_binding(0, &late_dispatch)],
         });
-        let make = |entry: &str, layout: &wgpu::PipelineLayout| {
+        let make_with = |entry: &str, layout: &wgpu::PipelineLayout, constants: &[(&str, f64)]| {
             ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
                 layout: Some(layout),
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
                 cache: None,
             })
         };
+        let make = |entry: &str, layout: &wgpu::PipelineLayout| make_with(entry, layout, &[]);
+        // The compaction entries write commands the way the geometry passes will draw them.
+        let first_instance = [("indirect_first_instance", f64::from(u8::from(ctx.caps.indirect_first_instance)))];
         Some(Pipelines {
             cull: make("cull", &pipeline_layout),
             cull_late: make("cull_late", &pipeline_layout),
-            compact: make("compact", &pipeline_layout),
+            compact: make_with("compact", &pipeline_layout, &first_instance),
             cull_cascades: make("cull_cascades", &pipeline_layout),
-            compact_cascades: make("compact_cascades", &pipeline_layout),
+            compact_cascades: make_with("compact_cascades", &pipeline_layout, &first_instance),
             late_args: make("late_args", &late_args_pipeline_layout),
             layout,
             occlusion_layout,

@@ -2,6 +2,7 @@
 //! loading, and the geometry bindings (instances, visible list, materials, textures) that the
 //! depth prepass and the G-buffer both draw with.
 
+pub mod bucket_draws;
 pub mod cull;
 pub mod depth_prepass;
 pub mod gbuffer;
@@ -93,15 +94,17 @@ pub fn shader_module(ctx: &PrepareContext<'_>, name: &str) -> Option<wgpu::Shade
 }
 
 /// Buffer generations a set of bind groups was built from.
-type BindingKey = (u64, u64, u64, u64);
+type BindingKey = (u64, u64, u64, u64, u64);
 
-/// Bind groups 0 (view uniform, instances, visible list; one per view) and 1 (materials,
-/// sampler, textures) of the geometry passes, rebuilt only when a buffer behind them is
-/// replaced.
+/// Bind groups 0 (view uniform, instances, the view's visible list, draw base; one per view)
+/// and 1 (materials, sampler, textures) of the geometry passes, rebuilt only when a buffer
+/// behind them is replaced.
 pub struct GeometryBindings {
     pub layouts: [wgpu::BindGroupLayout; 2],
     sampler: wgpu::Sampler,
     groups: Option<(Vec<wgpu::BindGroup>, wgpu::BindGroup, BindingKey)>,
+    /// Each bucket's start in the visible list, for devices without an indirect first instance.
+    draw_bases: bucket_draws::DrawBases,
 }
 
 impl GeometryBindings {
@@ -113,6 +116,16 @@ impl GeometryBindings {
                 uniform_entry(0, vf),
                 storage_entry(1, wgpu::ShaderStages::VERTEX, true),
                 storage_entry(2, wgpu::ShaderStages::VERTEX, true),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: wgpu::BufferSize::new(bucket_draws::DRAW_BASE_BYTES),
+                    },
+                    count: None,
+                },
             ],
         });
         let float = wgpu::TextureSampleType::Float { filterable: true };
@@ -147,7 +160,7 @@ impl GeometryBindings {
             anisotropy_clamp: 8,
             ..Default::default()
         });
-        Self { layouts: [group0, group1], sampler, groups: None }
+        Self { layouts: [group0, group1], sampler, groups: None, draw_bases: bucket_draws::DrawBases::new(device) }
     }
 
     /// Builds the bind groups for the camera's view.
@@ -158,11 +171,15 @@ impl GeometryBindings {
     /// Builds the bind groups for `views` (group 0 of view `i` is used by `draw(.., i, ..)`).
     pub fn prepare_views(&mut self, ctx: &PrepareContext<'_>, views: &[CullView<'_>]) {
         let scene = ctx.scene;
+        if !ctx.caps.indirect_first_instance {
+            self.draw_bases.sync(ctx.device, ctx.queue, scene.bucket_offsets.as_slice());
+        }
         let key = (
             ctx.frame.generation,
             scene.instances.generation(),
             scene.materials_table.generation(),
             scene.textures.generation,
+            self.draw_bases.generation,
         );
         if self.groups.as_ref().is_some_and(|(_, _, k)| *k == key) {
             return;
@@ -176,7 +193,8 @@ impl GeometryBindings {
                     entries: &[
                         buffer_binding(0, view.uniform),
                         buffer_binding(1, scene.instances.buffer()),
-                        buffer_binding(2, view.visible_instances),
+                        wgpu::BindGroupEntry { binding: 2, resource: view.visible_binding() },
+                        self.draw_bases.entry(3),
                     ],
                 })
             })
@@ -226,7 +244,7 @@ impl GeometryBindings {
         if let (Some(cpu), Some((group0, group1, _))) = (&frame.cpu_draws, &self.groups) {
             // CPU-driven baseline: one draw call per visible instance.
             let Some(group0) = group0.first() else { return };
-            pass.set_bind_group(0, group0, &[]);
+            pass.set_bind_group(0, group0, &[0]);
             pass.set_bind_group(1, group1, &[]);
             pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
             pass.set_index_buffer(ctx_scene.index_pool.buffer.slice(..), wgpu::IndexFormat::Uint32);
@@ -253,7 +271,8 @@ impl GeometryBindings {
         let Some(group0) = group0.get(index) else {
             return false;
         };
-        pass.set_bind_group(0, group0, &[]);
+        // Draw base 0: first_instance (or a direct draw's instance range) carries the start.
+        pass.set_bind_group(0, group0, &[0]);
         pass.set_bind_group(1, group1, &[]);
         pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
         pass.set_index_buffer(ctx_scene.index_pool.buffer.slice(..), wgpu::IndexFormat::Uint32);
@@ -273,6 +292,12 @@ impl GeometryBindings {
         pipelines: [&wgpu::RenderPipeline; 2],
     ) {
         if !self.bind_view(pass, ctx_scene, index) {
+            return;
+        }
+        if !caps.indirect_first_instance {
+            if let Some(group0) = self.groups.as_ref().and_then(|(g, _, _)| g.get(index)) {
+                bucket_draws::draw_each_bucket(pass, ctx_scene, frame, view, group0, &self.draw_bases, pipelines);
+            }
             return;
         }
         let sections = ctx_scene.section_capacity();

@@ -732,6 +732,11 @@ impl Scene {
         self.sections.len()
     }
 
+    /// Instances per draw bucket (`section * 2 + double_sided`), of every section slot.
+    pub(crate) fn bucket_instance_counts(&self) -> &[u32] {
+        &self.bucket_instances
+    }
+
     /// Uploads everything that changed since the last flush.
     pub(crate) fn flush(&mut self) -> FlushReport {
         let mut report = FlushReport { bytes: std::mem::take(&mut self.pending_upload_bytes), writes: 0 };
