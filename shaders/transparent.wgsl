@@ -32,18 +32,9 @@ fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
         discard;
     }
     let base = material_base_color(mat, in.uv, ddx, ddy, in.color);
-    var n = normalize(in.world_normal);
-    var t = in.world_tangent.xyz - n * dot(n, in.world_tangent.xyz);
-    if (!front) {
-        n = -n;
-    }
     let normal_sample = sample_material(mat, 2u, in.uv, ddx, ddy, vec4<f32>(0.5, 0.5, 1.0, 1.0));
-    if (bitcast<u32>(mat.textures[2].row0.w) != NO_TEXTURE && dot(t, t) > 1e-8) {
-        t = normalize(t);
-        let b = cross(n, t) * select(-1.0, 1.0, in.world_tangent.w >= 0.0);
-        let tn = (normal_sample.xyz * 2.0 - 1.0) * vec3<f32>(mat.params.z, mat.params.z, 1.0);
-        n = normalize(t * tn.x + b * tn.y + n * tn.z);
-    }
+    let has_normal_map = bitcast<u32>(mat.textures[2].row0.w) != NO_TEXTURE;
+    let n = shading_normal(in, front, normal_sample.xyz, mat.params.z, has_normal_map);
     let mr = sample_material(mat, 1u, in.uv, ddx, ddy, vec4<f32>(1.0));
     let occlusion = sample_material(mat, 3u, in.uv, ddx, ddy, vec4<f32>(1.0)).r;
     let emissive = sample_material(mat, 4u, in.uv, ddx, ddy, vec4<f32>(1.0)).rgb * mat.emissive.rgb;

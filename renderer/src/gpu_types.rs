@@ -2,7 +2,7 @@
 //! are asserted by size tests so the two sides cannot drift apart silently.
 
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 
 /// Marks an unused instance slot (`GpuInstance::bucket`).
 pub const INACTIVE_SECTION: u32 = u32::MAX;
@@ -33,19 +33,13 @@ impl GpuInstance {
 
     pub fn new(world_from_local: Mat4, local_sphere: (Vec3, f32), bucket: u32, material: u32, groups: u64) -> Self {
         let rows = world_from_local.transpose();
-        let normal = Mat4::from_mat3(glam::Mat3::from_mat4(world_from_local).inverse().transpose()).transpose();
+        let linear = Mat3::from_mat4(world_from_local);
+        let normal = Mat4::from_mat3(normal_from_local(linear)).transpose();
         let centre = world_from_local.transform_point3(local_sphere.0);
-        // The longest basis vector bounds how much the sphere can grow (cheaper than a decomposition).
-        let scale_sq = world_from_local
-            .x_axis
-            .truncate()
-            .length_squared()
-            .max(world_from_local.y_axis.truncate().length_squared())
-            .max(world_from_local.z_axis.truncate().length_squared());
-        let radius = local_sphere.1 * scale_sq.sqrt();
+        let radius = local_sphere.1 * max_stretch(linear);
         // normal_rows[0].w: the winding sign (-1 where the transform mirrors).
         let mut normal_row0: [f32; 4] = normal.x_axis.into();
-        normal_row0[3] = if world_from_local.determinant() < 0.0 { -1.0 } else { 1.0 };
+        normal_row0[3] = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
         Self {
             world_from_local_rows: [rows.x_axis.into(), rows.y_axis.into(), rows.z_axis.into()],
             normal_rows: [normal_row0, normal.y_axis.into(), normal.z_axis.into()],
@@ -56,6 +50,38 @@ impl GpuInstance {
             groups_hi: (groups >> 32) as u32,
         }
     }
+}
+
+/// An upper bound of how far `linear` can stretch a vector (its largest singular value), for
+/// any matrix: sheared, mirrored or singular. The squared singular values are the eigenvalues
+/// of `MᵀM`, and no eigenvalue exceeds that matrix's largest absolute row sum (an induced norm).
+/// Without shear (`M = R S`, what a TRS gives) `MᵀM` is diagonal and the bound is exact; the
+/// longest column, which it replaces, falls short of the stretch of a sheared matrix.
+pub fn max_stretch(linear: Mat3) -> f32 {
+    let gram = linear.transpose() * linear;
+    let row_sum = |i: usize| gram.row(i).abs().element_sum();
+    row_sum(0).max(row_sum(1)).max(row_sum(2)).sqrt()
+}
+
+/// The matrix that takes local normals to world normals, up to a positive scale: the cofactor
+/// matrix of `linear` (`det · M⁻ᵀ`), times the determinant's sign so mirrored normals keep
+/// pointing out, divided by its largest entry to stay near unit size. It needs no division by
+/// the determinant, so a singular transform (a scale of 0, valid in glTF) gives finite normals:
+/// those of the flattened surface where one axis is 0, zero where the shape has no area (the
+/// shaders fall back from a zero normal). It is never NaN or infinite.
+pub fn normal_from_local(linear: Mat3) -> Mat3 {
+    let largest = |m: Mat3| m.to_cols_array().iter().fold(0.0_f32, |l, v| l.max(v.abs()));
+    // Scaled to unit size first, so neither huge nor tiny scales overflow or underflow.
+    let scale = largest(linear);
+    if !(scale > 0.0 && scale.is_finite()) {
+        return Mat3::ZERO;
+    }
+    let unit = linear * scale.recip();
+    let (a, b, c) = (unit.x_axis, unit.y_axis, unit.z_axis);
+    let cofactor = Mat3::from_cols(b.cross(c), c.cross(a), a.cross(b));
+    let sign = if unit.determinant() < 0.0 { -1.0 } else { 1.0 };
+    let size = largest(cofactor);
+    if size > 0.0 { cofactor * (sign / size) } else { Mat3::ZERO }
 }
 
 impl GpuInstance {
@@ -279,6 +305,81 @@ mod tests {
         let m = Mat4::from_scale_rotation_translation(Vec3::splat(2.0), glam::Quat::IDENTITY, Vec3::X);
         let inst = GpuInstance::new(m, (Vec3::ZERO, 1.0), 0, 0, 1);
         assert_eq!(inst.bounding_sphere, [1.0, 0.0, 0.0, 2.0]);
+    }
+
+    /// Points on a local sphere's surface, spread by a Fibonacci spiral.
+    fn sphere_points(centre: Vec3, radius: f32) -> impl Iterator<Item = Vec3> {
+        let count = 512;
+        (0..count).map(move |i| {
+            let y = 1.0 - 2.0 * (i as f32 + 0.5) / count as f32;
+            let ring = (1.0 - y * y).sqrt();
+            let angle = i as f32 * 2.399_963;
+            centre + radius * Vec3::new(ring * angle.cos(), y, ring * angle.sin())
+        })
+    }
+
+    #[test]
+    fn the_world_sphere_holds_a_sheared_object() {
+        // A non-uniform parent scale over a rotated child: the world matrix shears.
+        let parent = Mat4::from_scale_rotation_translation(Vec3::new(1.0, 4.0, 1.0), glam::Quat::IDENTITY, Vec3::X);
+        let child = Mat4::from_rotation_translation(glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_4), Vec3::Y);
+        let mirrored_shear = Mat4::from_scale(Vec3::new(-0.5, 1.0, 3.0)) * Mat4::from_rotation_y(0.6) * child;
+        let local_sphere = (Vec3::new(0.25, -0.5, 0.1), 0.75);
+        for world_from_local in [parent * child, mirrored_shear] {
+            let inst = GpuInstance::new(world_from_local, local_sphere, 0, 0, 1);
+            let [x, y, z, radius] = inst.bounding_sphere;
+            let centre = Vec3::new(x, y, z);
+            let farthest = sphere_points(local_sphere.0, local_sphere.1)
+                .map(|p| world_from_local.transform_point3(p).distance(centre))
+                .fold(0.0_f32, f32::max);
+            assert!(farthest <= radius * (1.0 + 1e-5), "a point at {farthest} lies outside the radius {radius}");
+            // The longest column, the bound this replaces, is too small here.
+            let longest_column = [world_from_local.x_axis, world_from_local.y_axis, world_from_local.z_axis]
+                .map(|c| c.truncate().length())
+                .into_iter()
+                .fold(0.0_f32, f32::max);
+            assert!(local_sphere.1 * longest_column < farthest * 0.95, "the case must need the stronger bound");
+        }
+    }
+
+    #[test]
+    fn the_stretch_bound_is_exact_without_shear() {
+        let m = Mat4::from_scale_rotation_translation(
+            Vec3::new(2.0, -3.0, 0.5),
+            glam::Quat::from_euler(glam::EulerRot::XYZ, 0.3, 1.1, -0.4),
+            Vec3::ONE,
+        );
+        assert!((max_stretch(Mat3::from_mat4(m)) - 3.0).abs() < 1e-4);
+        assert_eq!(max_stretch(Mat3::IDENTITY), 1.0);
+        assert_eq!(max_stretch(Mat3::ZERO), 0.0);
+    }
+
+    #[test]
+    fn normals_follow_the_inverse_transpose_and_stay_finite_when_singular() {
+        let regular = [
+            Mat3::from_quat(glam::Quat::from_rotation_x(0.8)),
+            Mat3::from_diagonal(Vec3::new(2.0, 0.5, 1.0)) * Mat3::from_rotation_z(0.4),
+            Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0)),
+            Mat3::from_diagonal(Vec3::splat(1e-12)),
+            Mat3::from_diagonal(Vec3::splat(1e12)),
+        ];
+        let local = Vec3::new(0.3, -0.8, 0.52).normalize();
+        for m in regular {
+            let expected = (m.inverse().transpose() * local).normalize();
+            let got = (normal_from_local(m) * local).normalize();
+            assert!(got.abs_diff_eq(expected, 1e-5), "{m:?}: {got} != {expected}");
+        }
+        // A scale of 0 on x flattens the shape onto the yz plane: its faces point along x.
+        let flat = normal_from_local(Mat3::from_diagonal(Vec3::new(0.0, 2.0, 1.0)));
+        assert!(flat.is_finite());
+        assert_eq!((flat * Vec3::new(0.6, 0.8, 0.0)).normalize(), Vec3::X);
+        assert_eq!((flat * Vec3::NEG_X).normalize(), Vec3::NEG_X);
+        for singular in [Mat3::ZERO, Mat3::from_diagonal(Vec3::new(0.0, 0.0, 1.0))] {
+            assert_eq!(normal_from_local(singular), Mat3::ZERO, "no area: no normal");
+        }
+        let inst = GpuInstance::new(Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0)), (Vec3::ZERO, 1.0), 0, 0, 1);
+        let floats = inst.world_from_local_rows.iter().chain(&inst.normal_rows).chain([&inst.bounding_sphere]);
+        assert!(floats.flatten().all(|v| v.is_finite()), "{inst:?}");
     }
 
     #[test]

@@ -36,6 +36,36 @@ fn is_front_face(in: VertexOut, front_facing: bool) -> bool {
     return front_facing != (in.winding < 0.0);
 }
 
+// The fragment's unit world normal. A transform with a scale of 0 can leave a fragment without
+// one (the normal matrix maps it to zero, see renderer::gpu_types::normal_from_local): it then
+// faces the camera, so no NaN reaches the G-buffer, the lighting or the AO history.
+fn surface_normal(in: VertexOut) -> vec3<f32> {
+    let length_sq = dot(in.world_normal, in.world_normal);
+    if (length_sq > 1e-12) {
+        return in.world_normal * inverseSqrt(length_sq);
+    }
+    let world = world_from_screen(frame, in.clip_position.xy * frame.viewport.zw, in.clip_position.z);
+    let to_camera = frame.camera_position.xyz - world;
+    return select(vec3<f32>(0.0, 0.0, 1.0), normalize(to_camera), dot(to_camera, to_camera) > 1e-12);
+}
+
+// The normal with the normal map applied, then turned to the viewer on back faces. The
+// bitangent is the local one carried through the transform: cross(n, t) takes the handedness of
+// the world axes, so a mirroring transform (winding -1) flips it back. On back faces the whole
+// basis is negated, as the glTF Sample Viewer does.
+fn shading_normal(in: VertexOut, front: bool, normal_texel: vec3<f32>, normal_scale: f32, has_map: bool) -> vec3<f32> {
+    var n = surface_normal(in);
+    var t = in.world_tangent.xyz - n * dot(n, in.world_tangent.xyz);
+    if (has_map && dot(t, t) > 1e-8) {
+        t = normalize(t);
+        let b = cross(n, t) * select(-1.0, 1.0, in.world_tangent.w >= 0.0) * in.winding;
+        let tn = (normal_texel * 2.0 - 1.0) * vec3<f32>(normal_scale, normal_scale, 1.0);
+        let perturbed = t * tn.x + b * tn.y + n * tn.z;
+        n = select(n, normalize(perturbed), dot(perturbed, perturbed) > 1e-12);
+    }
+    return select(-n, n, front);
+}
+
 @vertex
 fn vs_main(vertex: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexOut {
     let index = visible_instances[draw_base.x + instance_index];
