@@ -76,7 +76,7 @@ pub mod transparent;
 pub use ao::{AoResolution, AoSettings};
 pub use assets::*;
 pub use camera::Camera;
-pub use device::{AdapterPreference, Capabilities, GpuContext, Tier};
+pub use device::{AdapterPreference, Capabilities, DeviceOptions, GpuContext, Tier};
 pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId};
 pub use output::{DisplaySettings, OutputEncoding, Tonemapper, ViewSettings};
 pub use picking::PickResult;
