@@ -81,7 +81,12 @@ impl AssetLibrary {
         if let Some(message) = self.failures.get(path) {
             return Err(AssetError::Unavailable { asset: path.to_owned(), message: message.clone() });
         }
-        match import_file(&self.root.join(path), &self.limits) {
+        // Scene files name models by project-relative path; one that leads out is refused.
+        let file = crate::project_path::resolve(&self.root, path).map_err(|e| {
+            self.failures.insert(path.to_owned(), e.to_string());
+            AssetError::Unavailable { asset: path.to_owned(), message: e.to_string() }
+        })?;
+        match import_file(&file, &self.limits) {
             Ok(scene) => {
                 let scene = Arc::new(scene);
                 self.models.insert(path.to_owned(), scene.clone());

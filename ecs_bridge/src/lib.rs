@@ -16,6 +16,7 @@
 //! and OBJ files; [`instantiate`] copies a model into a project and spawns its entities.
 
 pub mod assets;
+pub mod atomic_file;
 pub mod components;
 pub mod import;
 pub mod instantiate;
@@ -23,6 +24,8 @@ pub mod journal;
 pub mod materials;
 pub mod model_view;
 pub mod project;
+pub mod project_copy;
+pub mod project_path;
 pub mod records;
 pub mod render_settings;
 pub mod scene_file;

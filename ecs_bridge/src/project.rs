@@ -1,22 +1,27 @@
 //! Projects: a folder with `project.ron`, `scenes/*.scene.ron` and `assets/`. Creating one
-//! writes the skeleton; opening one checks the header like a scene file.
+//! writes the skeleton; opening one checks the header like a scene file, refuses a default
+//! scene that is not a plain name and sweeps the temporaries of saves that were killed.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::atomic_file::{is_temporary_name, remove_stale_temporaries};
+use crate::project_path::{self, PathError};
 use crate::scene_file::{FileError, check_header, parse_error, write_atomic};
 
 pub const PROJECT_FORMAT: &str = "scene-editor/project";
 pub const PROJECT_VERSION: u32 = 1;
 pub const PROJECT_FILE: &str = "project.ron";
+/// The editor's own files inside a project (layout, recovery file, traces).
+pub const EDITOR_DIR: &str = ".editor";
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ProjectFile {
     pub format: String,
     pub version: u32,
     pub name: String,
-    /// Scene opened by default (a name under `scenes/`, without `.scene.ron`).
+    /// Scene opened by default (a name under `scenes/`, without `.scene.ron`; no separators).
     pub default_scene: String,
 }
 
@@ -34,6 +39,15 @@ impl Project {
         let text = std::fs::read_to_string(&path).map_err(|error| FileError::Io { path: path.clone(), error })?;
         check_header(&path, &text, PROJECT_FORMAT, PROJECT_VERSION)?;
         let file: ProjectFile = ron::from_str(&text).map_err(|e| parse_error(&path, &e))?;
+        project_path::check_scene_name(&file.default_scene)
+            .map_err(|error| FileError::Path { path: path.clone(), error })?;
+        // Temporaries of saves that were killed (one editor per project: none is in use now).
+        for dir in [root.to_owned(), root.join("scenes"), root.join(EDITOR_DIR)] {
+            let removed = remove_stale_temporaries(&dir);
+            if removed > 0 {
+                log::info!("{}: removed {removed} temporary files of interrupted saves", dir.display());
+            }
+        }
         Ok(Self { root: root.to_owned(), file })
     }
 
@@ -70,6 +84,8 @@ impl Project {
 
     pub fn save(&self) -> Result<(), FileError> {
         let path = self.root.join(PROJECT_FILE);
+        project_path::check_scene_name(&self.file.default_scene)
+            .map_err(|error| FileError::Path { path: path.clone(), error })?;
         let config = ron::ser::PrettyConfig::new().indentor("  ".to_owned());
         let mut text = ron::ser::to_string_pretty(&self.file, config)
             .map_err(|e| FileError::Invalid { path: path.clone(), message: e.to_string() })?;
@@ -77,17 +93,30 @@ impl Project {
         write_atomic(&path, text.as_bytes())
     }
 
-    pub fn scene_path(&self, scene: &str) -> PathBuf {
-        self.root.join("scenes").join(format!("{scene}.scene.ron"))
+    /// The file of scene `scene` (`scenes/NAME.scene.ron`), for reading or writing. A name
+    /// with separators, or a `scenes/` that links out of the project, is an error.
+    pub fn scene_path(&self, scene: &str) -> Result<PathBuf, FileError> {
+        self.resolve(&project_path::scene_file_name(scene).map_err(|error| self.path_error(error))?)
     }
 
-    /// Names of the scenes under `scenes/`, sorted.
+    /// The file at the project-relative `path` (see [`project_path::resolve`]).
+    pub fn resolve(&self, path: &str) -> Result<PathBuf, FileError> {
+        project_path::resolve(&self.root, path).map_err(|error| self.path_error(error))
+    }
+
+    fn path_error(&self, error: PathError) -> FileError {
+        FileError::Path { path: self.root.clone(), error }
+    }
+
+    /// Names of the scenes under `scenes/`, sorted (files whose name is no scene name, such
+    /// as temporaries, are not scenes).
     pub fn scenes(&self) -> Vec<String> {
         let mut names: Vec<String> = std::fs::read_dir(self.root.join("scenes"))
             .into_iter()
             .flatten()
             .flatten()
             .filter_map(|e| e.file_name().to_str().and_then(|n| n.strip_suffix(".scene.ron")).map(str::to_owned))
+            .filter(|n| !is_temporary_name(n) && project_path::check_scene_name(n).is_ok())
             .collect();
         names.sort();
         names

@@ -1,11 +1,16 @@
 //! Serialisable entity records: the form an entity takes in a scene file, in an undo
 //! snapshot and on the clipboard. One record per entity; the hierarchy is by stable id.
+//! Ids are `1..=MAX_ENTITY_ID`; files are checked against that range when they are read.
 
 use glam::{Quat, Vec3};
 use renderer::{LightKind, Movability};
 use serde::{Deserialize, Serialize};
 
 use crate::components::{AssetRef, CameraComponent, Light, Transform};
+
+/// The largest entity id: 2^53 - 1, so an id survives a round trip through an f64 (JSON,
+/// scripts) and allocating after the largest id in a file can never overflow a `u64`.
+pub const MAX_ENTITY_ID: u64 = (1 << 53) - 1;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MovabilityDef {
@@ -120,6 +125,7 @@ fn default_rotation() -> [f32; 4] {
 /// One entity with all its components.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EntityRecord {
+    /// Stable id, `1..=MAX_ENTITY_ID`.
     pub id: u64,
     pub name: String,
     #[serde(default)]

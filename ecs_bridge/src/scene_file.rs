@@ -2,16 +2,19 @@
 //! hierarchy order, as RON. Saving is deterministic (sorted materials, entities parents
 //! first by stable id, shortest float forms) and atomic (temporary file, fsync, rename).
 //! Loading checks the format name and version first; a newer or damaged file is a clear
-//! error and nothing is written.
+//! error and nothing is written. Asset paths and entity ids are checked on load and on save
+//! ([`SceneFile::validate`]): a path out of the project or an id out of range is an error.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::atomic_file::write_atomic;
+use crate::components::AssetRef;
 use crate::materials::MaterialDef;
-use crate::records::EntityRecord;
+use crate::project_path::{self, PathError};
+use crate::records::{EntityRecord, MAX_ENTITY_ID};
 use crate::world::{GroupDef, TrackedWorld, Viewpoint, WorldError};
 
 pub const SCENE_FORMAT: &str = "scene-editor/scene";
@@ -32,6 +35,13 @@ pub enum FileError {
     World { path: PathBuf, error: WorldError },
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
+    #[error("{path}: {error}")]
+    Path { path: PathBuf, error: PathError },
+    /// An asset path in a scene file that would leave the project.
+    #[error("{path}: {owner}: {error}")]
+    AssetPath { path: PathBuf, owner: String, error: PathError },
+    #[error("{path}: {owner}: id {id} is out of range (entity ids are 1 to {max})", max = MAX_ENTITY_ID)]
+    IdOutOfRange { path: PathBuf, owner: String, id: u64 },
 }
 
 /// The on-disk form of a scene.
@@ -104,7 +114,41 @@ impl SceneFile {
 
     pub fn parse(path: &Path, text: &str) -> Result<Self, FileError> {
         check_header(path, text, SCENE_FORMAT, SCENE_VERSION)?;
-        ron::from_str(text).map_err(|e| parse_error(path, &e))
+        let file: Self = ron::from_str(text).map_err(|e| parse_error(path, &e))?;
+        file.validate(path)?;
+        Ok(file)
+    }
+
+    /// Checks what the file names outside itself: every asset path is project-relative (see
+    /// [`project_path::check_relative`]) and every entity and parent id is in `1..=MAX_ENTITY_ID`.
+    pub fn validate(&self, path: &Path) -> Result<(), FileError> {
+        let check_asset = |owner: &dyn Fn() -> String, asset: &AssetRef| {
+            if asset.is_builtin() {
+                return Ok(());
+            }
+            project_path::check_relative(&asset.path).map_err(|error| FileError::AssetPath {
+                path: path.to_owned(),
+                owner: owner(),
+                error,
+            })
+        };
+        for (key, def) in &self.materials {
+            for texture in def.textures() {
+                check_asset(&|| format!("material '{key}'"), texture)?;
+            }
+        }
+        for record in &self.entities {
+            let owner = || format!("entity '{}'", record.name);
+            for id in std::iter::once(record.id).chain(record.parent) {
+                if id == 0 || id > MAX_ENTITY_ID {
+                    return Err(FileError::IdOutOfRange { path: path.to_owned(), owner: owner(), id });
+                }
+            }
+            if let Some(mesh) = &record.mesh {
+                check_asset(&|| format!("entity '{}' (id {})", record.name, record.id), mesh)?;
+            }
+        }
+        Ok(())
     }
 
     pub fn load(path: &Path) -> Result<Self, FileError> {
@@ -113,6 +157,7 @@ impl SceneFile {
     }
 
     pub fn save(&self, path: &Path) -> Result<(), FileError> {
+        self.validate(path)?;
         let text = self.to_ron().map_err(|e| FileError::Invalid { path: path.to_owned(), message: e.to_string() })?;
         write_atomic(path, text.as_bytes())
     }
@@ -154,25 +199,4 @@ pub(crate) fn check_header(path: &Path, text: &str, format: &'static str, suppor
 struct Header {
     format: String,
     version: u32,
-}
-
-/// Writes `bytes` to a temporary file beside `path`, syncs it, then renames it over `path`,
-/// so a crash leaves either the old file or the new one, never half of one.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    let io = |error| FileError::Io { path: path.to_owned(), error };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{file_name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(io)
 }

@@ -43,6 +43,8 @@ pub enum WorldError {
     Cycle,
     #[error("entity id {0} is already in use")]
     DuplicateId(u64),
+    #[error("entity id {0} is out of range (ids are 1 to {max})", max = crate::records::MAX_ENTITY_ID)]
+    IdOutOfRange(u64),
 }
 
 /// The ECS world plus its journal, material table and stable ids.
@@ -178,6 +180,9 @@ impl TrackedWorld {
 
     /// Spawns an entity from a record (its `parent` id must exist already, or be `None`).
     pub fn spawn_record(&mut self, record: &EntityRecord) -> Result<hecs::Entity, WorldError> {
+        if record.id == 0 || record.id > crate::records::MAX_ENTITY_ID {
+            return Err(WorldError::IdOutOfRange(record.id));
+        }
         if self.by_id.contains_key(&EntityId(record.id)) {
             return Err(WorldError::DuplicateId(record.id));
         }

@@ -216,7 +216,7 @@ fn save_load_save_is_byte_identical() {
     let dir = std::env::temp_dir().join(format!("bridge-roundtrip-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let project = Project::create(&dir, "roundtrip").expect("project");
-    let path = project.scene_path("main");
+    let path = project.scene_path("main").expect("scene path");
     let world = sample_world();
     let file = SceneFile::from_world(&world);
     file.save(&path).expect("save");

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow, bail};
 use ecs_bridge::import::ImportLimits;
 use ecs_bridge::instantiate::{PreparedImport, finish_import, prepare_import};
+use ecs_bridge::project_copy::ProjectCopy;
 use ecs_bridge::{AssetLibrary, EntityRecord, MaterialDef, Project, SceneFile, SyncReport, SyncSystem, TrackedWorld};
 use glam::Vec3;
 use renderer::{FrameStats, Renderer};
@@ -100,13 +101,29 @@ impl Editor {
     pub fn open_project(&mut self, root: &Path, scene: Option<&str>) -> Result<()> {
         let project = Project::open(root).with_context(|| format!("cannot open project {}", root.display()))?;
         let scene = scene.map_or_else(|| project.file.default_scene.clone(), str::to_owned);
-        let path = project.scene_path(&scene);
+        let path = project.scene_path(&scene)?;
         let world = if path.exists() {
             let file = SceneFile::load(&path)?;
             file.to_world(&path)?
         } else {
             fresh_world()
         };
+        self.install_scene(project, scene, world)
+    }
+
+    /// Loads the scene file at `path` (the autosave's recovery file) in place of the open
+    /// scene, keeping the scene's name; the result is unsaved.
+    pub fn restore_scene_from(&mut self, path: &Path) -> Result<()> {
+        let project = self.project.clone().ok_or_else(|| anyhow!("no project is open"))?;
+        let world = SceneFile::load(path)?.to_world(path)?;
+        let scene = self.scene_name.clone();
+        self.install_scene(project, scene, world)?;
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// Makes `world` the open scene `scene` of `project`, with a fresh undo history.
+    fn install_scene(&mut self, project: Project, scene: String, world: TrackedWorld) -> Result<()> {
         self.world = world;
         if self.world.material(DEFAULT_MATERIAL).is_none() {
             self.world.set_material(DEFAULT_MATERIAL, MaterialDef::default());
@@ -130,16 +147,16 @@ impl Editor {
     /// Writes the current scene into the open project.
     pub fn save(&mut self) -> Result<PathBuf> {
         let project = self.project.as_ref().ok_or_else(|| anyhow!("no project is open; use Save As"))?;
-        let path = project.scene_path(&self.scene_name);
+        let path = project.scene_path(&self.scene_name)?;
         self.world.viewpoint = Some(self.camera.viewpoint());
         SceneFile::from_world(&self.world).save(&path)?;
         self.dirty = false;
         Ok(path)
     }
 
-    /// The scene path the next save writes.
+    /// The scene path the next save writes (`None` without a project or for a bad name).
     pub fn scene_path(&self) -> Option<PathBuf> {
-        self.project.as_ref().map(|p| p.scene_path(&self.scene_name))
+        self.project.as_ref().and_then(|p| p.scene_path(&self.scene_name).ok())
     }
 
     /// Applies pending world changes to the renderer.
@@ -669,38 +686,25 @@ impl Editor {
         Ok(())
     }
 
-    /// Copies the project to `path` (project file, scenes, assets) and continues there.
+    /// Copies the project to the new or empty folder `path` (every scene, `assets/`, the models
+    /// the scenes use from elsewhere in the project; the current scene, as it is now, becomes
+    /// the default) and continues there. A folder inside the project is refused; on any
+    /// refusal nothing is written.
     fn save_as(&mut self, path: &Path) -> Result<()> {
-        if path.join(ecs_bridge::project::PROJECT_FILE).exists() {
-            bail!("{} already holds a project; choose an empty folder", path.display());
+        self.world.viewpoint = Some(self.camera.viewpoint());
+        let current = SceneFile::from_world(&self.world);
+        let copy = ProjectCopy::plan(self.project.as_ref(), path, &self.scene_name, current, &self.limits)?;
+        let project = copy.write().with_context(|| format!("saving the project as {}", path.display()))?;
+        for warning in &copy.warnings {
+            log::warn!("save as {}: {warning}", path.display());
         }
-        let name = path.file_name().map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned());
-        let new_project = Project::create(path, &name)?;
-        if let Some(old) = &self.project {
-            copy_dir(&old.root.join("assets"), &path.join("assets"))?;
-        }
-        self.project = Some(new_project);
-        self.assets.set_root(path);
-        self.save()?;
+        // Asset references are project-relative and every file kept its place: the renderer's
+        // meshes and textures stay valid, and later loads resolve inside the new folder.
+        self.assets.set_root(&project.root);
+        self.project = Some(project);
+        self.dirty = false;
         Ok(())
     }
-}
-
-fn copy_dir(from: &Path, to: &Path) -> Result<()> {
-    if !from.is_dir() {
-        return Ok(());
-    }
-    std::fs::create_dir_all(to)?;
-    for entry in std::fs::read_dir(from)? {
-        let entry = entry?;
-        let target = to.join(entry.file_name());
-        if entry.file_type()?.is_dir() {
-            copy_dir(&entry.path(), &target)?;
-        } else {
-            std::fs::copy(entry.path(), &target).with_context(|| format!("copying {}", entry.path().display()))?;
-        }
-    }
-    Ok(())
 }
 
 /// The thread-safe half of an import ([`Editor::import_job`]).

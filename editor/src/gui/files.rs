@@ -101,9 +101,12 @@ pub fn user_config_dir() -> Option<PathBuf> {
     Some(base.join("scene-editor"))
 }
 
+/// The recovery file, relative to the project folder.
+pub const RECOVERY_FILE: &str = ".editor/recovery.scene.ron";
+
 /// The recovery file of a project.
 pub fn recovery_path(project_root: &Path) -> PathBuf {
-    project_root.join(".editor").join("recovery.scene.ron")
+    project_root.join(RECOVERY_FILE)
 }
 
 fn modified(path: &Path) -> Option<SystemTime> {
@@ -173,10 +176,9 @@ impl FilesState {
 /// Writes the world to the project's recovery file.
 pub fn write_recovery(editor: &Editor) -> anyhow::Result<PathBuf> {
     let project = editor.project.as_ref().ok_or_else(|| anyhow::anyhow!("no project is open"))?;
-    let path = recovery_path(&project.root);
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
+    // Resolved like every project path, so a `.editor` linking out of the project is refused;
+    // the atomic write makes the folder, and a kill mid-write leaves the previous file.
+    let path = project.resolve(RECOVERY_FILE)?;
     ecs_bridge::SceneFile::from_world(&editor.world).save(&path)?;
     Ok(path)
 }
@@ -190,13 +192,9 @@ pub fn remove_recovery(editor: &Editor) {
 
 /// Loads the recovery file in place of the scene, keeping the scene's name (unsaved).
 pub fn restore_recovery(editor: &mut Editor) -> anyhow::Result<()> {
-    let project = editor.project.clone().ok_or_else(|| anyhow::anyhow!("no project is open"))?;
-    let scene = editor.scene_name.clone();
-    // Project::scene_path is `scenes/<name>.scene.ron`; the recovery file sits in `.editor/`.
-    editor.open_project(&project.root, Some("../.editor/recovery"))?;
-    editor.scene_name = scene;
-    editor.dirty = true;
-    Ok(())
+    let project = editor.project.as_ref().ok_or_else(|| anyhow::anyhow!("no project is open"))?;
+    let recovery = recovery_path(&project.root);
+    editor.restore_scene_from(&recovery)
 }
 
 /// Opens the native folder / file picker for a dialog; `None` when cancelled or unavailable.
