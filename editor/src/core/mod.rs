@@ -151,7 +151,7 @@ impl Editor {
         let name = path.file_name().map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned());
         let project = Project::create(path, &name)?;
         if starter {
-            builtin::write_default_environment(&project.scene_path(&project.file.default_scene))?;
+            builtin::write_default_environment(&project.scene_path(&project.file.default_scene)?)?;
         }
         self.open_project(path, None)?;
         self.save()?;
