@@ -1,7 +1,8 @@
 //! Import tests over the shared corpora (real models, the glTF validator's bad files, the
 //! tinyobjloader regressions, the glTF Asset Generator) and over bad files made on the fly.
 //!
-//! Corpus tests skip with a printed reason when `../shared/testdata` is absent.
+//! Corpus tests skip with a printed reason when `../shared/testdata` is absent (and fail
+//! under `CI=true`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -17,6 +18,7 @@ fn testdata() -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "CI=true but {} is absent", dir.display());
         println!("skipped: test data folder {} is absent", dir.display());
         None
     }
@@ -381,4 +383,87 @@ fn crafted_bad_files_give_clear_errors() {
     let mtl_escape = dir.write("escape.obj", b"mtllib ../../../etc/passwd\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     let scene = import_ok(&mtl_escape);
     assert!(scene.warnings.iter().any(|w| w.contains("leaves the model's folder")), "{:?}", scene.warnings);
+}
+
+/// Copies every file of `from` (one level) into `to`.
+fn copy_folder(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("create folder");
+    for entry in std::fs::read_dir(from).expect("read folder").flatten() {
+        if entry.path().is_file() {
+            std::fs::copy(entry.path(), to.join(entry.file_name())).expect("copy file");
+        }
+    }
+}
+
+#[test]
+fn missing_and_undecodable_textures_are_warnings() {
+    let Some(data) = testdata() else { return };
+    let dir = TempDir::new("textures");
+    let helmet = dir.0.join("FlightHelmet");
+    copy_folder(&data.join("models/gltf/FlightHelmet"), &helmet);
+    let model = helmet.join("FlightHelmet.gltf");
+    let intact = import_ok(&model);
+
+    let missing = "FlightHelmet_Materials_LensesMat_Normal.png";
+    let corrupt = "FlightHelmet_Materials_RubberWoodMat_BaseColor.png";
+    std::fs::remove_file(helmet.join(missing)).expect("delete a texture");
+    let mut bytes = std::fs::read(helmet.join(corrupt)).expect("read a texture");
+    bytes.truncate(200);
+    bytes.extend(b"not the rest of a PNG");
+    std::fs::write(helmet.join(corrupt), bytes).expect("corrupt a texture");
+
+    let broken = import_ok(&model);
+    for name in [missing, corrupt] {
+        let warning = broken.warnings.iter().find(|w| w.contains(name));
+        let warning = warning.unwrap_or_else(|| panic!("no warning names {name}: {:?}", broken.warnings));
+        assert!(warning.contains("left out"), "{warning}");
+        println!("{warning}");
+    }
+    // The rest is intact: the same meshes, nodes and materials, two textures fewer.
+    assert_eq!(broken.meshes.len(), intact.meshes.len());
+    assert_eq!(broken.nodes, intact.nodes);
+    assert_eq!(broken.materials.len(), intact.materials.len());
+    assert_eq!(broken.textures.len(), intact.textures.len() - 2);
+    assert!(broken.textures.iter().all(|t| t.label != missing && t.label != corrupt));
+    let by_name = |scene: &ImportedScene, name: &str| {
+        scene.materials.iter().find(|m| m.desc.label == name).cloned().unwrap_or_else(|| panic!("material {name}"))
+    };
+    for name in ["HoseMat", "RubberWoodMat"] {
+        let (before, after) = (by_name(&intact, name), by_name(&broken, name));
+        assert!(before.base_color_texture.is_some() && after.base_color_texture.is_none(), "{name}");
+        assert!(after.normal_texture.is_some(), "{name} keeps its normal map");
+    }
+    let lenses = by_name(&broken, "LensesMat");
+    assert!(lenses.normal_texture.is_none() && lenses.base_color_texture.is_some());
+    // Every remaining reference points at the texture it pointed at before.
+    for (before, after) in intact.materials.iter().zip(&broken.materials) {
+        let label = |scene: &ImportedScene, r: Option<ecs_bridge::import::ImportedTextureRef>| {
+            r.map(|r| scene.textures.get(r.texture).map(|t| t.label.clone()).expect("a valid texture index"))
+        };
+        for (b, a) in [
+            (before.metallic_roughness_texture, after.metallic_roughness_texture),
+            (before.occlusion_texture, after.occlusion_texture),
+            (before.emissive_texture, after.emissive_texture),
+        ] {
+            assert_eq!(label(&intact, b), label(&broken, a), "{}", after.desc.label);
+        }
+        if after.normal_texture.is_some() {
+            assert_eq!(label(&intact, before.normal_texture), label(&broken, after.normal_texture));
+        }
+        if after.base_color_texture.is_some() {
+            assert_eq!(label(&intact, before.base_color_texture), label(&broken, after.base_color_texture));
+        }
+    }
+}
+
+/// Cases the fuzz test (`tests/fuzz.rs`) found, each as it was found.
+#[test]
+fn fuzz_findings_import_without_panicking() {
+    let dir = TempDir::new("fuzz_findings");
+    // Seed 0xa6cef13f9cd19f7e: an MTL cut after "Ka 0"; tobj 4.0.5 panicked on a colour with
+    // fewer than three numbers. A lone r means r r r.
+    dir.write("short.mtl", b"newmtl None\nKa 0 0 0\nKd 0 0 1\nKs 0 0 0\n\nnewmtl None1\nKa 0");
+    let obj = dir.write("short.obj", b"mtllib short.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl None1\nf 1 2 3\n");
+    let scene = import_ok(&obj);
+    assert_eq!(scene.materials.len(), 2, "{:?}", scene.warnings);
 }

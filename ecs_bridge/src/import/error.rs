@@ -5,6 +5,8 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+use super::budget::{MEMORY_BUDGET_ENV, format_bytes, suggested_budget};
+
 /// Why an import failed. `Display` starts with the model file's path.
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
@@ -25,6 +27,17 @@ pub enum ImportError {
     Image { path: PathBuf, image: String, message: String },
     #[error("{}: import exceeded its time limit of {} s (during {step})", path.display(), limit.as_secs_f32())]
     TimedOut { path: PathBuf, limit: Duration, step: String },
+    #[error(
+        "{}: the import needs more memory than its budget of {}: {what} asks for {} with {} already reserved; \
+         raise the budget with {MEMORY_BUDGET_ENV}={} (or `editor import --memory-budget {}`)",
+        path.display(),
+        format_bytes(*budget_bytes),
+        format_bytes(*requested_bytes),
+        format_bytes(*used_bytes),
+        suggested_budget(used_bytes.saturating_add(*requested_bytes)),
+        suggested_budget(used_bytes.saturating_add(*requested_bytes))
+    )]
+    BudgetExceeded { path: PathBuf, what: String, requested_bytes: u64, used_bytes: u64, budget_bytes: u64 },
 }
 
 impl ImportError {
@@ -39,6 +52,7 @@ impl ImportError {
             Self::UriRefused { .. } => "uri-refused",
             Self::Image { .. } => "image",
             Self::TimedOut { .. } => "timed-out",
+            Self::BudgetExceeded { .. } => "budget-exceeded",
         }
     }
 
@@ -52,7 +66,22 @@ impl ImportError {
             | Self::UnsupportedExtension { path, .. }
             | Self::UriRefused { path, .. }
             | Self::Image { path, .. }
-            | Self::TimedOut { path, .. } => path,
+            | Self::TimedOut { path, .. }
+            | Self::BudgetExceeded { path, .. } => path,
         }
+    }
+
+    /// Whether a texture that failed this way may be left out of an import that goes on
+    /// (a missing, unreadable, refused or undecodable file); running out of the time limit
+    /// or the memory budget ends the import.
+    pub fn is_skippable_texture_error(&self) -> bool {
+        matches!(self, Self::Io { .. } | Self::UriRefused { .. } | Self::Image { .. } | Self::Malformed { .. })
+    }
+
+    /// The message without the model file's path in front (for warnings listed per file).
+    pub fn message(&self) -> String {
+        let text = self.to_string();
+        let prefix = format!("{}: ", self.path().display());
+        text.strip_prefix(&prefix).map_or_else(|| text.clone(), str::to_owned)
     }
 }

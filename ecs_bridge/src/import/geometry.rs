@@ -64,6 +64,57 @@ pub(super) fn fan_to_list(fan: &[u32]) -> Vec<u32> {
     list
 }
 
+/// Working memory of MikkTSpace per triangle (its triangle, group, edge and tangent-space
+/// tables: about 400 bytes, rounded up).
+const MIKKTSPACE_BYTES_PER_TRIANGLE: u64 = 512;
+
+/// What [`completion_bytes`] needs to know of a primitive: counts and which attributes it has.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Shape {
+    pub vertices: u64,
+    pub indices: u64,
+    pub normals: bool,
+    pub tangents: bool,
+    pub uv: bool,
+    pub colors: bool,
+}
+
+impl Shape {
+    pub fn of(raw: &RawPrimitive) -> Self {
+        Self {
+            vertices: raw.positions.len() as u64,
+            indices: raw.indices.len() as u64,
+            normals: raw.normals.is_some(),
+            tangents: raw.tangents.is_some(),
+            uv: raw.uv0.is_some(),
+            colors: raw.colors.is_some(),
+        }
+    }
+}
+
+/// An upper bound of the bytes [`complete`] allocates for a primitive of `shape`, to reserve
+/// beforehand.
+pub(super) fn completion_bytes(shape: Shape) -> u64 {
+    // Position, normal, tangent and index, then the optional attributes.
+    let per_vertex = 12 + 12 + 16 + 4 + if shape.uv { 8 } else { 0 } + if shape.colors { 16 } else { 0 };
+    // Flat shading un-indexes every triangle; otherwise normals and tangents are rebuilt.
+    let vertices = if shape.normals { shape.vertices } else { shape.indices };
+    let triangles = shape.indices / 3;
+    let mikktspace =
+        if !shape.tangents && shape.uv { triangles.saturating_mul(MIKKTSPACE_BYTES_PER_TRIANGLE) } else { 0 };
+    vertices.saturating_mul(per_vertex).saturating_add(mikktspace)
+}
+
+/// The bytes [`merge`] allocates for `prims` (nothing for a single primitive: it is moved).
+pub(super) fn merge_bytes(prims: &[Primitive]) -> u64 {
+    if prims.len() < 2 {
+        return 0;
+    }
+    let vertices: u64 = prims.iter().map(|p| p.positions.len() as u64).sum();
+    let indices: u64 = prims.iter().map(|p| p.indices.len() as u64).sum();
+    vertices.saturating_mul(12 + 12 + 16 + 8 + 16).saturating_add(indices.saturating_mul(4))
+}
+
 /// Checks the primitive (counts and indices) and fills in missing normals and tangents.
 /// Errors are plain messages; the caller adds the file and primitive.
 pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primitive, String> {

@@ -3,7 +3,7 @@
 //! The `gltf` crate is used for its JSON types only; GLB chunks (glb.rs), buffers and images
 //! are loaded by this importer with limits, and every index from the file is looked up with `get`.
 
-use std::borrow::Cow;
+use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{Vec2, Vec3, Vec4};
@@ -24,7 +24,27 @@ const SUPPORTED_EXTENSIONS: &[&str] =
 pub(super) struct Doc<'a> {
     pub ctx: &'a Ctx<'a>,
     pub root: &'a json::Root,
-    pub buffers: Vec<Cow<'a, [u8]>>,
+    pub buffers: Vec<Buffer<'a>>,
+}
+
+/// One glTF buffer's bytes, cut to its declared `byteLength`.
+pub(super) enum Buffer<'a> {
+    /// Not read: no mesh or image uses it.
+    Unused,
+    /// The GLB's binary chunk.
+    Blob(&'a [u8]),
+    /// A file or `data:` URI; buffers naming the same file share one copy.
+    Loaded(Arc<Vec<u8>>, usize),
+}
+
+impl Buffer<'_> {
+    pub fn bytes(&self) -> &[u8] {
+        match self {
+            Self::Unused => &[],
+            Self::Blob(bytes) => bytes,
+            Self::Loaded(bytes, len) => bytes.get(..*len).unwrap_or(bytes),
+        }
+    }
 }
 
 pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportError> {
@@ -155,33 +175,35 @@ fn used_buffers(root: &json::Root) -> Vec<bool> {
     used
 }
 
-fn load_buffers<'a>(ctx: &Ctx, root: &json::Root, blob: Option<&'a [u8]>) -> Result<Vec<Cow<'a, [u8]>>, ImportError> {
+fn load_buffers<'a>(ctx: &Ctx, root: &json::Root, blob: Option<&'a [u8]>) -> Result<Vec<Buffer<'a>>, ImportError> {
     let used = used_buffers(root);
     let mut buffers = Vec::with_capacity(root.buffers.len());
     for (index, buffer) in root.buffers.iter().enumerate() {
         if !used.get(index).copied().unwrap_or(false) {
-            buffers.push(Cow::Borrowed(&[][..]));
+            buffers.push(Buffer::Unused);
             continue;
         }
         let declared = buffer.byte_length.0;
-        let mut data: Cow<[u8]> = match &buffer.uri {
-            Some(uri) => Cow::Owned(uri::load_gltf_uri(ctx, uri, &format!("buffer {index}"))?),
-            None if index == 0 => Cow::Borrowed(
-                blob.ok_or_else(|| ctx.malformed("buffer 0 has no uri and the file has no GLB binary chunk"))?,
-            ),
+        let (available, data) = match &buffer.uri {
+            Some(uri) => {
+                let bytes = uri::load_gltf_uri(ctx, uri, &format!("buffer {index}"))?;
+                let declared = usize::try_from(declared).unwrap_or(usize::MAX);
+                (bytes.len(), Buffer::Loaded(Arc::clone(&bytes), declared))
+            }
+            None if index == 0 => {
+                let blob =
+                    blob.ok_or_else(|| ctx.malformed("buffer 0 has no uri and the file has no GLB binary chunk"))?;
+                let declared = usize::try_from(declared).unwrap_or(usize::MAX);
+                (blob.len(), Buffer::Blob(blob.get(..declared).unwrap_or(blob)))
+            }
             None => {
                 return Err(ctx.malformed(format!("buffer {index} has no uri (only buffer 0 may use the GLB chunk)")));
             }
         };
-        if (data.len() as u64) < declared {
+        if (available as u64) < declared {
             return Err(
-                ctx.malformed(format!("buffer {index} declares {declared} bytes but its data holds {}", data.len()))
+                ctx.malformed(format!("buffer {index} declares {declared} bytes but its data holds {available}"))
             );
-        }
-        let declared = usize::try_from(declared).unwrap_or(usize::MAX);
-        match &mut data {
-            Cow::Borrowed(b) => *b = b.get(..declared).unwrap_or(b),
-            Cow::Owned(v) => v.truncate(declared),
         }
         buffers.push(data);
         ctx.check_time("loading buffers")?;
@@ -209,6 +231,14 @@ fn import_meshes(doc: &Doc) -> Result<(Vec<renderer::MeshData>, MeshMap), Import
             ctx.limits.max_total_vertices
         )));
     }
+    // What reading every primitive will reserve (below, piece by piece) must fit the budget
+    // as a whole: a file that declares too much fails here, before any of it is allocated.
+    let planned = doc.root.meshes.iter().flat_map(|m| &m.primitives).map(|p| planned_bytes(doc, p));
+    let planned = planned.fold(0_u64, u64::saturating_add);
+    ctx.check_fits(planned, || match doc.root.meshes.len() {
+        1 => "the vertex and index data of the mesh".to_owned(),
+        n => format!("the vertex and index data of {n} meshes"),
+    })?;
     let results: Vec<_> =
         doc.root.meshes.par_iter().enumerate().map(|(index, mesh)| import_mesh(doc, index, mesh)).collect();
     let mut meshes = Vec::new();
@@ -223,6 +253,43 @@ fn import_meshes(doc: &Doc) -> Result<(Vec<renderer::MeshData>, MeshMap), Import
         }
     }
     Ok((meshes, map))
+}
+
+/// The bytes reading `prim` reserves, from its accessors' declared counts (read twice:
+/// decoded, then copied into vectors), its indices and the normals and tangents made for it.
+fn planned_bytes(doc: &Doc, prim: &json::mesh::Primitive) -> u64 {
+    if matches!(prim.mode, Checked::Valid(Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip)) {
+        return 0;
+    }
+    let attribute = |semantic: Semantic| prim.attributes.get(&Checked::Valid(semantic)).map(json::Index::value);
+    let Some(position) = attribute(Semantic::Positions) else { return 0 };
+    let declared = |accessor: usize| -> (u64, u64) {
+        let Some(a) = doc.root.accessors.get(accessor) else { return (0, 0) };
+        let components = match a.type_ {
+            Checked::Valid(ty) => ty.multiplicity() as u64,
+            Checked::Invalid => 0,
+        };
+        (a.count.0, a.count.0.saturating_mul(components).saturating_mul(4))
+    };
+    let (vertices, _) = declared(position);
+    let read =
+        [Semantic::Positions, Semantic::Normals, Semantic::Tangents, Semantic::TexCoords(0), Semantic::Colors(0)];
+    let attributes =
+        read.into_iter().filter_map(attribute).map(|a| declared(a).1.saturating_mul(2)).fold(0, u64::saturating_add);
+    let read_indices = prim.indices.map_or(vertices, |a| declared(a.value()).0);
+    // Strips and fans become lists of up to three indices per index read.
+    let strip = matches!(prim.mode, Checked::Valid(Mode::TriangleStrip | Mode::TriangleFan));
+    let indices = if strip { read_indices.saturating_mul(3) } else { read_indices };
+    let index_bytes = read_indices.saturating_add(if strip { indices } else { 0 }).saturating_mul(4);
+    let shape = geometry::Shape {
+        vertices,
+        indices,
+        normals: attribute(Semantic::Normals).is_some(),
+        tangents: attribute(Semantic::Tangents).is_some(),
+        uv: attribute(Semantic::TexCoords(0)).is_some(),
+        colors: attribute(Semantic::Colors(0)).is_some(),
+    };
+    attributes.saturating_add(index_bytes).saturating_add(geometry::completion_bytes(shape))
 }
 
 /// A mesh and the material of each of its sections.
@@ -248,6 +315,7 @@ fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<Mesh
             }
             None => None,
         };
+        ctx.reserve(geometry::completion_bytes(geometry::Shape::of(&raw)), || format!("{what}: normals and tangents"))?;
         let done = geometry::complete(raw, &mut repairs).map_err(|e| ctx.malformed(format!("{what}: {e}")))?;
         prims.push(done);
         materials.push(material);
@@ -261,6 +329,7 @@ fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<Mesh
     if mesh.primitives.iter().any(|p| p.targets.as_ref().is_some_and(|t| !t.is_empty())) {
         ctx.warn("morph targets are not supported; the base shape is imported");
     }
+    ctx.reserve(geometry::merge_bytes(&prims), || format!("merging the primitives of mesh {index}"))?;
     let merged = geometry::merge(label, prims).map_err(|e| ctx.malformed(e))?;
     Ok(merged.map(|m| (m, materials)))
 }
@@ -324,22 +393,32 @@ fn read_primitive(
             )));
         }
     }
-    let positions = vec3s(doc.read_floats(position, &format!("{what} POSITION"), &[Type::Vec3])?.1);
+    // Each attribute's values are copied once more into vectors: reserved with them.
+    let floats = |accessor: usize, name: &str, types: &[Type]| -> Result<(usize, Vec<f32>), ImportError> {
+        let what = format!("{what} {name}");
+        let (components, flat) = doc.read_floats(accessor, &what, types)?;
+        ctx.reserve_array::<f32>(flat.len(), || what.clone())?;
+        Ok((components, flat))
+    };
+    let positions = vec3s(floats(position, "POSITION", &[Type::Vec3])?.1);
     let normals = match attribute(Semantic::Normals) {
-        Some(a) => Some(vec3s(doc.read_floats(a, &format!("{what} NORMAL"), &[Type::Vec3])?.1)),
+        Some(a) => Some(vec3s(floats(a, "NORMAL", &[Type::Vec3])?.1)),
         None => None,
     };
     let tangents = match attribute(Semantic::Tangents) {
-        Some(a) => Some(vec4s(doc.read_floats(a, &format!("{what} TANGENT"), &[Type::Vec4])?.1)),
+        Some(a) => Some(vec4s(floats(a, "TANGENT", &[Type::Vec4])?.1)),
         None => None,
     };
     let uv0 = match attribute(Semantic::TexCoords(uv_set)) {
-        Some(a) => Some(vec2s(doc.read_floats(a, &format!("{what} TEXCOORD_{uv_set}"), &[Type::Vec2])?.1)),
+        Some(a) => Some(vec2s(floats(a, &format!("TEXCOORD_{uv_set}"), &[Type::Vec2])?.1)),
         None => None,
     };
     let colors = match attribute(Semantic::Colors(0)) {
-        Some(a) => match doc.read_floats(a, &format!("{what} COLOR_0"), &[Type::Vec3, Type::Vec4])? {
-            (3, v) => Some(vec3s(v).into_iter().map(|c| c.extend(1.0)).collect()),
+        Some(a) => match floats(a, "COLOR_0", &[Type::Vec3, Type::Vec4])? {
+            (3, v) => {
+                ctx.reserve_array::<f32>(v.len() / 3, || format!("{what} COLOR_0"))?;
+                Some(vec3s(v).into_iter().map(|c| c.extend(1.0)).collect())
+            }
             (_, v) => Some(vec4s(v)),
         },
         None => None,
@@ -348,9 +427,13 @@ fn read_primitive(
         Some(a) => doc.read_indices(a.value(), &format!("{what} indices"))?,
         None => {
             let n = u32::try_from(positions.len()).map_err(|_| ctx.limit(format!("{what} has too many vertices")))?;
+            ctx.reserve_array::<u32>(positions.len(), || format!("{what} indices"))?;
             (0..n).collect()
         }
     };
+    if matches!(mode, Mode::TriangleStrip | Mode::TriangleFan) {
+        ctx.reserve_array::<u32>(indices.len().saturating_mul(3), || format!("{what} triangulated indices"))?;
+    }
     let mut indices = match mode {
         Mode::TriangleStrip => geometry::strip_to_list(&indices),
         Mode::TriangleFan => geometry::fan_to_list(&indices),

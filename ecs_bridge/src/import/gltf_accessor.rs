@@ -23,7 +23,8 @@ impl Doc<'_> {
         let buffer = self
             .buffers
             .get(buffer_index)
-            .ok_or_else(|| ctx.malformed(format!("buffer view {index} refers to missing buffer {buffer_index}")))?;
+            .ok_or_else(|| ctx.malformed(format!("buffer view {index} refers to missing buffer {buffer_index}")))?
+            .bytes();
         let offset = view.byte_offset.map_or(0, |o| o.0);
         let length = view.byte_length.0;
         let end = offset.saturating_add(length);
@@ -103,6 +104,13 @@ impl Doc<'_> {
         let elem_size = comps * comp_size;
         let count = usize::try_from(count).map_err(|_| bad("is too large".into()))?;
         let total = count.checked_mul(comps).ok_or_else(|| bad("is too large".into()))?;
+        // Checked against the data below where there is a buffer view; without one the
+        // values are zeros (plus sparse ones) that only the budget bounds.
+        if accessor.buffer_view.is_none() {
+            ctx.reserve_array::<T>(total, || {
+                format!("{what} (accessor {index}, {count} elements without a buffer view)")
+            })?;
+        }
 
         let mut out = match accessor.buffer_view {
             Some(view) => {
@@ -122,6 +130,7 @@ impl Doc<'_> {
                     )));
                 }
                 let offset = usize::try_from(offset).map_err(|_| bad("offset is too large".into()))?;
+                ctx.reserve_array::<T>(total, || format!("{what} (accessor {index}, {count} elements)"))?;
                 let data = bytes.get(offset..).unwrap_or_default();
                 let out = T::dense(data, count, stride, elem_size, component, normalized);
                 if out.len() != total {

@@ -2,8 +2,9 @@
 //! KHR_materials_emissive_strength included); images are decoded in parallel.
 //!
 //! A glTF texture used both as colour and as data becomes two textures (sRGB and linear).
+//! An image that is missing or cannot be decoded is left out with a warning: the material
+//! slots using it stay empty and the rest of the model imports.
 
-use std::borrow::Cow;
 use std::collections::HashMap;
 
 use glam::{Vec2, Vec3, Vec4};
@@ -12,7 +13,7 @@ use json::validation::Checked;
 use renderer::{AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, UvTransform, WrapMode};
 
 use super::gltf::Doc;
-use super::images::{self, Encoded};
+use super::images::{self, Encoded, EncodedBytes};
 use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, uri};
 
 /// glTF textures in use, keyed by (texture index, colour space), in first-use order.
@@ -31,7 +32,14 @@ pub(super) fn import_materials(
     for (index, material) in doc.root.materials.iter().enumerate() {
         materials.push(import_material(doc, index, material, &mut uses)?);
     }
-    let textures = load_textures(doc, &uses, stats)?;
+    let (textures, texture_of_use) = load_textures(doc, &uses, stats)?;
+    for material in &mut materials {
+        for slot in material.texture_slots_mut() {
+            *slot = slot
+                .take()
+                .and_then(|r| Some(ImportedTextureRef { texture: *texture_of_use.get(r.texture)?.as_ref()?, ..r }));
+        }
+    }
     Ok((materials, textures))
 }
 
@@ -168,16 +176,23 @@ fn texture_ref(
     Ok(Some(ImportedTextureRef { texture: index, tex_coord, transform }))
 }
 
-fn load_textures(doc: &Doc, uses: &TextureUses, stats: &mut ImportStats) -> Result<Vec<TextureData>, ImportError> {
+/// Reads, decodes and makes the textures of `uses`. Returns them and, for each use, its
+/// index among them: `None` where the image is missing or cannot be decoded (a warning).
+fn load_textures(
+    doc: &Doc,
+    uses: &TextureUses,
+    stats: &mut ImportStats,
+) -> Result<(Vec<TextureData>, Vec<Option<usize>>), ImportError> {
     let ctx = doc.ctx;
     // Each image is read and decoded once, however many textures use it.
-    let mut image_slot: HashMap<usize, usize> = HashMap::new();
+    let mut image_slot: HashMap<usize, Option<usize>> = HashMap::new();
     let mut encoded = Vec::new();
-    let mut texture_image = Vec::with_capacity(uses.keys.len());
+    // Per use, its image's index in `encoded`; `None` when it could not be read.
+    let mut use_image: Vec<Option<usize>> = Vec::with_capacity(uses.keys.len());
     for &(texture, _) in &uses.keys {
         let image_index = doc.root.textures.get(texture).map_or(0, |t| t.source.value());
         if let Some(&slot) = image_slot.get(&image_index) {
-            texture_image.push(slot);
+            use_image.push(slot);
             continue;
         }
         let image = doc
@@ -186,43 +201,71 @@ fn load_textures(doc: &Doc, uses: &TextureUses, stats: &mut ImportStats) -> Resu
             .get(image_index)
             .ok_or_else(|| ctx.malformed(format!("image {image_index} does not exist")))?;
         let what = format!("image {image_index}");
-        let bytes: Cow<[u8]> = match (&image.uri, image.buffer_view) {
-            (Some(uri), _) => Cow::Owned(uri::load_gltf_uri(ctx, uri, &what)?),
-            (None, Some(view)) => Cow::Borrowed(doc.view_bytes(view.value())?.0),
-            (None, None) => {
-                return Err(ctx.malformed(format!("{what} has neither a uri nor a bufferView")));
-            }
-        };
         let label = image
             .name
             .clone()
             .or_else(|| image.uri.as_deref().filter(|u| !u.starts_with("data:")).map(uri::shorten))
-            .unwrap_or(what);
-        image_slot.insert(image_index, encoded.len());
-        texture_image.push(encoded.len());
-        encoded.push(Encoded { label, bytes });
+            .unwrap_or_else(|| what.clone());
+        let loaded = match (&image.uri, image.buffer_view) {
+            (Some(uri), _) => uri::load_gltf_uri(ctx, uri, &what).map(EncodedBytes::File),
+            (None, Some(view)) => doc.view_bytes(view.value()).map(|(bytes, _)| EncodedBytes::Borrowed(bytes)),
+            (None, None) => Err(ctx.malformed(format!("{what} has neither a uri nor a bufferView"))),
+        };
+        let slot = match loaded {
+            Ok(bytes) => {
+                encoded.push(Encoded { label, bytes });
+                Some(encoded.len() - 1)
+            }
+            Err(e) if e.is_skippable_texture_error() => {
+                warn_skipped(doc, &label, &e);
+                None
+            }
+            Err(e) => return Err(e),
+        };
+        image_slot.insert(image_index, slot);
+        use_image.push(slot);
         ctx.check_time("reading images")?;
     }
     let mut decoded = Vec::with_capacity(encoded.len());
-    for result in images::decode_all(ctx, &encoded, stats) {
-        decoded.push(Some(result?));
+    for (result, image) in images::decode_all(ctx, &encoded, stats)?.into_iter().zip(&encoded) {
+        match result {
+            Ok(pixels) => decoded.push(Some(pixels)),
+            Err(e) if e.is_skippable_texture_error() => {
+                warn_skipped(doc, &image.label, &e);
+                decoded.push(None);
+            }
+            Err(e) => return Err(e),
+        }
     }
     // The last texture using an image takes its pixels; earlier ones copy them.
     let mut uses_left = vec![0_usize; decoded.len()];
-    for &slot in &texture_image {
+    for &slot in use_image.iter().flatten() {
         if let Some(n) = uses_left.get_mut(slot) {
             *n += 1;
         }
     }
     let mut textures = Vec::with_capacity(uses.keys.len());
-    for (&(texture, color_space), &slot) in uses.keys.iter().zip(&texture_image) {
-        let json_texture = doc.root.textures.get(texture);
-        let (Some(left), Some(entry)) = (uses_left.get_mut(slot), decoded.get_mut(slot)) else {
+    let mut texture_of_use = Vec::with_capacity(uses.keys.len());
+    for (&(texture, color_space), &slot) in uses.keys.iter().zip(&use_image) {
+        let (Some(slot), Some(left)) = (slot, slot.and_then(|s| uses_left.get_mut(s))) else {
+            texture_of_use.push(None);
             continue;
         };
         *left = left.saturating_sub(1);
-        let image = if *left == 0 { entry.take() } else { entry.clone() };
-        let Some(image) = image else { continue };
+        let last_use = *left == 0;
+        let image = match decoded.get_mut(slot) {
+            Some(entry) if last_use => entry.take(),
+            Some(Some(image)) => {
+                ctx.reserve(image.rgba8.len() as u64, || format!("a second copy of image {}", texture))?;
+                Some(image.clone())
+            }
+            _ => None,
+        };
+        let Some(image) = image else {
+            texture_of_use.push(None);
+            continue;
+        };
+        let json_texture = doc.root.textures.get(texture);
         let label = json_texture
             .and_then(|t| t.name.clone())
             .or_else(|| encoded.get(slot).map(|e| e.label.clone()))
@@ -232,6 +275,7 @@ fn load_textures(doc: &Doc, uses: &TextureUses, stats: &mut ImportStats) -> Resu
             .and_then(|s| doc.root.samplers.get(s.value()))
             .map(sampler_desc)
             .unwrap_or_default();
+        texture_of_use.push(Some(textures.len()));
         textures.push(TextureData {
             label,
             width: image.width,
@@ -241,7 +285,13 @@ fn load_textures(doc: &Doc, uses: &TextureUses, stats: &mut ImportStats) -> Resu
             sampler,
         });
     }
-    Ok(textures)
+    Ok((textures, texture_of_use))
+}
+
+/// The warning for an image left out of the import: it names the image and says why.
+fn warn_skipped(doc: &Doc, label: &str, error: &ImportError) {
+    doc.ctx
+        .warn(format!("texture image '{label}' is left out ({}); the materials using it do without", error.message()));
 }
 
 fn sampler_desc(sampler: &json::texture::Sampler) -> SamplerDesc {

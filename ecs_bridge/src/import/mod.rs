@@ -1,8 +1,12 @@
 //! Model importers (glTF 2.0 and OBJ/MTL) that turn a file into renderer-ready CPU data.
 //!
 //! Import is bounded in time and memory by [`ImportLimits`], never panics on bad input and
-//! returns an [`ImportError`] that names the file and the problem.
+//! returns an [`ImportError`] that names the file and the problem. Memory is one budget per
+//! import ([`ImportBudget`], `ImportLimits::memory_budget_bytes`), reserved before every
+//! allocation the file's numbers decide; files are read once per import however often they
+//! are named. A texture that is missing or cannot be decoded is left out with a warning.
 
+mod budget;
 mod error;
 mod geometry;
 mod glb;
@@ -17,13 +21,16 @@ mod tests;
 mod uri;
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use glam::{Quat, Vec3};
 use renderer::{LightKind, MaterialDesc, MeshData, TextureData, TextureId, TextureRef, UvTransform};
 
+pub use budget::{
+    DEFAULT_MEMORY_BUDGET_BYTES, ImportBudget, MEMORY_BUDGET_ENV, budget_from_env, format_bytes, parse_byte_size,
+};
 pub use error::ImportError;
 
 /// Upper bounds an import must stay within; checked before allocating.
@@ -39,9 +46,14 @@ pub struct ImportLimits {
     pub max_total_vertices: u64,
     /// Wall-clock budget for the whole import, checked between steps.
     pub time_limit: Duration,
+    /// Bytes the import may allocate for file data, decoded buffers, geometry and pixels,
+    /// summed over the whole import and all its threads ([`ImportBudget`]).
+    pub memory_budget_bytes: u64,
 }
 
 impl Default for ImportLimits {
+    /// The built-in limits; the memory budget is [`DEFAULT_MEMORY_BUDGET_BYTES`] (4 GiB)
+    /// unless `IMPORT_MEMORY_BUDGET` says otherwise.
     fn default() -> Self {
         Self {
             max_file_bytes: 2 << 30,
@@ -49,6 +61,7 @@ impl Default for ImportLimits {
             max_image_pixels: 64 << 20,
             max_total_vertices: 50_000_000,
             time_limit: Duration::from_secs(60),
+            memory_budget_bytes: budget_from_env(),
         }
     }
 }
@@ -56,8 +69,10 @@ impl Default for ImportLimits {
 /// Counters of one import.
 #[derive(Clone, Debug, Default)]
 pub struct ImportStats {
-    /// Bytes read from disk and from `data:` URIs.
+    /// Bytes read from disk and from `data:` URIs (each file once).
     pub bytes_read: u64,
+    /// Bytes reserved from the memory budget ([`ImportLimits::memory_budget_bytes`]).
+    pub budget_used_bytes: u64,
     /// Number of images decoded.
     pub images_decoded: usize,
     /// Wall-clock time of the (parallel) image decoding step.
@@ -133,6 +148,17 @@ impl ImportedMaterial {
             emissive_texture: resolve(&self.emissive_texture),
             ..self.desc.clone()
         }
+    }
+
+    /// The five texture slots, for rewriting their texture indices.
+    fn texture_slots_mut(&mut self) -> [&mut Option<ImportedTextureRef>; 5] {
+        [
+            &mut self.base_color_texture,
+            &mut self.metallic_roughness_texture,
+            &mut self.normal_texture,
+            &mut self.occlusion_texture,
+            &mut self.emissive_texture,
+        ]
     }
 
     fn from_desc(desc: MaterialDesc) -> Self {
@@ -214,8 +240,10 @@ pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, 
         Format::Obj => obj::import(&ctx, &bytes)?,
     };
     scene.warnings = ctx.take_warnings();
-    scene.files_read = std::mem::take(&mut *ctx.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
+    let files = std::mem::take(&mut *ctx.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
+    scene.files_read = files.into_iter().map(|f| f.path).collect();
     scene.stats.bytes_read = ctx.bytes_read.load(Ordering::Relaxed);
+    scene.stats.budget_used_bytes = ctx.budget.used_bytes();
     scene.stats.total_time = ctx.start.elapsed();
     scene.stats.threads = rayon::current_num_threads();
     Ok(scene)
@@ -226,16 +254,27 @@ enum Format {
     Obj,
 }
 
-/// State shared by the steps of one import: file, limits, clock, warnings, byte counter.
+/// State shared by the steps of one import: file, limits, clock, memory budget, warnings,
+/// byte counter and the files read so far.
 pub(crate) struct Ctx<'a> {
     pub path: &'a Path,
     /// The model's folder, canonical; no file outside it is read.
     pub base_dir: PathBuf,
     pub limits: &'a ImportLimits,
     start: Instant,
+    budget: ImportBudget,
     bytes_read: AtomicU64,
     warnings: Mutex<Vec<String>>,
-    files: Mutex<Vec<PathBuf>>,
+    /// Every file read, in first-read order, with its bytes: a file named twice is read once.
+    files: Mutex<Vec<ReadFile>>,
+}
+
+/// A file an import read and its contents.
+struct ReadFile {
+    path: PathBuf,
+    /// `path` canonicalized where possible: the key that finds the file again.
+    key: PathBuf,
+    bytes: Arc<Vec<u8>>,
 }
 
 impl<'a> Ctx<'a> {
@@ -254,6 +293,7 @@ impl<'a> Ctx<'a> {
             base_dir,
             limits,
             start: Instant::now(),
+            budget: ImportBudget::new(limits.memory_budget_bytes),
             bytes_read: AtomicU64::new(0),
             warnings: Mutex::new(Vec::new()),
             files: Mutex::new(Vec::new()),
@@ -297,13 +337,55 @@ impl<'a> Ctx<'a> {
         ImportError::LimitExceeded { path: self.path.to_owned(), message: message.into() }
     }
 
-    /// Reads a whole file after checking its size against `max_file_bytes`.
-    pub fn read_file(&self, file: &Path, what: &str) -> Result<Vec<u8>, ImportError> {
-        let bytes = uri::read_bounded(self, file, what)?;
-        let mut files = self.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if !files.iter().any(|f| f == file) {
-            files.push(file.to_owned());
+    /// Reserves `bytes` of the memory budget for `what`, before allocating them.
+    pub fn reserve(&self, bytes: u64, what: impl FnOnce() -> String) -> Result<(), ImportError> {
+        self.budget.reserve(bytes).map_err(|over| ImportError::BudgetExceeded {
+            path: self.path.to_owned(),
+            what: what(),
+            requested_bytes: over.requested_bytes,
+            used_bytes: over.used_bytes,
+            budget_bytes: over.limit_bytes,
+        })
+    }
+
+    /// Fails as [`Self::reserve`] would if `bytes` were reserved now, without reserving them:
+    /// a check of a whole step's plan before its pieces reserve what they allocate.
+    pub fn check_fits(&self, bytes: u64, what: impl FnOnce() -> String) -> Result<(), ImportError> {
+        let used_bytes = self.budget.used_bytes();
+        if used_bytes.saturating_add(bytes) <= self.budget.limit_bytes() {
+            return Ok(());
         }
+        Err(ImportError::BudgetExceeded {
+            path: self.path.to_owned(),
+            what: what(),
+            requested_bytes: bytes,
+            used_bytes,
+            budget_bytes: self.budget.limit_bytes(),
+        })
+    }
+
+    /// [`Self::reserve`] for `count` values of `T`.
+    pub fn reserve_array<T>(&self, count: usize, what: impl FnOnce() -> String) -> Result<(), ImportError> {
+        let bytes = (count as u64).saturating_mul(std::mem::size_of::<T>() as u64);
+        self.reserve(bytes, what)
+    }
+
+    /// Reads a whole file after checking its size against `max_file_bytes` and reserving
+    /// it from the budget; a file already read by this import is not read again.
+    pub fn read_file(&self, file: &Path, what: &str) -> Result<Arc<Vec<u8>>, ImportError> {
+        let key = file.canonicalize().unwrap_or_else(|_| file.to_owned());
+        let known = |files: &[ReadFile]| files.iter().find(|f| f.key == key).map(|f| Arc::clone(&f.bytes));
+        if let Some(bytes) = known(&self.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner)) {
+            return Ok(bytes);
+        }
+        // Read without holding the lock (images are read while other threads decode); two
+        // threads racing for the same new file both read it, and the first one is kept.
+        let bytes = Arc::new(uri::read_bounded(self, file, what)?);
+        let mut files = self.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(bytes) = known(&files) {
+            return Ok(bytes);
+        }
+        files.push(ReadFile { path: file.to_owned(), key, bytes: Arc::clone(&bytes) });
         Ok(bytes)
     }
 }

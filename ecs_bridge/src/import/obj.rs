@@ -3,6 +3,8 @@
 //!
 //! Material libraries and textures are read only from inside the model's folder.
 
+use std::borrow::Cow;
+use std::cell::RefCell;
 use std::io::Cursor;
 use std::path::Path;
 
@@ -10,13 +12,22 @@ use glam::{Vec2, Vec3, Vec4};
 use renderer::{AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, UvTransform};
 
 use super::geometry::{self, RawPrimitive, Repairs};
-use super::images::{self, Encoded};
+use super::images::{self, Encoded, EncodedBytes};
 use super::{Ctx, ImportError, ImportStats, ImportedMaterial, ImportedNode, ImportedScene, ImportedTextureRef, uri};
 
 pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportError> {
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
-    let (models, materials) = tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |p| load_mtl(ctx, p))
-        .map_err(|e| ctx.malformed(format!("invalid OBJ: {e}")))?;
+    // An error that must end the import (time, memory budget) met inside tobj's callback.
+    let fatal = RefCell::new(None);
+    // Last line of defence: a panic inside tobj is a clear error, not a crash.
+    let loaded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |p| load_mtl(ctx, p, &fatal))
+    }))
+    .map_err(|_| ctx.malformed("the OBJ reader (tobj) failed on this file"))?;
+    if let Some(e) = fatal.into_inner() {
+        return Err(e);
+    }
+    let (models, materials) = loaded.map_err(|e| ctx.malformed(format!("invalid OBJ: {e}")))?;
     ctx.check_time("parsing OBJ")?;
     // A failed library was already reported by `load_mtl`.
     let materials = materials.unwrap_or_default();
@@ -34,9 +45,13 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
     for (index, model) in models.iter().enumerate() {
         ctx.check_time("building OBJ meshes")?;
         let name = if model.name.is_empty() { format!("object {index}") } else { model.name.clone() };
+        ctx.reserve(copy_bytes(&model.mesh), || format!("object '{name}'"))?;
         let Some(raw) = raw_primitive(&model.mesh) else {
             continue;
         };
+        ctx.reserve(geometry::completion_bytes(geometry::Shape::of(&raw)), || {
+            format!("object '{name}': normals and tangents")
+        })?;
         let prim = geometry::complete(raw, &mut repairs).map_err(|e| ctx.malformed(format!("object '{name}': {e}")))?;
         let Some(mesh) = geometry::merge(name.clone(), vec![prim]).map_err(|e| ctx.malformed(e))? else {
             continue;
@@ -70,7 +85,8 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
 }
 
 /// Loads a material library named by `mtllib`; names with spaces may also list several files.
-fn load_mtl(ctx: &Ctx, reference: &Path) -> tobj::MTLLoadResult {
+/// A library that cannot be read is a warning; an error that ends the import goes to `fatal`.
+fn load_mtl(ctx: &Ctx, reference: &Path, fatal: &RefCell<Option<ImportError>>) -> tobj::MTLLoadResult {
     let reference = reference.to_string_lossy();
     let whole = uri::resolve_local(ctx, &reference);
     let files: Vec<String> = match whole {
@@ -84,12 +100,16 @@ fn load_mtl(ctx: &Ctx, reference: &Path) -> tobj::MTLLoadResult {
             uri::resolve_local(ctx, &file).and_then(|path| ctx.read_file(&path, &format!("material library '{file}'")));
         let bytes = match loaded {
             Ok(bytes) => bytes,
-            Err(e) => {
-                ctx.warn(e.to_string());
+            Err(e) if e.is_skippable_texture_error() => {
+                ctx.warn(e.message());
                 continue;
             }
+            Err(e) => {
+                fatal.borrow_mut().get_or_insert(e);
+                return Err(tobj::LoadError::OpenFileFailed);
+            }
         };
-        match tobj::load_mtl_buf(&mut Cursor::new(bytes)) {
+        match tobj::load_mtl_buf(&mut Cursor::new(complete_colour_lines(&bytes))) {
             Ok((list, _)) => {
                 for material in list {
                     names.insert(material.name.clone(), materials.len());
@@ -104,6 +124,42 @@ fn load_mtl(ctx: &Ctx, reference: &Path) -> tobj::MTLLoadResult {
     } else {
         Ok((materials, names.into_iter().collect()))
     }
+}
+
+/// tobj 4.0.5 panics on a `Ka`, `Kd`, `Ks` or `Ke` line with fewer than three numbers. MTL
+/// says a lone r stands for r r r, so such lines are completed with their last number (and
+/// dropped when they have none) before tobj reads them.
+fn complete_colour_lines(mtl: &[u8]) -> Cow<'_, [u8]> {
+    fn words(line: &[u8]) -> Vec<&[u8]> {
+        line.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty()).collect()
+    }
+    let short = |line: &[u8]| {
+        let words = words(line);
+        matches!(words.first(), Some(&(b"Ka" | b"Kd" | b"Ks" | b"Ke"))) && words.len() < 4
+    };
+    if !mtl.split(|&b| b == b'\n').any(short) {
+        return Cow::Borrowed(mtl);
+    }
+    let mut out = Vec::with_capacity(mtl.len() + 64);
+    for line in mtl.split(|&b| b == b'\n') {
+        if !short(line) {
+            out.extend_from_slice(line);
+        } else if let [key, values @ .., last] = words(line).as_slice() {
+            out.extend_from_slice(key);
+            for value in values.iter().chain(std::iter::repeat_n(last, 4 - values.len() - 1)) {
+                out.push(b' ');
+                out.extend_from_slice(value);
+            }
+        }
+        out.push(b'\n');
+    }
+    Cow::Owned(out)
+}
+
+/// The bytes [`raw_primitive`] copies out of `mesh`.
+fn copy_bytes(mesh: &tobj::Mesh) -> u64 {
+    let floats = mesh.positions.len() + mesh.normals.len() + mesh.texcoords.len() + mesh.vertex_color.len() * 4 / 3;
+    (floats as u64 + mesh.indices.len() as u64).saturating_mul(4)
 }
 
 fn raw_primitive(mesh: &tobj::Mesh) -> Option<RawPrimitive> {
@@ -159,9 +215,12 @@ fn import_materials(
             match uri::resolve_local(ctx, &file).and_then(|p| ctx.read_file(&p, &format!("texture '{file}'"))) {
                 Ok(bytes) => {
                     pending.push((index, slot, space, transform, encoded.len()));
-                    encoded.push(Encoded { label: file, bytes: bytes.into() });
+                    encoded.push(Encoded { label: file, bytes: EncodedBytes::File(bytes) });
                 }
-                Err(e) => ctx.warn(format!("{e}; the material has no such texture")),
+                Err(e) if e.is_skippable_texture_error() => {
+                    ctx.warn(format!("{}; the material has no such texture", e.message()));
+                }
+                Err(e) => return Err(e),
             }
         }
         ctx.check_time("reading OBJ textures")?;
@@ -169,18 +228,22 @@ fn import_materials(
     if materials.iter().any(|m| m.normal_texture.is_some()) {
         ctx.warn("OBJ bump maps (map_Bump/bump) are height maps and are not imported");
     }
-    let decoded = images::decode_all(ctx, &encoded, stats);
-    let mut textures = Vec::new();
-    for (material, slot, color_space, transform, image_slot) in pending {
-        let (Some(result), Some(m)) = (decoded.get(image_slot), out.get_mut(material)) else {
-            continue;
-        };
-        let image = match result {
-            Ok(image) => image,
-            Err(e) => {
-                ctx.warn(format!("{e}; the material has no such texture"));
-                continue;
+    let mut decoded = Vec::with_capacity(encoded.len());
+    for result in images::decode_all(ctx, &encoded, stats)? {
+        match result {
+            Ok(image) => decoded.push(Some(image)),
+            Err(e) if e.is_skippable_texture_error() => {
+                ctx.warn(format!("{}; the material has no such texture", e.message()));
+                decoded.push(None);
             }
+            Err(e) => return Err(e),
+        }
+    }
+    let mut textures = Vec::new();
+    // Every map statement has an image of its own (files named twice are read once).
+    for (material, slot, color_space, transform, image_slot) in pending {
+        let (Some(image), Some(m)) = (decoded.get_mut(image_slot).and_then(Option::take), out.get_mut(material)) else {
+            continue;
         };
         let label = encoded.get(image_slot).map_or_else(String::new, |e| e.label.clone());
         let reference = ImportedTextureRef { texture: textures.len(), tex_coord: 0, transform };
@@ -188,7 +251,7 @@ fn import_materials(
             label,
             width: image.width,
             height: image.height,
-            rgba8: image.rgba8.clone(),
+            rgba8: image.rgba8,
             color_space,
             sampler: SamplerDesc::default(),
         });
@@ -241,6 +304,14 @@ fn parse_map(value: &str) -> Option<(String, UvTransform)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn short_colour_lines_are_completed() {
+        let mtl = b"newmtl a\nKd 0.5\nKa 1 0\nKs\nKe 1 2 3\nNs 10";
+        let completed = complete_colour_lines(mtl);
+        assert_eq!(completed.as_ref(), b"newmtl a\nKd 0.5 0.5 0.5\nKa 1 0 0\n\nKe 1 2 3\nNs 10\n");
+        assert!(matches!(complete_colour_lines(b"Kd 1 1 1\n"), Cow::Borrowed(_)));
+    }
 
     #[test]
     fn map_options_are_parsed() {

@@ -1,10 +1,12 @@
 //! Safe resolution of the files a model refers to: `data:` URIs, and relative paths that must
 //! stay inside the model's folder (checked lexically and again after canonicalizing).
 //!
-//! Every read is bounded by `ImportLimits::max_file_bytes` before anything is allocated.
+//! Every read is bounded by `ImportLimits::max_file_bytes` and reserved from the import's
+//! memory budget before anything is allocated.
 
 use std::io::Read;
 use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
 
 use base64::Engine as _;
 
@@ -23,6 +25,7 @@ pub(super) fn read_bounded(ctx: &Ctx, file: &Path, what: &str) -> Result<Vec<u8>
         return Err(ctx.limit(format!("{what} is {} bytes, the limit is {limit}", meta.len())));
     }
     let capacity = usize::try_from(meta.len()).map_err(|_| ctx.limit(format!("{what} is too large")))?;
+    ctx.reserve(meta.len(), || format!("reading {what}"))?;
     let mut bytes = Vec::with_capacity(capacity);
     // `take` guards against a file that grows while it is read.
     handle.take(limit.saturating_add(1)).read_to_end(&mut bytes).map_err(io_error)?;
@@ -33,10 +36,11 @@ pub(super) fn read_bounded(ctx: &Ctx, file: &Path, what: &str) -> Result<Vec<u8>
     Ok(bytes)
 }
 
-/// Loads the bytes a glTF `uri` names: a `data:` URI or a percent-encoded relative path.
-pub(super) fn load_gltf_uri(ctx: &Ctx, uri: &str, what: &str) -> Result<Vec<u8>, ImportError> {
+/// Loads the bytes a glTF `uri` names: a `data:` URI or a percent-encoded relative path
+/// (read once per import, however many buffers and images name it).
+pub(super) fn load_gltf_uri(ctx: &Ctx, uri: &str, what: &str) -> Result<Arc<Vec<u8>>, ImportError> {
     if uri.len() >= 5 && uri.get(..5).is_some_and(|s| s.eq_ignore_ascii_case("data:")) {
-        return decode_data_uri(ctx, uri, what);
+        return decode_data_uri(ctx, uri, what).map(Arc::new);
     }
     if let Some(scheme) = uri_scheme(uri) {
         return Err(refused(
@@ -98,15 +102,20 @@ fn decode_data_uri(ctx: &Ctx, uri: &str, what: &str) -> Result<Vec<u8>, ImportEr
         return Err(refused(ctx, uri, "data: URI without a ',' before its payload"));
     };
     let limit = ctx.limits.max_file_bytes;
+    let payload_bytes = payload.len() as u64;
     let bytes = if header.to_ascii_lowercase().ends_with(";base64") {
-        let compact: Vec<u8> = payload.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
-        if (compact.len() as u64 / 4).saturating_mul(3) > limit {
+        // The whitespace-free copy, then at most 3 bytes per 4 characters.
+        let decoded_bytes = (payload_bytes / 4 + 1).saturating_mul(3);
+        if decoded_bytes > limit.saturating_add(3) {
             return Err(ctx.limit(format!("{what} data: URI decodes to more than {limit} bytes")));
         }
+        ctx.reserve(payload_bytes.saturating_add(decoded_bytes), || format!("decoding the data: URI of {what}"))?;
+        let compact: Vec<u8> = payload.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
         lenient_base64()
             .decode(&compact)
             .map_err(|e| ctx.malformed(format!("{what}: invalid base64 in data: URI: {e}")))?
     } else {
+        ctx.reserve(payload_bytes, || format!("decoding the data: URI of {what}"))?;
         percent_decode(payload.as_bytes())
     };
     ctx.count_bytes(bytes.len());
