@@ -20,6 +20,14 @@ pub struct ImportArgs {
     /// Scene to import into (default: the project's default scene).
     #[arg(long)]
     pub scene: Option<String>,
+    /// Memory budget of each import, e.g. 8GiB or 512MiB (default: the IMPORT_MEMORY_BUDGET
+    /// environment variable, else 4 GiB).
+    #[arg(long, value_name = "SIZE", value_parser = parse_budget)]
+    pub memory_budget: Option<u64>,
+}
+
+fn parse_budget(text: &str) -> Result<u64, String> {
+    ecs_bridge::import::parse_byte_size(text).ok_or_else(|| format!("'{text}' is not a size (e.g. 8GiB, 512MiB)"))
 }
 
 pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
@@ -30,6 +38,9 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
     }
     let mut editor = Editor::new(crate::render_cmd::headless_renderer()?);
     editor.open_project(&args.into, args.scene.as_deref())?;
+    if let Some(bytes) = args.memory_budget {
+        editor.limits.memory_budget_bytes = bytes;
+    }
     let mut failures = Vec::new();
     for file in &args.files {
         let start = Instant::now();
@@ -55,7 +66,7 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
             continue;
         };
         println!(
-            "{}: {} entities, {} meshes, {} materials, {} textures, {:.1} MB in {:.0} ms (images {:.0} ms)",
+            "{}: {} entities, {} meshes, {} materials, {} textures, {:.1} MB in {:.0} ms (images {:.0} ms){}",
             file.display(),
             editor.world.len() - before,
             s.meshes,
@@ -63,8 +74,17 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
             s.textures,
             s.file_bytes as f64 / 1e6,
             start.elapsed().as_secs_f64() * 1e3,
-            s.image_decode.as_secs_f64() * 1e3
+            s.image_decode.as_secs_f64() * 1e3,
+            match s.warnings.len() {
+                0 => String::new(),
+                1 => ", 1 warning:".to_owned(),
+                n => format!(", {n} warnings:"),
+            }
         );
+        // Skipped textures and other repairs, in the summary (the log has them too).
+        for warning in &s.warnings {
+            println!("  warning: {warning}");
+        }
     }
     if failures.len() < args.files.len() {
         let path = editor.save()?;

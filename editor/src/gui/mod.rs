@@ -130,7 +130,13 @@ fn imports_tick(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
             Ok(()) => {
                 let n = editor.last_import.as_ref().map_or(0, |s| s.entities);
                 let seconds = running.started.elapsed().as_secs_f64();
-                gui.panels.toasts.info(format!("Imported {} ({n} entities, {seconds:.1} s)", file.display()));
+                // `finish_import` logged each warning (skipped textures...) to the console.
+                let warnings = match editor.last_import.as_ref().map_or(0, |s| s.warnings.len()) {
+                    0 => String::new(),
+                    1 => ", 1 warning in the Console".to_owned(),
+                    w => format!(", {w} warnings in the Console"),
+                };
+                gui.panels.toasts.info(format!("Imported {} ({n} entities, {seconds:.1} s{warnings})", file.display()));
                 log::info!("imported {} in {seconds:.2} s", file.display());
             }
             Err(e) => console::report(log::Level::Error, &format!("import of {} failed: {e:#}", file.display())),
