@@ -9,8 +9,10 @@
 //!
 //! - Short run, part of `cargo test` (about 40 s of cases):
 //!   `cargo test -p ecs_bridge --test fuzz`
-//! - Long run (ignored; `FUZZ_SECONDS` sets its length, `FUZZ_SEED` its seed):
+//! - Long run (ignored; `FUZZ_SECONDS` sets its length, default 600, `FUZZ_SEED` its seed):
 //!   `FUZZ_SECONDS=1800 nice cargo test --release -p ecs_bridge --test fuzz -- --ignored --nocapture`
+//!   (without `--release` it runs the debug build: about 80 cases a second on the 2-core
+//!   machine, with overflow checks on)
 //! - One case again, from the seed a failure printed:
 //!   `FUZZ_REPRO=0x1234abcd cargo test -p ecs_bridge --test fuzz -- --nocapture`
 //!
