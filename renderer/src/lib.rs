@@ -82,7 +82,9 @@ pub use output::{DisplaySettings, OutputEncoding, Tonemapper, ViewSettings};
 pub use picking::PickResult;
 pub use quality::QualityPreset;
 pub use renderer::{DebugView, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
-pub use scene::{Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError};
+pub use scene::{
+    Limit, LimitExceeded, Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError, SceneLimits, SceneMemory,
+};
 pub use shader_library::{ShaderLibrary, ShaderState, ShaderStatus};
 pub use shadow::{ShadowQuality, ShadowSettings};
 pub use sky::SkySettings;

@@ -20,7 +20,7 @@ use crate::passes::{
     tonemap::TonemapPass, transparent::TransparentPass,
 };
 use crate::picking::{PickReadback, PickResult};
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneLimits, SceneMemory};
 use crate::shader::ShaderSource;
 use crate::shader_library::ShaderLibrary;
 use crate::shadow::{self, ShadowSettings};
@@ -139,6 +139,8 @@ pub struct Renderer {
     last_display: Option<crate::output::GpuDisplay>,
     /// The camera's `clip_from_world` of the previous frame (temporal reprojection).
     prev_clip_from_world: Option<glam::Mat4>,
+    /// What the scene may allocate (the device's limits, or lower caps asked for).
+    scene_limits: SceneLimits,
 }
 
 fn default_graph() -> Result<RenderGraph, GraphError> {
@@ -185,7 +187,15 @@ fn default_graph() -> Result<RenderGraph, GraphError> {
 
 impl Renderer {
     pub fn new(gpu: GpuContext) -> Result<Self, RenderError> {
-        let scene = Scene::new(&gpu.device, &gpu.queue, gpu.caps.bindless_textures);
+        let limits = SceneLimits::of_device(&gpu.device);
+        Self::with_scene_limits(gpu, limits)
+    }
+
+    /// A renderer whose scene allocates within `limits` (a memory budget, or a test that
+    /// reaches the caps cheaply); each cap is lowered to the device's, never raised.
+    pub fn with_scene_limits(gpu: GpuContext, limits: SceneLimits) -> Result<Self, RenderError> {
+        let scene_limits = SceneLimits::of_device(&gpu.device).min(limits);
+        let scene = Scene::new(&gpu.device, &gpu.queue, gpu.caps.bindless_textures, scene_limits);
         let frame = FrameResources::new(&gpu.device);
         let profiler = wgpu_profiler::GpuProfiler::new(&gpu.device, wgpu_profiler::GpuProfilerSettings::default())
             .map_err(|e| RenderError::Readback(format!("profiler: {e}")))?;
@@ -206,6 +216,7 @@ impl Renderer {
             pick: PickReadback::new(&gpu.device),
             last_display: None,
             prev_clip_from_world: None,
+            scene_limits,
             gpu,
         })
     }
@@ -213,7 +224,7 @@ impl Renderer {
     /// Drops every mesh, texture, material, object and light, keeping the device (so a
     /// window's surface and egui stay valid). Pipelines and bind groups are rebuilt.
     pub fn clear_scene(&mut self) -> Result<(), RenderError> {
-        self.scene = Scene::new(&self.gpu.device, &self.gpu.queue, self.gpu.caps.bindless_textures);
+        self.scene = Scene::new(&self.gpu.device, &self.gpu.queue, self.gpu.caps.bindless_textures, self.scene_limits);
         self.graph = default_graph()?;
         self.frame = FrameResources::new(&self.gpu.device);
         self.last_uniform = None;
@@ -243,6 +254,11 @@ impl Renderer {
 
     pub fn caps(&self) -> &Capabilities {
         &self.gpu.caps
+    }
+
+    /// GPU memory the scene holds (pools, tables and material textures).
+    pub fn scene_memory(&self) -> SceneMemory {
+        self.scene.memory()
     }
 
     pub fn tier(&self) -> Tier {

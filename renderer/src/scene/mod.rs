@@ -4,9 +4,12 @@
 //! handle. Edits write a CPU mirror and mark slots dirty; [`Scene::flush`] uploads only dirty
 //! runs, so a frame with no edits uploads zero bytes. Each object becomes one GPU instance per
 //! mesh section; instances are grouped into draw buckets (section x double-sidedness) whose
-//! visible lists the culling pass fills.
+//! visible lists the culling pass fills. What does not fit the device's limits
+//! ([`SceneLimits`]) is refused with [`SceneError::Limit`]; what is removed frees its pool
+//! ranges, table slots and texture layers for the next insert.
 
 mod geometry;
+mod limits;
 mod table;
 mod textures;
 
@@ -20,6 +23,7 @@ use crate::handles::{
     LightId, LightMarker, MaterialId, MaterialMarker, MeshId, MeshMarker, ObjectId, ObjectMarker, SlotMap, StaleHandle,
     TextureId, TextureMarker,
 };
+pub use limits::{Limit, LimitExceeded, SceneLimits};
 pub use table::FlushReport;
 use table::GpuTable;
 pub use textures::PORTABLE_ARRAYS;
@@ -78,6 +82,24 @@ pub enum SceneError {
     InUse { what: String, users: u32 },
     #[error("section {section} out of range for a mesh with {sections} section(s)")]
     NoSuchSection { section: usize, sections: usize },
+    /// The resource does not fit a device limit; the rest of the scene is unaffected.
+    #[error(transparent)]
+    Limit(#[from] LimitExceeded),
+}
+
+/// GPU memory the scene holds, for statistics and leak tests.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SceneMemory {
+    /// Allocated bytes of the scene's buffers: vertex and index pools and the instance,
+    /// section, bucket, material and light tables (whole buffers, used or not).
+    pub buffer_bytes: u64,
+    /// Allocated bytes of material textures (every mip level; portable arrays count all layers).
+    pub texture_bytes: u64,
+    /// Bytes of the pools in use by meshes (a part of `buffer_bytes`).
+    pub pool_used_bytes: u64,
+    pub meshes: usize,
+    pub textures: usize,
+    pub materials: usize,
 }
 
 struct MeshRecord {
@@ -144,6 +166,9 @@ pub struct Scene {
     pub(crate) index_pool: geometry::Pool,
     pub(crate) textures: TextureStore,
     default_material: u32,
+    limits: SceneLimits,
+    /// The lights table is full: lights past it are not drawn (warned once).
+    warned_lights: bool,
     hidden_groups: u64,
     pending_upload_bytes: u64,
     active_instances: u32,
@@ -164,18 +189,25 @@ fn wrap_bits(mode: WrapMode) -> u32 {
 }
 
 impl Scene {
-    pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue, bindless: bool) -> Self {
-        let mut materials_table = GpuTable::new(device, "materials", wgpu::BufferUsages::STORAGE, 64);
-        let textures = TextureStore::new(device, queue, bindless);
-        let default_material = materials_table.push(Self::pack_material_static(&MaterialDesc::default(), &[]));
-        let mut lights_table = GpuTable::new(device, "lights", wgpu::BufferUsages::STORAGE, 16);
-        lights_table.push(bytemuck::Zeroable::zeroed());
-        let mut bucket_offsets = GpuTable::new(device, "bucket offsets", wgpu::BufferUsages::STORAGE, 64);
-        bucket_offsets.push(0);
-        let mut sections = GpuTable::new(device, "sections", wgpu::BufferUsages::STORAGE, 32);
-        sections.push(GpuSection::default());
-        let mut instances = GpuTable::new(device, "instances", instance_usage(), 1024);
-        instances.push(GpuInstance::inactive());
+    /// An empty scene allocating at most what `limits` allow (see [`SceneLimits::of_device`]).
+    pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue, bindless: bool, limits: SceneLimits) -> Self {
+        let storage = wgpu::BufferUsages::STORAGE;
+        let slots = |stride: usize| limits.table_slots(stride as u64);
+        let mut materials_table =
+            GpuTable::new(device, "materials", storage, 64, slots(std::mem::size_of::<GpuMaterial>()));
+        let textures = TextureStore::new(device, queue, bindless, limits);
+        // Every table holds at least one slot, so the first push of each cannot be refused.
+        let default_material =
+            materials_table.push(Self::pack_material_static(&MaterialDesc::default(), &[])).unwrap_or_default();
+        let mut lights_table = GpuTable::new(device, "lights", storage, 16, slots(std::mem::size_of::<GpuLight>()));
+        let _ = lights_table.push(bytemuck::Zeroable::zeroed());
+        let max_sections = limits.max_sections();
+        let mut bucket_offsets = GpuTable::new(device, "bucket offsets", storage, 64, max_sections.saturating_mul(2));
+        let _ = bucket_offsets.push(0);
+        let mut sections = GpuTable::new(device, "sections", storage, 32, max_sections);
+        let _ = sections.push(GpuSection::default());
+        let mut instances = GpuTable::new(device, "instances", instance_usage(), 1024, limits.max_instances());
+        let _ = instances.push(GpuInstance::inactive());
         Self {
             device: device.clone(),
             queue: queue.clone(),
@@ -195,10 +227,26 @@ impl Scene {
             free_material_slots: Vec::new(),
             lights_table,
             lights_dirty: true,
-            vertex_pool: geometry::Pool::new(device, "vertex pool", wgpu::BufferUsages::VERTEX, 32, 1 << 16),
-            index_pool: geometry::Pool::new(device, "index pool", wgpu::BufferUsages::INDEX, 4, 1 << 18),
+            vertex_pool: geometry::Pool::new(
+                device,
+                "vertex pool",
+                wgpu::BufferUsages::VERTEX,
+                std::mem::size_of::<PackedVertex>() as u64,
+                1 << 16,
+                limits.buffer_bytes,
+            ),
+            index_pool: geometry::Pool::new(
+                device,
+                "index pool",
+                wgpu::BufferUsages::INDEX,
+                4,
+                1 << 18,
+                limits.buffer_bytes,
+            ),
             textures,
             default_material,
+            limits,
+            warned_lights: false,
             hidden_groups: 0,
             pending_upload_bytes: 0,
             active_instances: 0,
@@ -244,8 +292,38 @@ impl Scene {
             .collect();
         let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertices);
         let index_bytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
-        let vertex_range = self.vertex_pool.insert(&self.device, &self.queue, vertex_bytes);
-        let index_range = self.index_pool.insert(&self.device, &self.queue, index_bytes);
+        let what = || format!("mesh '{}'", mesh.label);
+        let free_sections = self.free_sections.len() as u64 + u64::from(self.sections.room());
+        if (mesh.sections.len() as u64) > free_sections {
+            let in_use = u64::from(self.sections.len()) - self.free_sections.len() as u64;
+            return Err(LimitExceeded {
+                what: what(),
+                container: "the mesh section table and the per-frame draw commands",
+                limit: Limit::StorageBindingSize,
+                value: self.limits.storage_binding_bytes,
+                needed: (in_use + mesh.sections.len() as u64) * limits::FRAME_BYTES_PER_SECTION,
+            }
+            .into());
+        }
+        let pool_refused = |container, full: geometry::PoolFull| LimitExceeded {
+            what: what(),
+            container,
+            limit: Limit::BufferSize,
+            value: self.limits.buffer_bytes,
+            needed: full.needed_bytes,
+        };
+        let vertex_range = self
+            .vertex_pool
+            .insert(&self.device, &self.queue, vertex_bytes)
+            .map_err(|full| pool_refused("the vertex pool", full))?;
+        let index_range = match self.index_pool.insert(&self.device, &self.queue, index_bytes) {
+            Ok(range) => range,
+            Err(full) => {
+                let refused = pool_refused("the index pool", full);
+                self.vertex_pool.release(&self.device, &self.queue, vertex_range);
+                return Err(refused.into());
+            }
+        };
         self.pending_upload_bytes += (vertex_bytes.len() + index_bytes.len()) as u64;
         let sections = mesh
             .sections
@@ -270,12 +348,13 @@ impl Scene {
         }))
     }
 
+    /// A section slot (the caller checked that one is free or the table has room).
     fn alloc_section(&mut self, record: GpuSection) -> u32 {
         if let Some(slot) = self.free_sections.pop() {
             self.sections.set(slot, record);
             return slot;
         }
-        let slot = self.sections.push(record);
+        let slot = self.sections.push(record).unwrap_or_default();
         self.bucket_instances.resize(self.sections.len() as usize * 2, 0);
         self.buckets_dirty = true;
         slot
@@ -287,8 +366,8 @@ impl Scene {
             return Err(SceneError::InUse { what: format!("mesh '{}'", record.label), users: record.users });
         }
         let record = self.meshes.remove(id)?;
-        self.vertex_pool.release(record.vertices);
-        self.index_pool.release(record.indices);
+        self.vertex_pool.release(&self.device, &self.queue, record.vertices);
+        self.index_pool.release(&self.device, &self.queue, record.indices);
         for s in record.sections {
             self.sections.set(s, GpuSection::default());
             self.free_sections.push(s);
@@ -298,9 +377,9 @@ impl Scene {
 
     pub fn insert_texture(&mut self, texture: &TextureData) -> Result<TextureId, SceneError> {
         texture.validate().map_err(|reason| SceneError::Invalid { what: "texture", reason })?;
-        let before = self.textures.bytes;
-        let reference = self.textures.insert(&self.device, &self.queue, texture);
-        self.pending_upload_bytes += self.textures.bytes - before;
+        let inserted = self.textures.insert(&self.device, &self.queue, texture)?;
+        let reference = inserted.reference;
+        self.pending_upload_bytes += inserted.uploaded_bytes;
         let s = &texture.sampler;
         // Bits 0-3 wrap u and v; 4 magnify nearest, 5 minify nearest, 6 no mipmaps, 7 nearest
         // mip level (see `sample_material` in shaders/common/material.inc.wgsl).
@@ -391,7 +470,13 @@ impl Scene {
                 self.materials_table.set(slot, packed);
                 slot
             }
-            None => self.materials_table.push(packed),
+            None => self.materials_table.push(packed).map_err(|full| LimitExceeded {
+                what: format!("material '{}'", desc.label),
+                container: "the material table",
+                limit: Limit::StorageBindingSize,
+                value: self.limits.storage_binding_bytes,
+                needed: (u64::from(full.max_len) + 1) * std::mem::size_of::<GpuMaterial>() as u64,
+            })?,
         };
         self.retain_textures(&desc, 1);
         Ok(self.materials.insert(MaterialRecord { desc, slot, users: 0 }))
@@ -479,7 +564,7 @@ impl Scene {
             warned_static: false,
         };
         let packed = self.instance_records(&record)?;
-        record.instances = self.place_instances(&packed);
+        record.instances = self.place_instances(&packed)?;
         self.meshes.get_mut(record.mesh)?.users += 1;
         for m in &record.materials {
             self.materials.get_mut(*m)?.users += 1;
@@ -493,8 +578,22 @@ impl Scene {
         self.objects.iter().find(|(_, o)| o.instances.contains(&slot)).map(|(id, _)| id)
     }
 
-    fn place_instances(&mut self, packed: &[(u32, GpuInstance)]) -> Vec<u32> {
-        packed
+    /// Instance slots for an object's sections: recycled ones first, then new ones while the
+    /// instance table has room; refused (nothing placed) when they do not all fit.
+    fn place_instances(&mut self, packed: &[(u32, GpuInstance)]) -> Result<Vec<u32>, SceneError> {
+        let available = self.free_instances.len() as u64 + u64::from(self.instances.room());
+        if packed.len() as u64 > available {
+            let stride = std::mem::size_of::<GpuInstance>() as u64;
+            return Err(LimitExceeded {
+                what: format!("object with {} section(s)", packed.len()),
+                container: "the instance table",
+                limit: Limit::StorageBindingSize,
+                value: self.limits.storage_binding_bytes,
+                needed: (u64::from(self.active_instances) + packed.len() as u64) * stride,
+            }
+            .into());
+        }
+        Ok(packed
             .iter()
             .map(|(bucket, inst)| {
                 self.bucket_instances[*bucket as usize] += 1;
@@ -505,14 +604,15 @@ impl Scene {
                         self.instances.set(slot, *inst);
                         slot
                     }
-                    None => self.instances.push(*inst),
+                    // Room was checked above.
+                    None => self.instances.push(*inst).unwrap_or_default(),
                 };
                 if self.materials_table.get(inst.material).is_some_and(|m| m.alpha[2] > 0.5) {
                     self.blended_instances.insert(slot);
                 }
                 slot
             })
-            .collect()
+            .collect())
     }
 
     /// Instance slots whose material blends.
@@ -540,7 +640,8 @@ impl Scene {
         let packed = self.instance_records(object)?;
         let old = object.instances.clone();
         self.release_instances(&old);
-        let slots = self.place_instances(&packed);
+        // As many slots as were just released: cannot be refused.
+        let slots = self.place_instances(&packed)?;
         self.objects.get_mut(id)?.instances = slots;
         Ok(())
     }
@@ -752,7 +853,18 @@ impl Scene {
             let packed: Vec<GpuLight> = self.lights.iter().map(|(_, l)| pack_light(&l.desc)).collect();
             for (i, light) in packed.iter().enumerate() {
                 if i as u32 >= self.lights_table.len() {
-                    self.lights_table.push(*light);
+                    if self.lights_table.push(*light).is_err() {
+                        if !std::mem::replace(&mut self.warned_lights, true) {
+                            log::error!(
+                                "{} lights do not fit the light table ({} = {} B): only the first {} are drawn",
+                                packed.len(),
+                                Limit::StorageBindingSize.wgpu_name(),
+                                self.limits.storage_binding_bytes,
+                                self.lights_table.max_len()
+                            );
+                        }
+                        break;
+                    }
                 } else {
                     self.lights_table.set(i as u32, *light);
                 }
@@ -766,13 +878,54 @@ impl Scene {
         report
     }
 
-    /// Bytes of GPU buffers the scene owns (pools, tables, textures).
+    /// Bytes of GPU buffers and textures the scene owns (see [`SceneMemory`]).
     pub fn gpu_bytes(&self) -> u64 {
-        self.vertex_pool.size_bytes()
-            + self.index_pool.size_bytes()
-            + self.instances.buffer().size()
-            + self.materials_table.buffer().size()
-            + self.textures.bytes
+        let memory = self.memory();
+        memory.buffer_bytes + memory.texture_bytes
+    }
+
+    /// GPU memory the scene holds now.
+    pub fn memory(&self) -> SceneMemory {
+        SceneMemory {
+            buffer_bytes: self.vertex_pool.size_bytes()
+                + self.index_pool.size_bytes()
+                + self.instances.buffer().size()
+                + self.sections.buffer().size()
+                + self.bucket_offsets.buffer().size()
+                + self.materials_table.buffer().size()
+                + self.lights_table.buffer().size(),
+            texture_bytes: self.textures.allocated_bytes(),
+            pool_used_bytes: self.vertex_pool.used_bytes() + self.index_pool.used_bytes(),
+            meshes: self.meshes.len(),
+            textures: self.textures_by_id.len(),
+            materials: self.materials.len(),
+        }
+    }
+
+    /// The caps this scene allocates within.
+    pub fn limits(&self) -> SceneLimits {
+        self.limits
+    }
+
+    /// Objects using a mesh (a mesh with none may be removed).
+    pub fn mesh_users(&self, id: MeshId) -> Result<u32, SceneError> {
+        Ok(self.meshes.get(id)?.users)
+    }
+
+    /// Object sections using a material.
+    pub fn material_users(&self, id: MaterialId) -> Result<u32, SceneError> {
+        Ok(self.materials.get(id)?.users)
+    }
+
+    /// The mesh and the materials an object draws with.
+    pub fn object_uses(&self, id: ObjectId) -> Result<(MeshId, &[MaterialId]), SceneError> {
+        let object = self.objects.get(id)?;
+        Ok((object.mesh, &object.materials))
+    }
+
+    /// Materials using a texture.
+    pub fn texture_users(&self, id: TextureId) -> Result<u32, SceneError> {
+        Ok(self.textures_by_id.get(id)?.users)
     }
 }
 

@@ -3,7 +3,8 @@
 //! Writes touch the mirror and mark slots dirty; `flush` coalesces dirty slots into runs and
 //! uploads one `write_buffer` per run. A frame with no writes uploads nothing. Growth
 //! reallocates the buffer and uploads the whole mirror once (the `generation` changes so bind
-//! groups that point at the old buffer are rebuilt).
+//! groups that point at the old buffer are rebuilt). A table never holds more than `max_len`
+//! slots (what one storage binding may cover): a push past it is refused.
 
 use bytemuck::Pod;
 
@@ -16,6 +17,8 @@ pub struct GpuTable<T: Pod> {
     mirror: Vec<T>,
     buffer: wgpu::Buffer,
     capacity: u32,
+    /// Most slots the table may hold.
+    max_len: u32,
     dirty: Vec<u32>,
     dirty_flags: Vec<bool>,
     realloc: bool,
@@ -36,15 +39,30 @@ impl std::ops::AddAssign for FlushReport {
     }
 }
 
+/// A push into a table that holds `max_len` slots already.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TableFull {
+    pub max_len: u32,
+}
+
 impl<T: Pod> GpuTable<T> {
-    pub fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages, initial: u32) -> Self {
-        let capacity = initial.max(1);
+    /// A table of `initial` slots that may grow to `max_len` (both at least one).
+    pub fn new(
+        device: &wgpu::Device,
+        label: &'static str,
+        usage: wgpu::BufferUsages,
+        initial: u32,
+        max_len: u32,
+    ) -> Self {
+        let max_len = max_len.max(1);
+        let capacity = initial.clamp(1, max_len);
         Self {
             label,
             usage: usage | wgpu::BufferUsages::COPY_DST,
             mirror: Vec::new(),
             buffer: Self::create(device, label, usage | wgpu::BufferUsages::COPY_DST, capacity),
             capacity,
+            max_len,
             dirty: Vec::new(),
             dirty_flags: Vec::new(),
             realloc: false,
@@ -65,6 +83,15 @@ impl<T: Pod> GpuTable<T> {
         self.mirror.len() as u32
     }
 
+    /// Slots that may still be pushed.
+    pub fn room(&self) -> u32 {
+        self.max_len - self.len()
+    }
+
+    pub fn max_len(&self) -> u32 {
+        self.max_len
+    }
+
     pub fn buffer(&self) -> &wgpu::Buffer {
         &self.buffer
     }
@@ -83,19 +110,22 @@ impl<T: Pod> GpuTable<T> {
         self.mirror.get(slot as usize)
     }
 
-    /// Appends a value at the end and returns its slot.
-    pub fn push(&mut self, value: T) -> u32 {
+    /// Appends a value at the end and returns its slot; refused when the table is full.
+    pub fn push(&mut self, value: T) -> Result<u32, TableFull> {
         let slot = self.len();
+        if slot >= self.max_len {
+            return Err(TableFull { max_len: self.max_len });
+        }
         self.mirror.push(value);
         self.dirty_flags.push(false);
         self.mark(slot);
-        slot
+        Ok(slot)
     }
 
-    /// Grows the mirror to `len` slots filled with `fill`.
+    /// Grows the mirror to `len` slots (at most `max_len`) filled with `fill`.
     pub fn resize(&mut self, len: u32, fill: T) {
-        while self.len() < len {
-            self.push(fill);
+        while self.len() < len.min(self.max_len) {
+            let _ = self.push(fill);
         }
     }
 
@@ -131,10 +161,8 @@ impl<T: Pod> GpuTable<T> {
             while capacity < self.len() {
                 capacity = capacity.saturating_mul(2);
             }
-            // Never grow past what one binding may cover (lavapipe: 128 MiB, NVIDIA: 2 GiB).
-            let stride = std::mem::size_of::<T>() as u64;
-            let max_slots = (device.limits().max_storage_buffer_binding_size / stride).min(u64::from(u32::MAX)) as u32;
-            capacity = capacity.min(max_slots).max(self.len());
+            // Never past what one binding may cover (pushes stop at `max_len`).
+            capacity = capacity.min(self.max_len);
             self.buffer = Self::create(device, self.label, self.usage, capacity);
             self.capacity = capacity;
             self.generation += 1;

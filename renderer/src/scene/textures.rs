@@ -3,10 +3,14 @@
 //! Full tier: each texture is its own mipmapped `wgpu::Texture`, addressed through one binding
 //! array by slot. Portable tier: textures are resampled into square 2D arrays of four sizes
 //! (256..2048), one set for sRGB and one for linear data; a reference is `(array << 16) | layer`.
-//! Mipmaps are generated on the CPU with a triangle filter.
+//! Mipmaps are generated on the CPU with a triangle filter. The binding array holds
+//! [`SceneLimits::bindless_textures`] textures and an array at most
+//! [`SceneLimits::texture_array_layers`] layers: a texture past either is refused. Removed
+//! textures free their slot or layer for the next one; an array with no layer in use is dropped.
 
 use image::{RgbaImage, imageops::FilterType};
 
+use super::limits::{Limit, LimitExceeded, SceneLimits};
 use crate::assets::{ColorSpace, TextureData};
 use crate::device::MAX_BINDLESS_TEXTURES;
 
@@ -62,6 +66,11 @@ fn write_level(queue: &wgpu::Queue, texture: &wgpu::Texture, level: u32, layer: 
     );
 }
 
+/// Bytes of a square RGBA8 image of `size` texels with `mips` levels.
+fn mip_chain_bytes(size: u32, mips: u32) -> u64 {
+    (0..mips).map(|level| u64::from((size >> level).max(1)).pow(2) * 4).sum()
+}
+
 struct LayerArray {
     texture: wgpu::Texture,
     view: wgpu::TextureView,
@@ -70,22 +79,34 @@ struct LayerArray {
     used: Vec<bool>,
 }
 
+/// A bindless slot: the texture's view and the bytes its mip chain occupies.
+struct BindlessTexture {
+    view: wgpu::TextureView,
+    bytes: u64,
+}
+
 enum Storage {
-    Bindless { views: Vec<Option<wgpu::TextureView>>, default_view: wgpu::TextureView },
+    Bindless { textures: Vec<Option<BindlessTexture>>, default_view: wgpu::TextureView },
     Arrays { arrays: Vec<Option<LayerArray>>, default_view: wgpu::TextureView },
+}
+
+/// A texture taken in: the reference materials use and the bytes its upload wrote.
+pub struct InsertedTexture {
+    pub reference: u32,
+    pub uploaded_bytes: u64,
 }
 
 /// All material textures of a scene.
 pub struct TextureStore {
     storage: Storage,
     max_size: u32,
+    limits: SceneLimits,
     /// Changes whenever the set of bound views changes.
     pub generation: u64,
-    pub bytes: u64,
 }
 
 impl TextureStore {
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, bindless: bool) -> Self {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, bindless: bool, limits: SceneLimits) -> Self {
         let white = TextureData::solid("default white", [255; 4], ColorSpace::Linear);
         let make_default = |layers: bool| {
             let tex = device.create_texture(&wgpu::TextureDescriptor {
@@ -113,20 +134,55 @@ impl TextureStore {
             })
         };
         let storage = if bindless {
-            Storage::Bindless { views: Vec::new(), default_view: make_default(false) }
+            Storage::Bindless { textures: Vec::new(), default_view: make_default(false) }
         } else {
             Storage::Arrays { arrays: (0..PORTABLE_ARRAYS).map(|_| None).collect(), default_view: make_default(true) }
         };
         let max_size = device.limits().max_texture_dimension_2d;
-        Self { storage, max_size, generation: 0, bytes: 0 }
+        Self { storage, max_size, limits, generation: 0 }
     }
 
-    /// Uploads a texture and returns the reference materials use.
-    pub fn insert(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &TextureData) -> u32 {
-        self.generation += 1;
+    /// Bytes of the textures allocated for materials: every bindless texture's mip chain, or
+    /// every layer of every portable array (used or free).
+    pub fn allocated_bytes(&self) -> u64 {
+        match &self.storage {
+            Storage::Bindless { textures, .. } => textures.iter().flatten().map(|t| t.bytes).sum(),
+            Storage::Arrays { arrays, .. } => {
+                arrays.iter().flatten().map(|a| mip_chain_bytes(a.size, a.mips) * a.used.len() as u64).sum()
+            }
+        }
+    }
+
+    /// Uploads a texture and returns the reference materials use; refused (nothing uploaded)
+    /// when the binding array or the texture's portable array is full.
+    pub fn insert(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        data: &TextureData,
+    ) -> Result<InsertedTexture, LimitExceeded> {
         let max_size = self.max_size;
-        match &mut self.storage {
-            Storage::Bindless { views, .. } => {
+        let limits = self.limits;
+        let refused = |container, limit, value: u32, needed: usize| LimitExceeded {
+            what: format!("texture '{}'", data.label),
+            container,
+            limit,
+            value: u64::from(value),
+            needed: needed as u64,
+        };
+        let mut uploaded_bytes = 0;
+        let reference = match &mut self.storage {
+            Storage::Bindless { textures, .. } => {
+                let slot = textures.iter().position(Option::is_none).unwrap_or(textures.len());
+                if slot >= limits.bindless_textures as usize {
+                    let needed = textures.len() + 1;
+                    return Err(refused(
+                        "the bindless texture array",
+                        Limit::BindlessTextures,
+                        limits.bindless_textures,
+                        needed,
+                    ));
+                }
                 let scale = (f64::from(max_size) / f64::from(data.width.max(data.height))).min(1.0);
                 let target = (scale < 1.0).then(|| (f64::from(data.width.max(data.height)) * scale) as u32);
                 let levels = mip_chain(data, target);
@@ -146,14 +202,13 @@ impl TextureStore {
                 });
                 for (level, img) in levels.iter().enumerate() {
                     write_level(queue, &texture, level as u32, 0, img);
-                    self.bytes += img.as_raw().len() as u64;
+                    uploaded_bytes += img.as_raw().len() as u64;
                 }
                 let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-                let slot = views.iter().position(Option::is_none).unwrap_or(views.len());
-                if slot == views.len() {
-                    views.push(None);
+                if slot == textures.len() {
+                    textures.push(None);
                 }
-                views[slot] = Some(view);
+                textures[slot] = Some(BindlessTexture { view, bytes: uploaded_bytes });
                 slot as u32
             }
             Storage::Arrays { arrays, .. } => {
@@ -161,39 +216,58 @@ impl TextureStore {
                 let size_index = ARRAY_SIZES.iter().position(|&s| s >= longest).unwrap_or(ARRAY_SIZES.len() - 1);
                 let size = ARRAY_SIZES[size_index].min(max_size);
                 let array_index = size_index * 2 + usize::from(data.color_space == ColorSpace::Linear);
+                let max_layers = limits.texture_array_layers.max(1);
+                if let Some(array) = &arrays[array_index]
+                    && !array.used.contains(&false)
+                    && array.used.len() as u32 >= max_layers
+                {
+                    let needed = array.used.len() + 1;
+                    let container = "the portable texture array of its size";
+                    return Err(refused(container, Limit::TextureArrayLayers, max_layers, needed));
+                }
                 let levels = mip_chain(data, Some(size));
                 let array = arrays[array_index].get_or_insert_with(|| {
-                    LayerArray::new(device, size, levels.len() as u32, format_for(data.color_space), 2)
+                    LayerArray::new(device, size, levels.len() as u32, format_for(data.color_space), 2.min(max_layers))
                 });
                 let layer = match array.used.iter().position(|u| !u) {
                     Some(l) => l as u32,
-                    None => array.grow(device, queue, format_for(data.color_space)),
+                    None => array.grow(device, queue, format_for(data.color_space), max_layers),
                 };
                 array.used[layer as usize] = true;
                 for (level, img) in levels.iter().enumerate().take(array.mips as usize) {
                     write_level(queue, &array.texture, level as u32, layer, img);
-                    self.bytes += img.as_raw().len() as u64;
+                    uploaded_bytes += img.as_raw().len() as u64;
                 }
                 ((array_index as u32) << 16) | layer
             }
-        }
+        };
+        self.generation += 1;
+        Ok(InsertedTexture { reference, uploaded_bytes })
     }
 
+    /// Frees a texture's slot or layer; an array left with no layer in use is dropped.
     pub fn remove(&mut self, reference: u32) {
         self.generation += 1;
         match &mut self.storage {
-            Storage::Bindless { views, .. } => {
-                if let Some(v) = views.get_mut(reference as usize) {
-                    *v = None;
+            Storage::Bindless { textures, .. } => {
+                if let Some(t) = textures.get_mut(reference as usize) {
+                    *t = None;
+                }
+                while textures.last().is_some_and(Option::is_none) {
+                    textures.pop();
                 }
             }
             Storage::Arrays { arrays, .. } => {
                 let array = (reference >> 16) as usize;
                 let layer = (reference & 0xffff) as usize;
-                if let Some(Some(a)) = arrays.get_mut(array)
+                if let Some(slot) = arrays.get_mut(array)
+                    && let Some(a) = slot
                     && let Some(u) = a.used.get_mut(layer)
                 {
                     *u = false;
+                    if !a.used.contains(&true) {
+                        *slot = None;
+                    }
                 }
             }
         }
@@ -203,8 +277,8 @@ impl TextureStore {
     /// arrays (portable tier).
     pub fn views(&self) -> Vec<&wgpu::TextureView> {
         match &self.storage {
-            Storage::Bindless { views, default_view } => (0..MAX_BINDLESS_TEXTURES as usize)
-                .map(|i| views.get(i).and_then(Option::as_ref).unwrap_or(default_view))
+            Storage::Bindless { textures, default_view } => (0..MAX_BINDLESS_TEXTURES as usize)
+                .map(|i| textures.get(i).and_then(Option::as_ref).map_or(default_view, |t| &t.view))
                 .collect(),
             Storage::Arrays { arrays, default_view } => {
                 arrays.iter().map(|a| a.as_ref().map_or(default_view, |a| &a.view)).collect()
@@ -236,11 +310,17 @@ impl LayerArray {
         Self { texture, view, size, mips, used: vec![false; layers as usize] }
     }
 
-    /// Doubles the layer count, copying existing layers on the GPU; returns the first new layer.
-    fn grow(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> u32 {
+    /// Doubles the layer count (at most `max_layers`, which must be above the current count),
+    /// copying existing layers on the GPU; returns the first new layer.
+    fn grow(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        format: wgpu::TextureFormat,
+        max_layers: u32,
+    ) -> u32 {
         let old_layers = self.used.len() as u32;
-        let limit = device.limits().max_texture_array_layers;
-        let new_layers = (old_layers * 2).min(limit).max(old_layers + 1);
+        let new_layers = (old_layers * 2).min(max_layers).max(old_layers + 1);
         let bigger = Self::new(device, self.size, self.mips, format, new_layers);
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("texture array grow") });
