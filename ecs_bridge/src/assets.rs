@@ -1,12 +1,18 @@
 //! The asset library: resolves [`AssetRef`]s (project-relative path + sub-asset id) to
-//! renderer handles, importing each model file once and keeping its data while a load runs.
-//! Built-in primitives live under the path `builtin:`.
+//! renderer handles, importing each model file once and keeping its data while any of its
+//! meshes or textures is on the GPU. Built-in primitives live under the path `builtin:`.
+//!
+//! Release: the renderer counts who uses what (objects use meshes, materials use textures).
+//! The sync hands the library the meshes and textures that may have lost their last user;
+//! [`AssetLibrary::release_unused`] removes those with none from the GPU, and a model whose
+//! last GPU asset went drops its CPU copy too. A later use (an undo bringing the entity back)
+//! loads the asset again, reading the model from the project if needed.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use renderer::{MeshId, Scene, TextureId};
+use renderer::{LimitExceeded, MeshId, Scene, SceneError, TextureId};
 
 use crate::components::AssetRef;
 use crate::import::{ImportLimits, ImportedScene, import_file};
@@ -15,6 +21,9 @@ use crate::import::{ImportLimits, ImportedScene, import_file};
 pub enum AssetError {
     #[error("{asset}: {message}")]
     Unavailable { asset: String, message: String },
+    /// The renderer refused the asset: it would pass a device limit.
+    #[error("{asset}: {source}")]
+    Refused { asset: String, source: LimitExceeded },
 }
 
 /// Sub-asset ids inside a model file.
@@ -37,6 +46,9 @@ pub struct AssetLibrary {
     meshes: HashMap<AssetRef, (MeshId, usize)>,
     mesh_spheres: HashMap<AssetRef, (glam::Vec3, f32)>,
     textures: HashMap<AssetRef, TextureId>,
+    /// The asset of each mesh and texture on the GPU (to release them by handle).
+    mesh_assets: HashMap<MeshId, AssetRef>,
+    texture_assets: HashMap<TextureId, AssetRef>,
     models: HashMap<String, Arc<ImportedScene>>,
     failures: HashMap<String, String>,
 }
@@ -50,6 +62,8 @@ impl AssetLibrary {
             meshes: HashMap::new(),
             mesh_spheres: HashMap::new(),
             textures: HashMap::new(),
+            mesh_assets: HashMap::new(),
+            texture_assets: HashMap::new(),
             models: HashMap::new(),
             failures: HashMap::new(),
         }
@@ -98,6 +112,13 @@ impl AssetLibrary {
         AssetError::Unavailable { asset: asset.to_string(), message: message.into() }
     }
 
+    fn rejected(asset: &AssetRef, error: SceneError) -> AssetError {
+        match error {
+            SceneError::Limit(source) => AssetError::Refused { asset: asset.to_string(), source },
+            other => Self::unavailable(asset, other.to_string()),
+        }
+    }
+
     /// The renderer mesh of an asset and its section count, inserting it on first use.
     pub fn mesh(&mut self, asset: &AssetRef, scene: &mut Scene) -> Result<(MeshId, usize), AssetError> {
         if let Some(m) = self.meshes.get(asset) {
@@ -112,8 +133,9 @@ impl AssetLibrary {
         };
         let sections = data.sections.len();
         self.mesh_spheres.insert(asset.clone(), data.bounding_sphere());
-        let id = scene.insert_mesh(&data).map_err(|e| Self::unavailable(asset, e.to_string()))?;
+        let id = scene.insert_mesh(&data).map_err(|e| Self::rejected(asset, e))?;
         self.meshes.insert(asset.clone(), (id, sections));
+        self.mesh_assets.insert(id, asset.clone());
         Ok((id, sections))
     }
 
@@ -125,9 +147,54 @@ impl AssetLibrary {
         let model = self.model(&asset.path)?;
         let index = parse_sub(&asset.sub, "texture").ok_or_else(|| Self::unavailable(asset, "not a texture id"))?;
         let data = model.textures.get(index).ok_or_else(|| Self::unavailable(asset, "no such texture in the file"))?;
-        let id = scene.insert_texture(data).map_err(|e| Self::unavailable(asset, e.to_string()))?;
+        let id = scene.insert_texture(data).map_err(|e| Self::rejected(asset, e))?;
         self.textures.insert(asset.clone(), id);
+        self.texture_assets.insert(id, asset.clone());
         Ok(id)
+    }
+
+    /// Removes from the GPU those of `meshes` and `textures` (handles this library inserted)
+    /// that nothing uses any more, and drops the CPU copy of each model left with no asset on
+    /// the GPU. Meshes go first: removing a material (the caller's part) frees textures, not
+    /// meshes. Returns how many meshes and textures were removed.
+    pub fn release_unused(
+        &mut self,
+        scene: &mut Scene,
+        meshes: impl IntoIterator<Item = MeshId>,
+        textures: impl IntoIterator<Item = TextureId>,
+    ) -> (usize, usize) {
+        let mut released_paths = HashSet::new();
+        let mut counts = (0, 0);
+        for id in meshes {
+            // Stale (removed by someone else) counts as unused: forget it.
+            if scene.mesh_users(id).is_ok_and(|users| users > 0) {
+                continue;
+            }
+            if let Some(asset) = self.mesh_assets.remove(&id) {
+                let _ = scene.remove_mesh(id);
+                self.meshes.remove(&asset);
+                released_paths.insert(asset.path);
+                counts.0 += 1;
+            }
+        }
+        for id in textures {
+            if scene.texture_users(id).is_ok_and(|users| users > 0) {
+                continue;
+            }
+            if let Some(asset) = self.texture_assets.remove(&id) {
+                let _ = scene.remove_texture(id);
+                self.textures.remove(&asset);
+                released_paths.insert(asset.path);
+                counts.1 += 1;
+            }
+        }
+        for path in released_paths {
+            let in_use = |a: &AssetRef| a.path == path;
+            if !self.meshes.keys().any(in_use) && !self.textures.keys().any(in_use) {
+                self.models.remove(&path);
+            }
+        }
+        counts
     }
 
     /// Local bounding sphere (centre, radius) of a mesh already in the renderer.

@@ -5,13 +5,19 @@
 //! Movability: the renderer ignores transform updates of Static and Stationary objects, as
 //! designed for play. The editor still lets a user move them: the sync recreates such an
 //! object (remove + insert) instead of updating it, which costs one object, not the scene.
+//!
+//! Release: each removed object's mesh and materials are noted; at the end of the sync those
+//! that no object uses any more leave the GPU (materials here, meshes and textures in the
+//! [`AssetLibrary`]), so the cost follows what was removed. Deferring to the end keeps an
+//! object that is rebuilt (removed and inserted in one sync) from reloading its mesh. An
+//! entity that comes back (undo) loads what it needs again on demand.
 
 use std::collections::{HashMap, HashSet};
 
 use glam::{Mat4, Vec3};
-use renderer::{LightDesc, MaterialId, Movability, ObjectDesc, Scene};
+use renderer::{LightDesc, MaterialId, MeshId, Movability, ObjectDesc, ObjectId, Scene, SceneError, TextureId};
 
-use crate::assets::AssetLibrary;
+use crate::assets::{AssetError, AssetLibrary};
 use crate::components::{
     Children, EntityId, GlobalTransform, Groups, Light, MaterialRef, MeshRef, MovabilityComponent, Parent, RenderLink,
     Transform, Visible,
@@ -42,11 +48,23 @@ impl SyncReport {
 #[derive(Default)]
 pub struct SyncSystem {
     materials: HashMap<String, MaterialId>,
+    /// The key of each renderer material this system created (to release it by handle).
+    material_keys: HashMap<MaterialId, String>,
+    /// What may have lost its last user in this sync (released at its end).
+    unused: Unused,
     hidden_applied: Option<u64>,
     /// Syncs that found nothing to do.
     pub idle_frames: u64,
     reported: HashSet<String>,
     scratch: Scratch,
+}
+
+/// Renderer resources that may have lost their last user during a sync.
+#[derive(Default)]
+struct Unused {
+    meshes: Vec<MeshId>,
+    materials: Vec<MaterialId>,
+    textures: Vec<TextureId>,
 }
 
 /// Marks an entity index with no entry in [`Scratch::work`].
@@ -304,10 +322,56 @@ impl SyncSystem {
     }
 
     fn error(&mut self, report: &mut SyncReport, message: String) {
+        self.problem(report, log::Level::Warn, message);
+    }
+
+    /// Logs a problem once (a refusal at a device limit as an error: the editor raises a
+    /// toast for it) and adds it to the report.
+    fn problem(&mut self, report: &mut SyncReport, level: log::Level, message: String) {
         if self.reported.insert(message.clone()) {
-            log::warn!("{message}");
+            log::log!(level, "{message}");
         }
         report.errors.push(message);
+    }
+
+    /// Removes an object, noting its mesh and materials for release at the end of the sync.
+    fn remove_object(&mut self, scene: &mut Scene, object: ObjectId) {
+        if let Ok((mesh, materials)) = scene.object_uses(object) {
+            self.unused.meshes.push(mesh);
+            self.unused.materials.extend_from_slice(materials);
+        }
+        let _ = scene.remove_object(object);
+    }
+
+    /// Releases what this sync left without users: materials here (noting their textures),
+    /// then meshes and textures in the library.
+    fn release_unused(&mut self, scene: &mut Scene, assets: &mut AssetLibrary) {
+        let mut unused = std::mem::take(&mut self.unused);
+        for id in unused.materials.drain(..) {
+            match scene.material_users(id) {
+                Ok(0) => {}
+                Ok(_) => continue,
+                // Removed already (listed twice, or by someone else).
+                Err(_) => {
+                    self.material_keys.remove(&id);
+                    continue;
+                }
+            }
+            let Some(key) = self.material_keys.remove(&id) else {
+                continue;
+            };
+            if self.materials.get(&key) == Some(&id) {
+                self.materials.remove(&key);
+            }
+            if let Ok(desc) = scene.material(id) {
+                unused.textures.extend(desc.textures());
+            }
+            let _ = scene.remove_material(id);
+        }
+        if !unused.meshes.is_empty() || !unused.textures.is_empty() {
+            assets.release_unused(scene, unused.meshes.drain(..), unused.textures.drain(..));
+        }
+        self.unused = unused;
     }
 
     /// The renderer material for a key, created (with its textures) on first use.
@@ -327,26 +391,35 @@ impl SyncSystem {
             return None;
         };
         let mut failures = Vec::new();
-        let desc = def.to_desc(|asset| match assets.texture(asset, scene) {
-            Ok(id) => Some(id),
-            Err(e) => {
-                failures.push(e.to_string());
-                None
-            }
-        });
-        for f in failures {
-            self.error(report, f);
-        }
+        let desc = def.to_desc(|asset| assets.texture(asset, scene).map_err(|e| failures.push(e)).ok());
+        self.texture_failures(report, failures);
+        let textures: Vec<TextureId> = desc.textures().collect();
         report.renderer_calls += 1;
         match scene.insert_material(desc) {
             Ok(id) => {
                 self.materials.insert(key.to_owned(), id);
+                self.material_keys.insert(id, key.to_owned());
+                // Unused until an object takes it (released at the end of the sync if none does).
+                self.unused.materials.push(id);
                 Some(id)
             }
             Err(e) => {
-                self.error(report, format!("material '{key}': {e}"));
+                let level = if matches!(e, SceneError::Limit(_)) { log::Level::Error } else { log::Level::Warn };
+                self.problem(report, level, format!("material '{key}': {e}"));
+                self.unused.textures.extend(textures);
                 None
             }
+        }
+    }
+
+    /// Reports textures a material goes without (it draws with the slot's default instead).
+    fn texture_failures(&mut self, report: &mut SyncReport, failures: Vec<AssetError>) {
+        for failure in failures {
+            let level = match failure {
+                AssetError::Refused { .. } => log::Level::Error,
+                AssetError::Unavailable { .. } => log::Level::Warn,
+            };
+            self.problem(report, level, failure.to_string());
         }
     }
 
@@ -368,7 +441,7 @@ impl SyncSystem {
 
         for link in std::mem::take(&mut world.pending_removals) {
             if let Some(o) = link.object {
-                let _ = scene.remove_object(o);
+                self.remove_object(scene, o);
                 report.renderer_calls += 1;
             }
             if let Some(l) = link.light {
@@ -383,11 +456,13 @@ impl SyncSystem {
                     continue;
                 };
                 let mut failures = Vec::new();
-                let desc =
-                    def.to_desc(|asset| assets.texture(asset, scene).map_err(|e| failures.push(e.to_string())).ok());
-                for f in failures {
-                    self.error(&mut report, f);
+                let desc = def.to_desc(|asset| assets.texture(asset, scene).map_err(|e| failures.push(e)).ok());
+                self.texture_failures(&mut report, failures);
+                // The textures it used before may have lost their last user.
+                if let Ok(old) = scene.material(id) {
+                    self.unused.textures.extend(old.textures());
                 }
+                self.unused.textures.extend(desc.textures());
                 if let Err(e) = scene.set_material(id, desc) {
                     self.error(&mut report, format!("material '{key}': {e}"));
                 }
@@ -406,6 +481,7 @@ impl SyncSystem {
         }
         scratch.reset();
         self.scratch = scratch;
+        self.release_unused(scene, assets);
         report
     }
 
@@ -426,7 +502,7 @@ impl SyncSystem {
         if rebuild_object {
             let mesh = world.get::<MeshRef>(e);
             if let Some(o) = link.object.take() {
-                let _ = scene.remove_object(o);
+                self.remove_object(scene, o);
                 report.renderer_calls += 1;
             }
             if let (Some(mesh), true) = (mesh, visible) {
@@ -446,10 +522,28 @@ impl SyncSystem {
                             groups,
                         }) {
                             Ok(id) => link.object = Some(id),
-                            Err(err) => self.error(report, format!("{}: {err}", world.name(e))),
+                            Err(err) => {
+                                // Not drawn; the rest of the scene is unaffected. Its mesh
+                                // may have been loaded for it alone (new materials are noted
+                                // when created).
+                                self.unused.meshes.push(mesh_id);
+                                let level = if matches!(err, SceneError::Limit(_)) {
+                                    log::Level::Error
+                                } else {
+                                    log::Level::Warn
+                                };
+                                self.problem(report, level, format!("{}: {err}", world.name(e)));
+                            }
                         }
                     }
-                    Err(err) => self.error(report, format!("{}: {err}", world.name(e))),
+                    Err(err) => {
+                        let level = if matches!(err, AssetError::Refused { .. }) {
+                            log::Level::Error
+                        } else {
+                            log::Level::Warn
+                        };
+                        self.problem(report, level, format!("{}: {err}", world.name(e)));
+                    }
                 }
             }
         } else if let Some(o) = link.object {

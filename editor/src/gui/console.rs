@@ -34,6 +34,11 @@ pub fn push(level: log::Level, target: &str, message: String) {
     }
 }
 
+/// A copy of the lines the console holds, oldest first (tests read them).
+pub fn snapshot() -> Vec<LogLine> {
+    lines().lock().map(|l| l.iter().cloned().collect()).unwrap_or_default()
+}
+
 /// Logs `message` through `log` and also into the console, whichever logger is installed.
 pub fn report(level: log::Level, message: &str) {
     if !LOGGER_INSTALLED.get().copied().unwrap_or(false) {
