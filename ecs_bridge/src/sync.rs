@@ -9,7 +9,7 @@
 use std::collections::{HashMap, HashSet};
 
 use glam::{Mat4, Vec3};
-use renderer::{LightDesc, MaterialId, Movability, ObjectDesc, Scene};
+use renderer::{LightDesc, MaterialDesc, MaterialId, Movability, ObjectDesc, Scene};
 
 use crate::assets::AssetLibrary;
 use crate::components::{
@@ -310,7 +310,9 @@ impl SyncSystem {
         report.errors.push(message);
     }
 
-    /// The renderer material for a key, created (with its textures) on first use.
+    /// The renderer material for a key, created (with its textures) on first use. A key the
+    /// table does not hold gets the default material's parameters, kept under its key: the
+    /// section keeps its place, and the key's later arrival in the table updates it in place.
     fn material(
         &mut self,
         key: &str,
@@ -322,9 +324,38 @@ impl SyncSystem {
         if let Some(id) = self.materials.get(key) {
             return Some(*id);
         }
+        if world.material(key).is_none() {
+            self.error(
+                report,
+                format!("material '{key}' is not in the scene's material table; drawn with the default"),
+            );
+        }
+        let desc = self.material_desc(key, world, scene, assets, report);
+        report.renderer_calls += 1;
+        match scene.insert_material(desc) {
+            Ok(id) => {
+                self.materials.insert(key.to_owned(), id);
+                Some(id)
+            }
+            Err(e) => {
+                self.error(report, format!("material '{key}': {e}"));
+                None
+            }
+        }
+    }
+
+    /// What the renderer draws for a material key: the table's definition with its textures
+    /// resolved, or the default material when the table has no such key.
+    fn material_desc(
+        &mut self,
+        key: &str,
+        world: &TrackedWorld,
+        scene: &mut Scene,
+        assets: &mut AssetLibrary,
+        report: &mut SyncReport,
+    ) -> MaterialDesc {
         let Some(def) = world.material(key) else {
-            self.error(report, format!("material '{key}' is not in the scene's material table"));
-            return None;
+            return MaterialDesc::default();
         };
         let mut failures = Vec::new();
         let desc = def.to_desc(|asset| match assets.texture(asset, scene) {
@@ -337,17 +368,7 @@ impl SyncSystem {
         for f in failures {
             self.error(report, f);
         }
-        report.renderer_calls += 1;
-        match scene.insert_material(desc) {
-            Ok(id) => {
-                self.materials.insert(key.to_owned(), id);
-                Some(id)
-            }
-            Err(e) => {
-                self.error(report, format!("material '{key}': {e}"));
-                None
-            }
-        }
+        desc
     }
 
     /// Applies every change since the last sync.
@@ -379,15 +400,9 @@ impl SyncSystem {
 
         for key in changed_materials {
             if let Some(&id) = self.materials.get(&key) {
-                let Some(def) = world.material(&key).cloned() else {
-                    continue;
-                };
-                let mut failures = Vec::new();
-                let desc =
-                    def.to_desc(|asset| assets.texture(asset, scene).map_err(|e| failures.push(e.to_string())).ok());
-                for f in failures {
-                    self.error(&mut report, f);
-                }
+                // A key that left the table falls back to the default material (as
+                // `TrackedWorld::remove_material` promises) and comes back with it.
+                let desc = self.material_desc(&key, world, scene, assets, &mut report);
                 if let Err(e) = scene.set_material(id, desc) {
                     self.error(&mut report, format!("material '{key}': {e}"));
                 }
