@@ -432,7 +432,8 @@ impl SyncSystem {
         assets: &mut AssetLibrary,
         report: &mut SyncReport,
     ) {
-        let Work { entity: e, kind, mut link, global, visible, movability, groups, has_light, .. } = *work;
+        let Work { entity: e, kind, id: entity_id, mut link, global, visible, movability, groups, has_light, .. } =
+            *work;
         let link_before = link;
 
         // Objects. (The mesh reference is cloned only when the object is rebuilt.)
@@ -483,14 +484,14 @@ impl SyncSystem {
             let light = if has_light && visible { world.get::<Light>(e) } else { None };
             match (light, link.light) {
                 (Some(l), Some(id)) if movability == Movability::Movable => {
-                    let _ = scene.set_light(id, light_desc(&l, global, groups));
+                    let _ = scene.set_light(id, light_desc(&l, global, groups, entity_id));
                     report.renderer_calls += 1;
                 }
                 (Some(l), existing) => {
                     if let Some(id) = existing {
                         let _ = scene.remove_light(id);
                     }
-                    link.light = Some(scene.insert_light(light_desc(&l, global, groups), movability));
+                    link.light = Some(scene.insert_light(light_desc(&l, global, groups, entity_id), movability));
                     report.renderer_calls += 1;
                 }
                 (None, Some(id)) => {
@@ -507,7 +508,10 @@ impl SyncSystem {
     }
 }
 
-fn light_desc(light: &Light, world_from_local: Mat4, groups: u64) -> LightDesc {
+/// The renderer's light for an entity; its stable id is the light's `stable_key`, so the sun
+/// (the brightest shadow-casting directional light, ties to the lower key) stays the same
+/// light when an edit re-creates it.
+fn light_desc(light: &Light, world_from_local: Mat4, groups: u64, id: Option<u64>) -> LightDesc {
     LightDesc {
         kind: light.kind,
         color: light.color,
@@ -515,5 +519,6 @@ fn light_desc(light: &Light, world_from_local: Mat4, groups: u64) -> LightDesc {
         direction: world_from_local.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Y),
         casts_shadows: light.casts_shadows,
         groups,
+        stable_key: id.unwrap_or(u64::MAX),
     }
 }

@@ -289,6 +289,10 @@ pub struct LightDesc {
     pub direction: Vec3,
     pub casts_shadows: bool,
     pub groups: u64,
+    /// The caller's stable identity for the light (the bridge passes the entity's id; 0 when
+    /// there is none). Where one light must be chosen among equals (the sun) the lower key
+    /// wins, so the choice never depends on slot order.
+    pub stable_key: u64,
 }
 
 impl LightDesc {
@@ -300,6 +304,7 @@ impl LightDesc {
             direction: direction.normalize_or(Vec3::NEG_Y),
             casts_shadows: true,
             groups: 1,
+            stable_key: 0,
         }
     }
 
@@ -311,6 +316,7 @@ impl LightDesc {
             direction: Vec3::NEG_Y,
             casts_shadows: false,
             groups: 1,
+            stable_key: 0,
         }
     }
 
@@ -329,6 +335,7 @@ impl LightDesc {
             direction: direction.normalize_or(Vec3::NEG_Y),
             casts_shadows: false,
             groups: 1,
+            stable_key: 0,
         }
     }
 }

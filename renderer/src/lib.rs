@@ -7,9 +7,9 @@
 //! frame in which nothing changed uploads zero bytes ([`FrameStats::bytes_uploaded`]).
 //!
 //! **One frame** ([`Renderer::render`]): flush the scene; write the frame uniform if the view
-//! changed; fit the shadow cascades of the first shadow-casting directional light on the CPU
-//! ([`shadow`]: PSSM splits, bounding spheres snapped to texels) and write their uniforms when
-//! they changed; run the [`graph::RenderGraph`]: `shadow_cull` (the culling compute once per
+//! changed; fit the shadow cascades of the sun (the brightest shadow-casting directional
+//! light, [`Scene::sun_light_id`]) on the CPU ([`shadow`]: PSSM splits, bounding spheres
+//! snapped to texels) and write their uniforms when they changed; run the [`graph::RenderGraph`]: `shadow_cull` (the culling compute once per
 //! cascade with that cascade's planes), `shadow_atlas` (the same indirect draws into a
 //! `Depth32Float` array, forward Z), `sky_lut` and `ibl` (only when the sun or the atmosphere
 //! changed, see [`sky`] and [`environment`]: Hillaire's transmittance, multiple-scattering and

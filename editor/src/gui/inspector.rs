@@ -2,7 +2,7 @@
 //! Mesh and Materials, Light, Movability, Groups, Visible), edited with drags and text fields.
 //! Edits go to all selected entities as one `Edit` command, merged per drag into one undo step.
 
-use ecs_bridge::{AssetRef, EntityRecord, LightKindDef, LightRecord, MovabilityDef};
+use ecs_bridge::{AssetRef, EntityRecord, LightKindDef, LightRecord, MovabilityDef, RenderLink};
 use egui::{DragValue, Response};
 use glam::{EulerRot, Quat};
 
@@ -117,7 +117,13 @@ fn transform_ui(ui: &mut egui::Ui, t: &mut Tracker, state: &mut InspectorState, 
     state.euler = Some((r.id, r.rotation, euler));
 }
 
-fn light_ui(ui: &mut egui::Ui, t: &mut Tracker, light: &mut LightRecord) {
+/// How the renderer chooses the sun, shown where a directional light says whether it is it.
+pub const SUN_RULE: &str = "The sun (the sky's sun and the one light with shadows) is the shadow-casting \
+    directional light with the highest illuminance; on a tie, the one created first (lowest entity id).";
+
+/// The light's fields; `is_sun` (whether the renderer chose this light as the sun) is shown
+/// for shadow-casting directional lights.
+fn light_ui(ui: &mut egui::Ui, t: &mut Tracker, light: &mut LightRecord, is_sun: bool) {
     let kinds = ["Directional", "Point", "Spot"];
     let current = match light.kind {
         LightKindDef::Directional { .. } => 0,
@@ -127,11 +133,12 @@ fn light_ui(ui: &mut egui::Ui, t: &mut Tracker, light: &mut LightRecord) {
     egui::Grid::new("light").num_columns(2).show(ui, |ui| {
         ui.label("Kind");
         let mut chosen = current;
-        egui::ComboBox::from_id_salt("light-kind").selected_text(kinds[current]).show_ui(ui, |ui| {
+        let shown = egui::ComboBox::from_id_salt("light-kind").selected_text(kinds[current]).show_ui(ui, |ui| {
             for (i, k) in kinds.iter().enumerate() {
                 t.track(&ui.selectable_value(&mut chosen, i, *k));
             }
         });
+        let _ = shown.response.accessible_name("Light kind");
         if chosen != current {
             light.kind = match chosen {
                 0 => LightKindDef::Directional { illuminance_lux: 5.0 },
@@ -173,7 +180,19 @@ fn light_ui(ui: &mut egui::Ui, t: &mut Tracker, light: &mut LightRecord) {
         ui.label("Shadows");
         t.track(&ui.checkbox(&mut light.casts_shadows, "").accessible_name("Shadows"));
         ui.end_row();
+        if matches!(light.kind, LightKindDef::Directional { .. }) && light.casts_shadows {
+            ui.label("Sun");
+            let status = if is_sun { "☀ casts the sun's shadows" } else { "not the sun" };
+            ui.label(status).on_hover_text(SUN_RULE);
+            ui.end_row();
+        }
     });
+}
+
+/// Whether the entity's renderer light is the one the renderer chose as the sun.
+fn is_sun(editor: &Editor, id: u64) -> bool {
+    let light = editor.world.entity(id).and_then(|e| editor.world.get::<RenderLink>(e)).and_then(|l| l.light);
+    light.is_some() && light == editor.renderer.scene.sun_light_id()
 }
 
 /// A component's title with a remove button; true when removal was asked for.
@@ -217,7 +236,7 @@ fn components_ui(
     }
     if let Some(light) = &mut r.light {
         let remove = header(ui, "Light");
-        light_ui(ui, t, light);
+        light_ui(ui, t, light, is_sun(editor, r.id));
         if remove {
             r.light = None;
             t.changed = true;

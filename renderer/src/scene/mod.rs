@@ -695,22 +695,47 @@ impl Scene {
         self.objects.len()
     }
 
-    /// The first shadow-casting directional light: its index in the packed GPU light array
-    /// and the direction its light travels. Loops over lights only (a handful).
-    pub fn shadow_casting_light(&self) -> Option<(u32, Vec3)> {
-        self.lights.iter().enumerate().find_map(|(index, (_, light))| {
-            (matches!(light.desc.kind, LightKind::Directional { .. }) && light.desc.casts_shadows)
-                .then_some((index as u32, light.desc.direction))
-        })
+    /// The sun: the shadow-casting directional light with the highest illuminance; ties go to
+    /// the lower [`LightDesc::stable_key`], then to the lower slot. A rule on what the user
+    /// sets, so editing or re-creating a light never hands the sun to another one. Returns its
+    /// index in the packed GPU light array, its handle and its description. Loops over the
+    /// lights only (a handful).
+    fn sun(&self) -> Option<(u32, LightId, &LightDesc)> {
+        let lux = |desc: &LightDesc| match desc.kind {
+            LightKind::Directional { illuminance_lux } if illuminance_lux.is_finite() => illuminance_lux,
+            _ => 0.0,
+        };
+        self.lights
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, l))| matches!(l.desc.kind, LightKind::Directional { .. }) && l.desc.casts_shadows)
+            .min_by(|(a_index, (_, a)), (b_index, (_, b))| {
+                lux(&b.desc)
+                    .total_cmp(&lux(&a.desc))
+                    .then(a.desc.stable_key.cmp(&b.desc.stable_key))
+                    .then(a_index.cmp(b_index))
+            })
+            .map(|(index, (id, light))| (index as u32, id, &light.desc))
     }
 
-    /// The sun of the sky: the first shadow-casting directional light's index, travel
-    /// direction and colour times illuminance (lux).
+    /// The light whose shadows are drawn (the sun, see [`Self::sun_light_id`]): its index in
+    /// the packed GPU light array and the direction its light travels.
+    pub fn shadow_casting_light(&self) -> Option<(u32, Vec3)> {
+        self.sun().map(|(index, _, desc)| (index, desc.direction))
+    }
+
+    /// The sun of the sky and of the shadows: the shadow-casting directional light with the
+    /// highest illuminance, ties to the lower [`LightDesc::stable_key`] (then the lower slot).
+    pub fn sun_light_id(&self) -> Option<LightId> {
+        self.sun().map(|(_, id, _)| id)
+    }
+
+    /// The sun's index in the packed GPU light array, travel direction and colour times
+    /// illuminance (lux).
     pub fn sun_light(&self) -> Option<(u32, Vec3, Vec3)> {
-        let (index, direction) = self.shadow_casting_light()?;
-        let (_, light) = self.lights.iter().nth(index as usize)?;
-        match light.desc.kind {
-            LightKind::Directional { illuminance_lux } => Some((index, direction, light.desc.color * illuminance_lux)),
+        let (index, _, desc) = self.sun()?;
+        match desc.kind {
+            LightKind::Directional { illuminance_lux } => Some((index, desc.direction, desc.color * illuminance_lux)),
             _ => None,
         }
     }
