@@ -1,14 +1,23 @@
 // Picking: writes each covered pixel's instance slot + 1 (0 = nothing) into an R32Uint target,
-// depth-tested against the prepass (equal depth passes), alpha-masked like the prepass.
+// with the pass's own depth test so the nearest visible surface wins. Like the prepass, masked
+// materials are alpha-tested and back faces of mirrored single-sided instances discarded;
+// blended materials count only where their alpha leaves a trace in the 8-bit output.
 #import "common/geometry.inc.wgsl"
 #import "common/material.inc.wgsl"
 
+// Below half an 8-bit step a blended surface changes no output pixel: it is not there to click.
+const VISIBLE_ALPHA: f32 = 0.5 / 255.0;
+
 @fragment
-fn fs_main(in: VertexOut) -> @location(0) u32 {
+fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @location(0) u32 {
     let mat = materials[in.material];
-    if (mat.alpha.x > 0.0) {
+    if (mat.alpha.y == 0.0 && !is_front_face(in, front_facing)) {
+        discard;
+    }
+    let masked = mat.alpha.w > 0.5;
+    if (masked || mat.alpha.z > 0.5) {
         let base = material_base_color(mat, in.uv, dpdx(in.uv), dpdy(in.uv), in.color);
-        if (base.a < mat.alpha.x) {
+        if (base.a < select(VISIBLE_ALPHA, mat.alpha.x, masked)) {
             discard;
         }
     }

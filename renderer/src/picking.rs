@@ -3,11 +3,74 @@
 //! graph runs and maps it once the frame is submitted. Results arrive a frame or two later
 //! through [`crate::Renderer::poll_pick`], so a click never stalls the GPU; tests and scripts
 //! that want the answer now use [`crate::Renderer::pick_now`].
+//!
+//! The texel names an instance *slot*, and slots are reused. [`SlotOwnersAtPick`] keeps, from
+//! the pick frame until its answer, the object that owned each slot released meanwhile, so the
+//! answer names the object that was drawn there (or nothing, when it is gone), never a newer
+//! object that took the slot over.
 
+use std::collections::HashMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 
 use crate::ObjectId;
+
+/// Most released slots remembered while a pick is in flight; past it an answer through a
+/// slot released meanwhile is "nothing" (honest, if less helpful).
+const MAX_REMEMBERED_SLOTS: usize = 1 << 16;
+
+/// Owners of the instance slots released between a pick frame and its answer.
+#[derive(Debug, Default)]
+pub(crate) struct SlotOwnersAtPick {
+    /// A pick frame was recorded and its answer has not been read.
+    watching: bool,
+    /// Slot -> the object that owned it in the pick frame (the first release wins).
+    owners: HashMap<u32, ObjectId>,
+    /// More slots were released than remembered.
+    overflowed: bool,
+}
+
+impl SlotOwnersAtPick {
+    /// Starts remembering (the frame being recorded draws the pick).
+    pub fn begin(&mut self) {
+        self.end();
+        self.watching = true;
+    }
+
+    /// Notes that `owner` gives up `slots` (removed, or its instances rebuilt elsewhere).
+    pub fn released(&mut self, owner: ObjectId, slots: &[u32]) {
+        if !self.watching {
+            return;
+        }
+        for &slot in slots {
+            if self.owners.len() >= MAX_REMEMBERED_SLOTS && !self.owners.contains_key(&slot) {
+                self.overflowed = true;
+                continue;
+            }
+            self.owners.entry(slot).or_insert(owner);
+        }
+    }
+
+    /// The object that owned `slot` in the pick frame: a remembered owner, else the owner now
+    /// (`current`), which held it all along; `None` when that cannot be known.
+    pub fn owner_then(&self, slot: u32, current: impl FnOnce() -> Option<ObjectId>) -> Option<ObjectId> {
+        match self.owners.get(&slot) {
+            Some(owner) => Some(*owner),
+            None if self.overflowed => None,
+            None => current(),
+        }
+    }
+
+    /// Stops remembering (the answer was read).
+    pub fn end(&mut self) {
+        self.watching = false;
+        self.overflowed = false;
+        self.owners.clear();
+        if self.owners.capacity() > 1024 {
+            self.owners.shrink_to(1024);
+        }
+    }
+}
 
 const IDLE: u8 = 0;
 const MAPPING: u8 = 1;
@@ -19,7 +82,8 @@ const FAILED: u8 = 3;
 pub struct PickResult {
     /// The pixel of the request, in the frame's pixels (top-left origin).
     pub pixel: [u32; 2],
-    /// The object drawn there, `None` for background (or an object removed since).
+    /// The object drawn there in the pick frame, `None` for background or an object removed
+    /// since (never another object that took its slot over).
     pub object: Option<ObjectId>,
 }
 
@@ -126,5 +190,26 @@ impl PickReadback {
             }
             _ => None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::handles::Handle;
+
+    #[test]
+    fn released_slots_answer_with_their_owner_in_the_pick_frame() {
+        let (a, b) = (Handle::from_raw(3, 0), Handle::from_raw(4, 0));
+        let mut owners = SlotOwnersAtPick::default();
+        owners.released(a, &[7]);
+        assert_eq!(owners.owner_then(7, || Some(b)), Some(b), "not watching: the owner now");
+        owners.begin();
+        owners.released(a, &[7]);
+        owners.released(b, &[7]);
+        assert_eq!(owners.owner_then(7, || Some(b)), Some(a), "the first release names the pick frame's owner");
+        assert_eq!(owners.owner_then(8, || Some(b)), Some(b), "untouched slots keep their owner");
+        owners.end();
+        assert_eq!(owners.owner_then(7, || None), None);
     }
 }

@@ -392,6 +392,7 @@ impl Renderer {
         let readback = self.frame.record_stats_copy(&mut encoder);
         if let Some(pixel) = self.frame.pick_pixel {
             self.pick.record_copy(&mut encoder, &self.graph.targets.get("pick_id").texture, pixel);
+            self.scene.pick_slot_owners.begin();
         }
         self.profiler.resolve_queries(&mut encoder);
         queue.submit([encoder.finish()]);
@@ -556,7 +557,14 @@ impl Renderer {
     pub fn poll_pick(&mut self) -> Option<PickResult> {
         let _ = self.gpu.device.poll(wgpu::PollType::Poll);
         let (pixel, id) = self.pick.poll()?;
-        let object = id.checked_sub(1).and_then(|slot| self.scene.object_of_instance(slot));
+        // The slot's owner in the pick frame, if it still exists: a slot released and reused
+        // since never names the object that took it over.
+        let scene = &self.scene;
+        let object = id
+            .checked_sub(1)
+            .and_then(|slot| scene.pick_slot_owners.owner_then(slot, || scene.object_of_instance(slot)))
+            .filter(|object| scene.object_transform(*object).is_ok());
+        self.scene.pick_slot_owners.end();
         Some(PickResult { pixel, object })
     }
 

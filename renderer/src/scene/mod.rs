@@ -149,6 +149,8 @@ pub struct Scene {
     active_instances: u32,
     /// Instance slots whose material blends (drawn by the transparent pass, not the opaque ones).
     blended_instances: std::collections::BTreeSet<u32>,
+    /// Who owned the instance slots released while a pick is in flight.
+    pub(crate) pick_slot_owners: crate::picking::SlotOwnersAtPick,
 }
 
 fn instance_usage() -> wgpu::BufferUsages {
@@ -203,6 +205,7 @@ impl Scene {
             pending_upload_bytes: 0,
             active_instances: 0,
             blended_instances: std::collections::BTreeSet::new(),
+            pick_slot_owners: crate::picking::SlotOwnersAtPick::default(),
         }
     }
 
@@ -539,6 +542,7 @@ impl Scene {
         let object = self.objects.get(id)?;
         let packed = self.instance_records(object)?;
         let old = object.instances.clone();
+        self.pick_slot_owners.released(id, &old);
         self.release_instances(&old);
         let slots = self.place_instances(&packed);
         self.objects.get_mut(id)?.instances = slots;
@@ -547,6 +551,7 @@ impl Scene {
 
     pub fn remove_object(&mut self, id: ObjectId) -> Result<(), SceneError> {
         let record = self.objects.remove(id)?;
+        self.pick_slot_owners.released(id, &record.instances);
         self.release_instances(&record.instances);
         if let Ok(mesh) = self.meshes.get_mut(record.mesh) {
             mesh.users -= 1;
