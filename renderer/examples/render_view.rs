@@ -62,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let image = r.render_to_image(&camera, size)?;
     image.save(out)?;
     if r.gpu.error_count() > 0 {
-        eprintln!("{} wgpu errors: {:?}", r.gpu.error_count(), r.gpu.uncaptured_errors.lock().map(|e| e.clone()));
+        eprintln!("{} wgpu errors: {:?}", r.gpu.error_count(), r.gpu.uncaptured_errors.distinct());
     }
     // Median GPU (else CPU) milliseconds per pass over the recorded frames.
     let timings = r.pass_timings();

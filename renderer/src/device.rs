@@ -5,7 +5,9 @@
 //! *full* needs bindless textures, indirect-count draws and timestamps; *portable* needs none.
 
 use std::fmt;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
+
+use crate::gpu_errors::UncapturedErrors;
 
 /// Environment variable that forces the portable tier when set to `portable`.
 pub const TIER_ENV: &str = "RENDERER_TIER";
@@ -82,8 +84,9 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub caps: Capabilities,
-    /// wgpu errors nobody caught with an error scope: logged and kept here, never a panic.
-    pub uncaptured_errors: Arc<Mutex<Vec<String>>>,
+    /// wgpu errors nobody caught with an error scope: logged, counted and kept here (bounded,
+    /// repeats folded) for the editor's console and toasts; never a panic.
+    pub uncaptured_errors: Arc<UncapturedErrors>,
 }
 
 const BINDLESS: wgpu::Features = wgpu::Features::TEXTURE_BINDING_ARRAY
@@ -207,20 +210,15 @@ impl GpuContext {
             caps.indirect_count,
             caps.timestamps
         );
-        let uncaptured_errors = Arc::new(Mutex::new(Vec::new()));
+        let uncaptured_errors = Arc::new(UncapturedErrors::default());
         let sink = uncaptured_errors.clone();
-        device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
-            log::error!("wgpu: {error}");
-            if let Ok(mut errors) = sink.lock() {
-                errors.push(error.to_string());
-            }
-        }));
+        device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| sink.record(&error.to_string())));
         Ok(Self { instance, adapter, device, queue, caps, uncaptured_errors })
     }
 
     /// Errors reported by wgpu outside error scopes since start-up.
     pub fn error_count(&self) -> usize {
-        self.uncaptured_errors.lock().map_or(0, |e| e.len())
+        usize::try_from(self.uncaptured_errors.total()).unwrap_or(usize::MAX)
     }
 
     /// One line describing the adapter and tier, for logs and reports.

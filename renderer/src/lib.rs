@@ -51,6 +51,7 @@ pub mod device;
 pub mod environment;
 pub mod feature_scenes;
 pub mod frame;
+pub mod gpu_errors;
 pub mod gpu_types;
 pub mod graph;
 pub mod handles;

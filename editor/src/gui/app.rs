@@ -364,6 +364,10 @@ impl Shell {
         for id in textures_delta.free.drain() {
             self.egui_renderer.free_texture(&id);
         }
+        // A new uncaptured wgpu error of this frame reaches the console and a toast in the next.
+        if self.editor.renderer.gpu.uncaptured_errors.has_fresh() {
+            self.next_repaint = Some(Instant::now());
+        }
     }
 }
 

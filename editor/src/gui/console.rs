@@ -1,37 +1,93 @@
 //! The Console panel and the toasts: a `log` logger that keeps recent records for the panel
 //! (and still prints them to stderr), a level filter, a search box, and transient toasts that
-//! errors raise.
+//! errors raise. Repeats fold: a line equal to a recent one bumps its count and moves to the
+//! bottom, and an error raises a toast at most once per [`Toasts::QUIET`], so an error raised
+//! every frame cannot flood either. Uncaptured wgpu errors come from the renderer's record
+//! ([`report_gpu_errors`]) with their counts, not from the log.
 
 use std::collections::VecDeque;
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use egui::{Color32, RichText};
+use renderer::gpu_errors::{self, UncapturedErrors};
 
 /// Most log lines the console keeps.
 const MAX_LINES: usize = 5000;
 
-/// One captured log record.
+/// How many of the latest lines a new line is compared with to fold repeats.
+const MERGE_WINDOW: usize = 64;
+
+/// Target the console shows uncaptured wgpu errors under.
+pub const GPU_ERROR_TARGET: &str = "wgpu";
+
+/// One captured log record (or several equal ones folded together).
 #[derive(Clone, Debug)]
 pub struct LogLine {
     pub level: log::Level,
     pub target: String,
     pub message: String,
+    /// How many times it was logged.
+    pub count: u64,
+    /// Increases with every line pushed or folded (the toast scanner reads lines after the
+    /// last sequence number it saw).
+    seq: u64,
 }
 
-fn lines() -> &'static Mutex<VecDeque<LogLine>> {
-    static LINES: OnceLock<Mutex<VecDeque<LogLine>>> = OnceLock::new();
-    LINES.get_or_init(|| Mutex::new(VecDeque::new()))
+#[derive(Default)]
+struct Lines {
+    lines: VecDeque<LogLine>,
+    next_seq: u64,
+}
+
+fn lines() -> &'static Mutex<Lines> {
+    static LINES: OnceLock<Mutex<Lines>> = OnceLock::new();
+    LINES.get_or_init(|| Mutex::new(Lines { lines: VecDeque::new(), next_seq: 1 }))
 }
 
 /// Appends a line to the console (the logger does this for every record).
 pub fn push(level: log::Level, target: &str, message: String) {
-    if let Ok(mut l) = lines().lock() {
-        if l.len() >= MAX_LINES {
-            l.pop_front();
+    push_counted(level, target, message, 1);
+}
+
+/// Appends a line seen `count` times; equal to one of the latest lines, it folds into it.
+pub fn push_counted(level: log::Level, target: &str, message: String, count: u64) {
+    let Ok(mut all) = lines().lock() else { return };
+    let seq = all.next_seq;
+    all.next_seq += 1;
+    let len = all.lines.len();
+    let same = |l: &LogLine| l.level == level && l.target == target && l.message == message;
+    let found = all.lines.iter().rev().take(MERGE_WINDOW).position(same).map(|back| len - 1 - back);
+    let line = match found.and_then(|i| all.lines.remove(i)) {
+        Some(mut line) => {
+            line.count += count;
+            line.seq = seq;
+            line
         }
-        l.push_back(LogLine { level, target: target.to_owned(), message });
+        None => LogLine { level, target: target.to_owned(), message, count, seq },
+    };
+    if all.lines.len() >= MAX_LINES {
+        all.lines.pop_front();
     }
+    all.lines.push_back(line);
+}
+
+/// A copy of the console's lines, oldest first (tests read them).
+pub fn entries() -> Vec<LogLine> {
+    lines().lock().map(|all| all.lines.iter().cloned().collect()).unwrap_or_default()
+}
+
+/// Moves the uncaptured wgpu errors recorded since the last call into the console (one line
+/// per distinct error, with its count); the toast scanner raises their toasts.
+pub fn report_gpu_errors(errors: &UncapturedErrors) {
+    for error in errors.take_unreported() {
+        push_counted(log::Level::Error, GPU_ERROR_TARGET, one_line(&error.message), error.count);
+    }
+}
+
+/// wgpu's multi-line error text as one line (the console shows a line per entry).
+fn one_line(message: &str) -> String {
+    message.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join(" — ")
 }
 
 /// Logs `message` through `log` and also into the console, whichever logger is installed.
@@ -59,7 +115,10 @@ impl log::Log for ConsoleLogger {
         }
         let message = record.args().to_string();
         eprintln!("[{} {}] {message}", record.level(), record.target());
-        push(record.level(), record.target(), message);
+        // The shell takes these from the renderer with their counts (`report_gpu_errors`).
+        if record.target() != gpu_errors::LOG_TARGET {
+            push(record.level(), record.target(), message);
+        }
     }
 
     fn flush(&self) {}
@@ -88,8 +147,8 @@ pub fn install_logger() {
 pub struct ConsoleState {
     pub level: log::LevelFilter,
     pub search: String,
-    /// Lines seen by the toast scanner.
-    seen: usize,
+    /// The sequence number of the latest line the toast scanner saw.
+    seen: u64,
 }
 
 impl Default for ConsoleState {
@@ -110,7 +169,8 @@ fn level_color(level: log::Level) -> Color32 {
 /// The Console panel: filter, search, clear, and the lines.
 pub fn console_ui(ui: &mut egui::Ui, state: &mut ConsoleState) {
     ui.horizontal(|ui| {
-        egui::ComboBox::from_id_salt("console-level").selected_text(format!("{}", state.level)).show_ui(ui, |ui| {
+        let combo = egui::ComboBox::from_id_salt("console-level").selected_text(format!("{}", state.level));
+        let shown = combo.show_ui(ui, |ui| {
             for l in [
                 log::LevelFilter::Error,
                 log::LevelFilter::Warn,
@@ -121,18 +181,19 @@ pub fn console_ui(ui: &mut egui::Ui, state: &mut ConsoleState) {
                 ui.selectable_value(&mut state.level, l, format!("{l}"));
             }
         });
-        ui.add(egui::TextEdit::singleline(&mut state.search).hint_text("search"));
+        let _ = shown.response.accessible_name("Level");
+        let _ = ui.add(egui::TextEdit::singleline(&mut state.search).hint_text("search")).accessible_name("Search");
         if ui.button("Clear").clicked()
-            && let Ok(mut l) = lines().lock()
+            && let Ok(mut all) = lines().lock()
         {
-            l.clear();
-            state.seen = 0;
+            all.lines.clear();
         }
     });
     ui.separator();
     let Ok(all) = lines().lock() else { return };
     let needle = state.search.to_lowercase();
     let shown: Vec<&LogLine> = all
+        .lines
         .iter()
         .filter(|l| l.level <= state.level)
         .filter(|l| needle.is_empty() || l.message.to_lowercase().contains(&needle))
@@ -144,8 +205,9 @@ pub fn console_ui(ui: &mut egui::Ui, state: &mut ConsoleState) {
         shown.len(),
         |ui, range| {
             for line in &shown[range] {
+                let repeats = if line.count > 1 { format!("  (×{})", line.count) } else { String::new() };
                 ui.label(
-                    RichText::new(format!("{:<5} {}: {}", line.level, line.target, line.message))
+                    RichText::new(format!("{:<5} {}: {}{repeats}", line.level, line.target, line.message))
                         .monospace()
                         .color(level_color(line.level)),
                 );
@@ -154,45 +216,80 @@ pub fn console_ui(ui: &mut egui::Ui, state: &mut ConsoleState) {
     );
 }
 
+/// One toast on screen.
+#[derive(Debug)]
+struct Toast {
+    level: log::Level,
+    text: String,
+    /// How many times its error happened (shown from 2 on).
+    count: u64,
+    raised_at: Instant,
+}
+
 /// Short messages in the corner of the window that fade after a few seconds.
 #[derive(Debug, Default)]
 pub struct Toasts {
-    items: Vec<(log::Level, String, Instant)>,
+    items: Vec<Toast>,
+    /// Error texts toasted within the last [`Self::QUIET`], with when.
+    recent: Vec<(String, Instant)>,
 }
 
 impl Toasts {
     const LIFETIME: Duration = Duration::from_secs(6);
+    /// An error repeated within this time of its toast updates that toast's count (or, once it
+    /// faded, only the console's): at most one toast per error and period.
+    pub const QUIET: Duration = Duration::from_secs(30);
 
     pub fn error(&mut self, text: impl Into<String>) {
-        self.items.push((log::Level::Error, text.into(), Instant::now()));
+        self.push(log::Level::Error, text.into(), 1);
     }
 
     pub fn info(&mut self, text: impl Into<String>) {
-        self.items.push((log::Level::Info, text.into(), Instant::now()));
+        self.push(log::Level::Info, text.into(), 1);
     }
 
-    /// Raises a toast for every new error line in the log.
+    fn push(&mut self, level: log::Level, text: String, count: u64) {
+        self.items.push(Toast { level, text, count, raised_at: Instant::now() });
+    }
+
+    /// Raises an error toast for a console line seen `count` times in all, unless the same
+    /// error has one on screen (its count is updated) or had one within [`Self::QUIET`].
+    fn raise_error(&mut self, text: &str, count: u64) {
+        if let Some(toast) = self.items.iter_mut().find(|t| t.level == log::Level::Error && t.text == text) {
+            toast.count = toast.count.max(count);
+            return;
+        }
+        self.recent.retain(|(_, at)| at.elapsed() < Self::QUIET);
+        if self.recent.iter().any(|(t, _)| t == text) {
+            return;
+        }
+        self.recent.push((text.to_owned(), Instant::now()));
+        self.push(log::Level::Error, text.to_owned(), count);
+    }
+
+    /// Raises a toast for every error line logged (or repeated) since the last scan.
     pub fn scan_log(&mut self, console: &mut ConsoleState) {
-        let Ok(all) = lines().lock() else { return };
-        if console.seen > all.len() {
-            console.seen = 0;
+        let fresh: Vec<(String, u64)> = {
+            let Ok(all) = lines().lock() else { return };
+            let new = all.lines.iter().rev().take_while(|l| l.seq > console.seen);
+            let errors = new.filter(|l| l.level == log::Level::Error).map(|l| (l.message.clone(), l.count));
+            let fresh = errors.collect::<Vec<_>>().into_iter().rev().collect();
+            console.seen = all.next_seq - 1;
+            fresh
+        };
+        for (text, count) in fresh {
+            self.raise_error(&text, count);
         }
-        for line in all.iter().skip(console.seen) {
-            if line.level == log::Level::Error {
-                self.items.push((line.level, line.message.clone(), Instant::now()));
-            }
-        }
-        console.seen = all.len();
     }
 
     /// Texts of the toasts on screen (tests read them).
     pub fn texts(&self) -> Vec<&str> {
-        self.items.iter().map(|(_, t, _)| t.as_str()).collect()
+        self.items.iter().map(|t| t.text.as_str()).collect()
     }
 
     /// Draws the toasts in the bottom-right corner.
     pub fn toasts_ui(&mut self, ctx: &egui::Context) {
-        self.items.retain(|(_, _, at)| at.elapsed() < Self::LIFETIME);
+        self.items.retain(|t| t.raised_at.elapsed() < Self::LIFETIME);
         if self.items.is_empty() {
             return;
         }
@@ -202,16 +299,19 @@ impl Toasts {
             .order(egui::Order::Tooltip)
             .show(ctx, |ui| {
                 let mut close = None;
-                for (i, (level, text, _)) in self.items.iter().enumerate() {
+                for (i, toast) in self.items.iter().enumerate() {
                     egui::Frame::popup(ui.style()).show(ui, |ui| {
                         ui.set_max_width(420.0);
                         ui.horizontal(|ui| {
-                            let (icon, color) = match level {
-                                log::Level::Error => ("⚠", level_color(*level)),
+                            let (icon, color) = match toast.level {
+                                log::Level::Error => ("⚠", level_color(toast.level)),
                                 _ => ("ℹ", Color32::from_rgb(120, 180, 240)),
                             };
                             ui.label(RichText::new(icon).color(color).strong());
-                            ui.label(text.as_str());
+                            ui.label(shortened(&toast.text));
+                            if toast.count > 1 {
+                                ui.weak(format!("×{}", toast.count));
+                            }
                             if ui.small_button("×").clicked() {
                                 close = Some(i);
                             }
@@ -223,4 +323,15 @@ impl Toasts {
                 }
             });
     }
+}
+
+/// At most a few lines of a long message (the console has all of it).
+fn shortened(text: &str) -> String {
+    const MAX_CHARS: usize = 280;
+    if text.chars().count() <= MAX_CHARS {
+        return text.to_owned();
+    }
+    let mut short: String = text.chars().take(MAX_CHARS).collect();
+    short.push_str("… (see the console)");
+    short
 }

@@ -193,6 +193,7 @@ pub fn shell_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
     }
     menu::modals_ui(&ctx, editor, gui);
     gui.panels.files.autosave_tick(editor);
+    console::report_gpu_errors(&editor.renderer.gpu.uncaptured_errors);
     gui.panels.toasts.scan_log(&mut gui.panels.console);
     gui.panels.toasts.toasts_ui(&ctx);
     // A command run late in the frame (a drop on an outliner row, a pick) changed what panels
