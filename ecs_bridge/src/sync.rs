@@ -15,7 +15,9 @@
 use std::collections::{HashMap, HashSet};
 
 use glam::{Mat4, Vec3};
-use renderer::{LightDesc, MaterialId, MeshId, Movability, ObjectDesc, ObjectId, Scene, SceneError, TextureId};
+use renderer::{
+    LightDesc, MaterialDesc, MaterialId, MeshId, Movability, ObjectDesc, ObjectId, Scene, SceneError, TextureId,
+};
 
 use crate::assets::{AssetError, AssetLibrary};
 use crate::components::{
@@ -374,7 +376,9 @@ impl SyncSystem {
         self.unused = unused;
     }
 
-    /// The renderer material for a key, created (with its textures) on first use.
+    /// The renderer material for a key, created (with its textures) on first use. A key the
+    /// table does not hold gets the default material's parameters, kept under its key: the
+    /// section keeps its place, and the key's later arrival in the table updates it in place.
     fn material(
         &mut self,
         key: &str,
@@ -386,13 +390,13 @@ impl SyncSystem {
         if let Some(id) = self.materials.get(key) {
             return Some(*id);
         }
-        let Some(def) = world.material(key) else {
-            self.error(report, format!("material '{key}' is not in the scene's material table"));
-            return None;
-        };
-        let mut failures = Vec::new();
-        let desc = def.to_desc(|asset| assets.texture(asset, scene).map_err(|e| failures.push(e)).ok());
-        self.texture_failures(report, failures);
+        if world.material(key).is_none() {
+            self.error(
+                report,
+                format!("material '{key}' is not in the scene's material table; drawn with the default"),
+            );
+        }
+        let desc = self.material_desc(key, world, scene, assets, report);
         let textures: Vec<TextureId> = desc.textures().collect();
         report.renderer_calls += 1;
         match scene.insert_material(desc) {
@@ -410,6 +414,25 @@ impl SyncSystem {
                 None
             }
         }
+    }
+
+    /// What the renderer draws for a material key: the table's definition with its textures
+    /// resolved, or the default material when the table has no such key.
+    fn material_desc(
+        &mut self,
+        key: &str,
+        world: &TrackedWorld,
+        scene: &mut Scene,
+        assets: &mut AssetLibrary,
+        report: &mut SyncReport,
+    ) -> MaterialDesc {
+        let Some(def) = world.material(key) else {
+            return MaterialDesc::default();
+        };
+        let mut failures = Vec::new();
+        let desc = def.to_desc(|asset| assets.texture(asset, scene).map_err(|e| failures.push(e)).ok());
+        self.texture_failures(report, failures);
+        desc
     }
 
     /// Reports textures a material goes without (it draws with the slot's default instead).
@@ -452,12 +475,9 @@ impl SyncSystem {
 
         for key in changed_materials {
             if let Some(&id) = self.materials.get(&key) {
-                let Some(def) = world.material(&key).cloned() else {
-                    continue;
-                };
-                let mut failures = Vec::new();
-                let desc = def.to_desc(|asset| assets.texture(asset, scene).map_err(|e| failures.push(e)).ok());
-                self.texture_failures(&mut report, failures);
+                // A key that left the table falls back to the default material (as
+                // `TrackedWorld::remove_material` promises) and comes back with it.
+                let desc = self.material_desc(&key, world, scene, assets, &mut report);
                 // The textures it used before may have lost their last user.
                 if let Ok(old) = scene.material(id) {
                     self.unused.textures.extend(old.textures());
@@ -493,7 +513,8 @@ impl SyncSystem {
         assets: &mut AssetLibrary,
         report: &mut SyncReport,
     ) {
-        let Work { entity: e, kind, mut link, global, visible, movability, groups, has_light, .. } = *work;
+        let Work { entity: e, kind, id: entity_id, mut link, global, visible, movability, groups, has_light, .. } =
+            *work;
         let link_before = link;
 
         // Objects. (The mesh reference is cloned only when the object is rebuilt.)
@@ -562,14 +583,14 @@ impl SyncSystem {
             let light = if has_light && visible { world.get::<Light>(e) } else { None };
             match (light, link.light) {
                 (Some(l), Some(id)) if movability == Movability::Movable => {
-                    let _ = scene.set_light(id, light_desc(&l, global, groups));
+                    let _ = scene.set_light(id, light_desc(&l, global, groups, entity_id));
                     report.renderer_calls += 1;
                 }
                 (Some(l), existing) => {
                     if let Some(id) = existing {
                         let _ = scene.remove_light(id);
                     }
-                    link.light = Some(scene.insert_light(light_desc(&l, global, groups), movability));
+                    link.light = Some(scene.insert_light(light_desc(&l, global, groups, entity_id), movability));
                     report.renderer_calls += 1;
                 }
                 (None, Some(id)) => {
@@ -586,7 +607,10 @@ impl SyncSystem {
     }
 }
 
-fn light_desc(light: &Light, world_from_local: Mat4, groups: u64) -> LightDesc {
+/// The renderer's light for an entity; its stable id is the light's `stable_key`, so the sun
+/// (the brightest shadow-casting directional light, ties to the lower key) stays the same
+/// light when an edit re-creates it.
+fn light_desc(light: &Light, world_from_local: Mat4, groups: u64, id: Option<u64>) -> LightDesc {
     LightDesc {
         kind: light.kind,
         color: light.color,
@@ -594,5 +618,6 @@ fn light_desc(light: &Light, world_from_local: Mat4, groups: u64) -> LightDesc {
         direction: world_from_local.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Y),
         casts_shadows: light.casts_shadows,
         groups,
+        stable_key: id.unwrap_or(u64::MAX),
     }
 }

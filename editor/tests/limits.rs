@@ -49,7 +49,7 @@ fn an_object_past_the_instance_limit_is_reported_in_the_console_and_a_toast() {
         assert!(message.contains(part), "'{message}' should say '{part}'");
     }
 
-    let logged: Vec<_> = console::snapshot().into_iter().filter(|l| l.message == *message).collect();
+    let logged: Vec<_> = console::entries().into_iter().filter(|l| l.message == *message).collect();
     assert_eq!(logged.len(), 1, "the console shows it once");
     assert_eq!(logged[0].level, log::Level::Error, "an error, so that a toast is raised");
     let mut toasts = Toasts::default();
