@@ -220,6 +220,9 @@ pub struct FrameResources {
     pub display_uniform: wgpu::Buffer,
     /// Blended instances of this frame, back to front.
     pub transparent: crate::transparent::TransparentDraws,
+    /// Names each bucket for the per-bucket draws of devices without an indirect first
+    /// instance (slot 0 only elsewhere).
+    pub draw_bases: crate::passes::bucket_draws::DrawBases,
     readback: StatsReadback,
 }
 
@@ -274,10 +277,24 @@ impl FrameResources {
                 mapped_at_creation: false,
             }),
             transparent: crate::transparent::TransparentDraws::new(device),
+            draw_bases: crate::passes::bucket_draws::DrawBases::new(device),
             readback: StatsReadback::new(device),
         };
         this.ensure_capacity(device, 1024, 64);
         this
+    }
+
+    /// Where indirect draws cannot start at an instance offset, names every bucket of the
+    /// section capacity for the per-bucket draws; returns the bytes that took (0 unless grown).
+    pub fn ensure_draw_bases(&mut self, device: &wgpu::Device, per_bucket_draws: bool) -> u64 {
+        if !per_bucket_draws {
+            return 0;
+        }
+        let bytes = self.draw_bases.ensure(device, 2 * self.section_capacity);
+        if bytes > 0 {
+            self.generation += 1;
+        }
+        bytes
     }
 
     /// Grows the culling buffers to hold `instances` slots and `sections` sections.

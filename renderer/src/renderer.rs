@@ -313,6 +313,7 @@ impl Renderer {
         let upload = self.scene.flush();
         let flushed = Instant::now();
         self.frame.ensure_capacity(&device, self.scene.instance_slots(), self.scene.section_capacity());
+        let draw_base_bytes = self.frame.ensure_draw_bases(&device, !self.gpu.caps.indirect_first_instance);
         // Before the uniforms that remember the frame generation.
         self.frame.ensure_hiz(&device, size);
         self.graph.resize(&device, size);
@@ -404,8 +405,9 @@ impl Renderer {
         self.collect_results(Some(timings));
 
         self.stats.frame = self.frame_index;
-        self.stats.bytes_uploaded = upload.bytes + uniform_bytes + shadow_bytes;
-        self.stats.upload_writes = upload.writes + uniform_writes + shadow_writes;
+        // The draw bases are filled when created (the buffer grew): one upload.
+        self.stats.bytes_uploaded = upload.bytes + uniform_bytes + shadow_bytes + draw_base_bytes;
+        self.stats.upload_writes = upload.writes + uniform_writes + shadow_writes + u32::from(draw_base_bytes > 0);
         self.stats.instances = self.scene.instance_count();
         // Two indirect draws per geometry pass and per shadow cascade.
         self.stats.draw_calls = 4 + if self.frame.shadows { 2 * shadow::CASCADES as u32 } else { 0 };

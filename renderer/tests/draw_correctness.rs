@@ -285,3 +285,92 @@ fn singular_transforms_draw_without_nan() {
         assert_eq!(r.gpu.error_count(), 0, "{tier}");
     }
 }
+
+/// The normal path's renderer and the forced fallback's, alike but for the feature.
+fn normal_and_fallback(force_portable: bool) -> Option<(Renderer, Renderer)> {
+    let normal = renderer(force_portable)?;
+    let fallback = renderer_with(DeviceOptions { force_portable, force_no_first_instance: true })?;
+    assert!(!fallback.gpu.caps.indirect_first_instance, "the fallback is forced");
+    Some((normal, fallback))
+}
+
+/// Inserts `count` new meshes (each its own section, so new buckets) with an object each.
+fn add_meshes(r: &mut Renderer, count: usize, material: MaterialId) {
+    for i in 0..count {
+        let mesh = r.scene.insert_mesh(&primitives::cube(0.05 + i as f32 * 1e-3)).expect("cube");
+        let at = Vec3::new((i % 10) as f32 * 0.3 - 1.35, (i / 10) as f32 * 0.25 - 0.4, -2.5);
+        object(r, mesh, material, Mat4::from_translation(at));
+    }
+}
+
+/// The fallback's uploads are what the normal path uploads, plus the draw bases, counted, when
+/// they grow: a steady frame uploads nothing, adding or removing an object (which moves every
+/// later bucket's start) uploads the same as the normal path, and growing past the section
+/// capacity uploads exactly the new draw bases.
+#[test]
+fn fallback_uploads_are_small_and_counted() {
+    let size = (64, 48);
+    let Some((mut normal, mut fallback)) = normal_and_fallback(false) else { return };
+    let camera = build_mixed_scene(&mut normal);
+    build_mixed_scene(&mut fallback);
+    let stride = u64::from(fallback.gpu.device.limits().min_uniform_buffer_offset_alignment).max(16);
+    let bases = |sections: u64| (2 * sections + 1) * stride;
+    let first = |r: &mut Renderer| r.render(&camera, size).expect("frame").bytes_uploaded;
+    let (n, f) = (first(&mut normal), first(&mut fallback));
+    assert_eq!(f, n + bases(64), "the first frame creates the draw bases of 64 sections");
+    for _ in 0..2 {
+        normal.render(&camera, size).expect("frame");
+        fallback.render(&camera, size).expect("frame");
+    }
+    let steady = fallback.render(&camera, size).expect("frame");
+    assert_eq!((steady.bytes_uploaded, steady.upload_writes), (0, 0), "a steady frame uploads nothing");
+    let white = material(&mut normal, MaterialDesc::default());
+    material(&mut fallback, MaterialDesc::default());
+    let cube = |r: &mut Renderer| r.scene.insert_mesh(&primitives::cube(0.3)).expect("cube");
+    let (cube_n, cube_f) = (cube(&mut normal), cube(&mut fallback));
+    let at = Mat4::from_translation(Vec3::new(0.0, 0.0, -2.0));
+    let ids = (object(&mut normal, cube_n, white, at), object(&mut fallback, cube_f, white, at));
+    let frame = |r: &mut Renderer| r.render(&camera, size).expect("frame");
+    let (n, f) = (frame(&mut normal), frame(&mut fallback));
+    assert!(f.bytes_uploaded > 0, "the add is uploaded");
+    assert_eq!((f.bytes_uploaded, f.upload_writes), (n.bytes_uploaded, n.upload_writes), "an add");
+    normal.scene.remove_object(ids.0).expect("remove");
+    fallback.scene.remove_object(ids.1).expect("remove");
+    let (n, f) = (frame(&mut normal), frame(&mut fallback));
+    assert_eq!((f.bytes_uploaded, f.upload_writes), (n.bytes_uploaded, n.upload_writes), "a remove");
+    // 70 more meshes: past 64 sections, so the capacity doubles to 128.
+    add_meshes(&mut normal, 70, white);
+    add_meshes(&mut fallback, 70, white);
+    let (n, f) = (frame(&mut normal), frame(&mut fallback));
+    assert_eq!(f.bytes_uploaded, n.bytes_uploaded + bases(128), "growth uploads the new draw bases");
+    assert_eq!(f.upload_writes, n.upload_writes + 1, "in one write");
+    assert_eq!(fallback.gpu.error_count(), 0);
+}
+
+/// New buckets after the bind groups exist: both paths render, 70 meshes are added (so the
+/// section capacity, the draw bases and the bucket offsets all grow), and the fallback still
+/// draws what the normal path draws.
+#[test]
+fn fallback_draws_buckets_added_after_the_first_frames() {
+    let size = (96, 72);
+    for force_portable in [false, true] {
+        let tier = if force_portable { "portable" } else { "full" };
+        let Some((mut normal, mut fallback)) = normal_and_fallback(force_portable) else { return };
+        let camera = build_mixed_scene(&mut normal);
+        build_mixed_scene(&mut fallback);
+        settle(&mut normal, &camera, size);
+        let before = settle(&mut fallback, &camera, size);
+        for r in [&mut normal, &mut fallback] {
+            let red =
+                material(r, MaterialDesc { base_color: Vec4::new(0.9, 0.1, 0.1, 1.0), ..MaterialDesc::default() });
+            add_meshes(r, 70, red);
+        }
+        let expected = settle(&mut normal, &camera, size);
+        let actual = settle(&mut fallback, &camera, size);
+        assert!(differing_pixels(&expected, &before) > 200, "{tier}: the new meshes are on screen");
+        let (cmp, _) = compare(&actual, &expected, &Tolerance::default());
+        println!("{tier}: {} pixels differ, {cmp:?}", differing_pixels(&actual, &expected));
+        assert!(cmp.within(&Tolerance::default()) && cmp.max_delta_e < 3.0, "{tier}: {cmp:?}");
+        assert_eq!(fallback.gpu.error_count(), 0, "{tier}");
+    }
+}

@@ -6,10 +6,19 @@
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> instances: array<Instance>;
 @group(0) @binding(2) var<storage, read> visible_instances: array<u32>;
-// x: where this draw's run starts in the visible list, added to the instance index. 0 where the
-// draw's first instance carries it; the bucket's start where the device cannot use an indirect
-// first instance and each bucket is drawn on its own (renderer::passes::bucket_draws).
+// x: 0 where the draw's first instance carries its start in the visible list; 1 + the bucket
+// where the device cannot use an indirect first instance and each bucket is drawn on its own
+// (renderer::passes::bucket_draws): the start is then that bucket's offset.
 @group(0) @binding(3) var<uniform> draw_base: vec4<u32>;
+@group(0) @binding(4) var<storage, read> bucket_offsets: array<u32>;
+
+// Where this draw's run starts in the visible list, added to the instance index.
+fn draw_start() -> u32 {
+    if (draw_base.x == 0u) {
+        return 0u;
+    }
+    return bucket_offsets[draw_base.x - 1u];
+}
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -68,7 +77,7 @@ fn shading_normal(in: VertexOut, front: bool, normal_texel: vec3<f32>, normal_sc
 
 @vertex
 fn vs_main(vertex: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexOut {
-    let index = visible_instances[draw_base.x + instance_index];
+    let index = visible_instances[draw_start() + instance_index];
     let inst = instances[index];
     let world = transform_point(inst, vertex.position);
     var out: VertexOut;

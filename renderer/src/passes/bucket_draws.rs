@@ -1,43 +1,59 @@
-//! Indirect draws where a command's `first_instance` cannot be used: without
-//! `INDIRECT_FIRST_INSTANCE` it is undefined on Vulkan and makes the draw a no-op under WebGPU's
-//! rules (wgpu's indirect validation skips it). The culling then writes every draw bucket's
-//! command in place with a first instance of 0 (`shaders/cull.wgsl`), and the geometry passes
-//! issue one `draw_indexed_indirect` per non-empty bucket (mesh section x sidedness: a handful,
-//! whatever the object count), binding that bucket's start in the visible list through a
-//! dynamic-offset uniform (`draw_base` in `shaders/common/geometry.inc.wgsl`). Where the feature
-//! exists the uniform's slot 0, which holds 0, stays bound and `first_instance` carries the start.
+//! Per-bucket indirect draws for devices without `INDIRECT_FIRST_INSTANCE`: the culling writes
+//! every command with a first instance of 0, and each non-empty bucket (mesh section x
+//! sidedness) is drawn on its own, its start read from the bucket offsets through `draw_base`.
 
 use crate::frame::{CullView, DRAW_COMMAND_BYTES, FrameResources};
 use crate::scene::Scene;
+use wgpu::util::DeviceExt;
 
-/// Bytes of one draw base as the shader reads it (`vec4<u32>`, the start in `x`).
+/// Bytes of one draw base as the shader reads it (`vec4<u32>`, `1 + bucket` in `x`).
 pub const DRAW_BASE_BYTES: u64 = 16;
 
-/// The uniform of bucket starts: slot 0 is 0, slot `1 + b` holds bucket `b`'s start.
+/// The uniform that names each draw's bucket: slot 0 holds 0 (the draw carries its own first
+/// instance), slot `1 + b` holds `1 + b`; the vertex shader reads bucket `b`'s start from the
+/// scene's bucket offsets. The slots never change, so the buffer is written only when it grows.
 pub struct DrawBases {
     buffer: wgpu::Buffer,
     /// Bytes between slots: the device's dynamic uniform offset alignment.
     stride: u64,
-    /// The bucket starts the buffer holds (empty where the feature makes them unneeded).
-    starts: Vec<u32>,
-    /// Changes whenever the buffer is replaced (bind groups that hold it are rebuilt).
-    pub generation: u64,
+    /// How many buckets the buffer names (0: slot 0 only).
+    buckets: u32,
 }
 
 impl DrawBases {
     pub fn new(device: &wgpu::Device) -> Self {
         let stride = u64::from(device.limits().min_uniform_buffer_offset_alignment).max(DRAW_BASE_BYTES);
-        Self { buffer: Self::allocate(device, stride, 1), stride, starts: Vec::new(), generation: 0 }
+        let (buffer, _) = Self::allocate(device, stride, 0);
+        Self { buffer, stride, buckets: 0 }
     }
 
-    fn allocate(device: &wgpu::Device, stride: u64, slots: u64) -> wgpu::Buffer {
-        // Created zeroed: slot 0 is the base of every draw that carries its own first instance.
-        device.create_buffer(&wgpu::BufferDescriptor {
+    /// A buffer naming `buckets` buckets, filled at creation; returns it and its bytes.
+    fn allocate(device: &wgpu::Device, stride: u64, buckets: u32) -> (wgpu::Buffer, u64) {
+        let stride_bytes = stride as usize;
+        let mut contents = vec![0_u8; stride_bytes * (buckets as usize + 1)];
+        for (slot, name) in contents.chunks_exact_mut(stride_bytes).zip(0_u32..).skip(1) {
+            slot[..4].copy_from_slice(&name.to_le_bytes());
+        }
+        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("draw bases"),
-            size: stride * slots,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        })
+            contents: &contents,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let size = contents.len() as u64;
+        (buffer, size)
+    }
+
+    /// Names at least `buckets` buckets; returns the bytes written (0 unless the buffer was
+    /// replaced, when the bind groups that hold it must be rebuilt).
+    pub fn ensure(&mut self, device: &wgpu::Device, buckets: u32) -> u64 {
+        if buckets <= self.buckets {
+            return 0;
+        }
+        let buckets = buckets.next_power_of_two();
+        let (buffer, bytes) = Self::allocate(device, self.stride, buckets);
+        self.buffer = buffer;
+        self.buckets = buckets;
+        bytes
     }
 
     /// The bind group entry: one slot, moved by the dynamic offset of each draw.
@@ -52,31 +68,12 @@ impl DrawBases {
         }
     }
 
-    /// Keeps slot `1 + b` equal to bucket `b`'s start in the scene's visible-list layout.
-    /// Compares the starts (a few words per mesh section) and writes only when they changed,
-    /// which is when objects are added or removed.
-    pub fn sync(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bucket_starts: &[u32]) {
-        if self.starts == bucket_starts {
-            return;
+    /// The dynamic offset that names bucket `bucket`; `None` past the buckets the buffer names.
+    fn offset(&self, bucket: u32) -> Option<u32> {
+        if bucket >= self.buckets {
+            return None;
         }
-        let slots = bucket_starts.len() as u64 + 1;
-        if slots * self.stride > self.buffer.size() {
-            self.buffer = Self::allocate(device, self.stride, slots.next_power_of_two());
-            self.generation += 1;
-        }
-        let stride = self.stride as usize;
-        let mut bytes = vec![0_u8; slots as usize * stride];
-        for (slot, start) in bytes.chunks_exact_mut(stride).skip(1).zip(bucket_starts) {
-            slot[..4].copy_from_slice(&start.to_le_bytes());
-        }
-        queue.write_buffer(&self.buffer, 0, &bytes);
-        self.starts.clear();
-        self.starts.extend_from_slice(bucket_starts);
-    }
-
-    /// The dynamic offset that binds bucket `bucket`'s start.
-    fn offset(&self, bucket: u32) -> u32 {
-        ((u64::from(bucket) + 1) * self.stride) as u32
+        u32::try_from((u64::from(bucket) + 1) * self.stride).ok()
     }
 }
 
@@ -89,7 +86,6 @@ pub fn draw_each_bucket(
     frame: &FrameResources,
     view: CullView<'_>,
     group0: &wgpu::BindGroup,
-    bases: &DrawBases,
     pipelines: [&wgpu::RenderPipeline; 2],
 ) {
     let counts = scene.bucket_instance_counts();
@@ -102,7 +98,8 @@ pub fn draw_each_bucket(
             if counts.get(bucket as usize).is_none_or(|&c| c == 0) {
                 continue;
             }
-            pass.set_bind_group(0, group0, &[bases.offset(bucket)]);
+            let Some(offset) = frame.draw_bases.offset(bucket) else { continue };
+            pass.set_bind_group(0, group0, &[offset]);
             pass.draw_indexed_indirect(view.draw_commands, commands + u64::from(section) * DRAW_COMMAND_BYTES);
         }
     }

@@ -96,15 +96,14 @@ pub fn shader_module(ctx: &PrepareContext<'_>, name: &str) -> Option<wgpu::Shade
 /// Buffer generations a set of bind groups was built from.
 type BindingKey = (u64, u64, u64, u64, u64);
 
-/// Bind groups 0 (view uniform, instances, the view's visible list, draw base; one per view)
+/// Bind groups 0 (view uniform, instances, the view's visible list, draw base, bucket offsets;
+/// one per view)
 /// and 1 (materials, sampler, textures) of the geometry passes, rebuilt only when a buffer
 /// behind them is replaced.
 pub struct GeometryBindings {
     pub layouts: [wgpu::BindGroupLayout; 2],
     sampler: wgpu::Sampler,
     groups: Option<(Vec<wgpu::BindGroup>, wgpu::BindGroup, BindingKey)>,
-    /// Each bucket's start in the visible list, for devices without an indirect first instance.
-    draw_bases: bucket_draws::DrawBases,
 }
 
 impl GeometryBindings {
@@ -126,6 +125,8 @@ impl GeometryBindings {
                     },
                     count: None,
                 },
+                // Read only by the per-bucket draws: the vertex stage's third storage buffer.
+                storage_entry(4, wgpu::ShaderStages::VERTEX, true),
             ],
         });
         let float = wgpu::TextureSampleType::Float { filterable: true };
@@ -160,7 +161,7 @@ impl GeometryBindings {
             anisotropy_clamp: 8,
             ..Default::default()
         });
-        Self { layouts: [group0, group1], sampler, groups: None, draw_bases: bucket_draws::DrawBases::new(device) }
+        Self { layouts: [group0, group1], sampler, groups: None }
     }
 
     /// Builds the bind groups for the camera's view.
@@ -171,15 +172,12 @@ impl GeometryBindings {
     /// Builds the bind groups for `views` (group 0 of view `i` is used by `draw(.., i, ..)`).
     pub fn prepare_views(&mut self, ctx: &PrepareContext<'_>, views: &[CullView<'_>]) {
         let scene = ctx.scene;
-        if !ctx.caps.indirect_first_instance {
-            self.draw_bases.sync(ctx.device, ctx.queue, scene.bucket_offsets.as_slice());
-        }
         let key = (
             ctx.frame.generation,
             scene.instances.generation(),
             scene.materials_table.generation(),
             scene.textures.generation,
-            self.draw_bases.generation,
+            scene.bucket_offsets.generation(),
         );
         if self.groups.as_ref().is_some_and(|(_, _, k)| *k == key) {
             return;
@@ -194,7 +192,8 @@ impl GeometryBindings {
                         buffer_binding(0, view.uniform),
                         buffer_binding(1, scene.instances.buffer()),
                         wgpu::BindGroupEntry { binding: 2, resource: view.visible_binding() },
-                        self.draw_bases.entry(3),
+                        ctx.frame.draw_bases.entry(3),
+                        buffer_binding(4, scene.bucket_offsets.buffer()),
                     ],
                 })
             })
@@ -296,7 +295,7 @@ impl GeometryBindings {
         }
         if !caps.indirect_first_instance {
             if let Some(group0) = self.groups.as_ref().and_then(|(g, _, _)| g.get(index)) {
-                bucket_draws::draw_each_bucket(pass, ctx_scene, frame, view, group0, &self.draw_bases, pipelines);
+                bucket_draws::draw_each_bucket(pass, ctx_scene, frame, view, group0, pipelines);
             }
             return;
         }
