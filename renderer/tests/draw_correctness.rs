@@ -374,3 +374,35 @@ fn fallback_draws_buckets_added_after_the_first_frames() {
         assert_eq!(fallback.gpu.error_count(), 0, "{tier}");
     }
 }
+
+/// A plane whose authored normals lie in the plane (+x) keeps its area under a scale of 0 on y
+/// but loses its normals: the normal matrix maps +x to zero, and the shaders fall back to one
+/// facing the camera. Seen from below (its back, double-sided) and lit from the camera's side,
+/// it must light like the same plane with its true normals; flipping the camera-facing stand-in
+/// as a back face's normal would turn it away from the light, and the plane would go black.
+#[test]
+fn missing_normals_face_the_camera_on_back_faces() {
+    let size = (64, 64);
+    let Some(mut r) = renderer(false) else { return };
+    let sun = LightDesc { casts_shadows: false, ..LightDesc::directional(Vec3::new(0.0, 1.0, -0.3), Vec3::ONE, 5.0) };
+    r.scene.insert_actor(SceneActor::Light(sun, Movability::Movable)).expect("sun");
+    r.settings.ambient_intensity = 0.0;
+    let two_sided = material(&mut r, MaterialDesc { double_sided: true, roughness: 0.8, ..MaterialDesc::default() });
+    let true_normals = primitives::plane(2.0, 1.0);
+    let no_normals = renderer::MeshData { normals: vec![Vec3::X; true_normals.normals.len()], ..true_normals.clone() };
+    let camera = Camera::look_at(Vec3::new(0.0, -2.0, 0.6), Vec3::ZERO);
+    let flat = Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0));
+    let mut centre_luma = |mesh: &renderer::MeshData| {
+        let mesh = r.scene.insert_mesh(mesh).expect("plane");
+        let id = object(&mut r, mesh, two_sided, flat);
+        let image = settle(&mut r, &camera, size);
+        r.scene.remove_object(id).expect("remove");
+        let p = image.get_pixel(size.0 / 2, size.1 / 2);
+        (u32::from(p[0]) + u32::from(p[1]) + u32::from(p[2])) / 3
+    };
+    let (lit, stand_in) = (centre_luma(&true_normals), centre_luma(&no_normals));
+    println!("centre luma: true normals {lit}, camera-facing stand-in {stand_in}");
+    assert!(lit > 60, "the back of the plane faces the light");
+    assert!(stand_in * 10 > lit * 7, "the stand-in normal faces the camera, lit like the true one");
+    assert_eq!(r.gpu.error_count(), 0);
+}

@@ -45,13 +45,17 @@ fn is_front_face(in: VertexOut, front_facing: bool) -> bool {
     return front_facing != (in.winding < 0.0);
 }
 
-// The fragment's unit world normal. A transform with a scale of 0 can leave a fragment without
-// one (the normal matrix maps it to zero, see renderer::gpu_types::normal_from_local): it then
-// faces the camera, so no NaN reaches the G-buffer, the lighting or the AO history.
+// Whether the transform left the fragment without a normal (the normal matrix maps it to zero,
+// as a scale of 0 can, see renderer::gpu_types::normal_from_local).
+fn has_no_normal(in: VertexOut) -> bool {
+    return dot(in.world_normal, in.world_normal) <= 1e-12;
+}
+
+// The fragment's unit world normal; where it has none, one facing the camera, so no NaN
+// reaches the G-buffer, the lighting or the AO history.
 fn surface_normal(in: VertexOut) -> vec3<f32> {
-    let length_sq = dot(in.world_normal, in.world_normal);
-    if (length_sq > 1e-12) {
-        return in.world_normal * inverseSqrt(length_sq);
+    if (!has_no_normal(in)) {
+        return in.world_normal * inverseSqrt(dot(in.world_normal, in.world_normal));
     }
     let world = world_from_screen(frame, in.clip_position.xy * frame.viewport.zw, in.clip_position.z);
     let to_camera = frame.camera_position.xyz - world;
@@ -61,7 +65,8 @@ fn surface_normal(in: VertexOut) -> vec3<f32> {
 // The normal with the normal map applied, then turned to the viewer on back faces. The
 // bitangent is the local one carried through the transform: cross(n, t) takes the handedness of
 // the world axes, so a mirroring transform (winding -1) flips it back. On back faces the whole
-// basis is negated, as the glTF Sample Viewer does.
+// basis is negated, as the glTF Sample Viewer does, except where the camera-facing stand-in of
+// surface_normal was taken: it faces the viewer on either side already.
 fn shading_normal(in: VertexOut, front: bool, normal_texel: vec3<f32>, normal_scale: f32, has_map: bool) -> vec3<f32> {
     var n = surface_normal(in);
     var t = in.world_tangent.xyz - n * dot(n, in.world_tangent.xyz);
@@ -72,7 +77,7 @@ fn shading_normal(in: VertexOut, front: bool, normal_texel: vec3<f32>, normal_sc
         let perturbed = t * tn.x + b * tn.y + n * tn.z;
         n = select(n, normalize(perturbed), dot(perturbed, perturbed) > 1e-12);
     }
-    return select(-n, n, front);
+    return select(-n, n, front || has_no_normal(in));
 }
 
 @vertex
