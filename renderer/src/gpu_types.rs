@@ -34,12 +34,13 @@ impl GpuInstance {
     pub fn new(world_from_local: Mat4, local_sphere: (Vec3, f32), bucket: u32, material: u32, groups: u64) -> Self {
         let rows = world_from_local.transpose();
         let linear = Mat3::from_mat4(world_from_local);
-        let normal = Mat4::from_mat3(normal_from_local(linear)).transpose();
+        let (normal, winding) = normal_from_local(linear);
+        let normal = Mat4::from_mat3(normal).transpose();
         let centre = world_from_local.transform_point3(local_sphere.0);
         let radius = local_sphere.1 * max_stretch(linear);
         // normal_rows[0].w: the winding sign (-1 where the transform mirrors).
         let mut normal_row0: [f32; 4] = normal.x_axis.into();
-        normal_row0[3] = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
+        normal_row0[3] = winding;
         Self {
             world_from_local_rows: [rows.x_axis.into(), rows.y_axis.into(), rows.z_axis.into()],
             normal_rows: [normal_row0, normal.y_axis.into(), normal.z_axis.into()],
@@ -69,19 +70,23 @@ pub fn max_stretch(linear: Mat3) -> f32 {
 /// the determinant, so a singular transform (a scale of 0, valid in glTF) gives finite normals:
 /// those of the flattened surface where one axis is 0, zero where the shape has no area (the
 /// shaders fall back from a zero normal). It is never NaN or infinite.
-pub fn normal_from_local(linear: Mat3) -> Mat3 {
+///
+/// Also returns the winding sign (-1 where `linear` mirrors), from the same determinant, so
+/// the normals and the face winding never disagree, also where `det(linear)` itself would
+/// underflow to 0 or overflow.
+pub fn normal_from_local(linear: Mat3) -> (Mat3, f32) {
     let largest = |m: Mat3| m.to_cols_array().iter().fold(0.0_f32, |l, v| l.max(v.abs()));
     // Scaled to unit size first, so neither huge nor tiny scales overflow or underflow.
     let scale = largest(linear);
     if !(scale > 0.0 && scale.is_finite()) {
-        return Mat3::ZERO;
+        return (Mat3::ZERO, 1.0);
     }
     let unit = linear * scale.recip();
     let (a, b, c) = (unit.x_axis, unit.y_axis, unit.z_axis);
     let cofactor = Mat3::from_cols(b.cross(c), c.cross(a), a.cross(b));
     let sign = if unit.determinant() < 0.0 { -1.0 } else { 1.0 };
     let size = largest(cofactor);
-    if size > 0.0 { cofactor * (sign / size) } else { Mat3::ZERO }
+    (if size > 0.0 { cofactor * (sign / size) } else { Mat3::ZERO }, sign)
 }
 
 impl GpuInstance {
@@ -366,20 +371,33 @@ mod tests {
         let local = Vec3::new(0.3, -0.8, 0.52).normalize();
         for m in regular {
             let expected = (m.inverse().transpose() * local).normalize();
-            let got = (normal_from_local(m) * local).normalize();
+            let got = (normal_from_local(m).0 * local).normalize();
             assert!(got.abs_diff_eq(expected, 1e-5), "{m:?}: {got} != {expected}");
         }
         // A scale of 0 on x flattens the shape onto the yz plane: its faces point along x.
-        let flat = normal_from_local(Mat3::from_diagonal(Vec3::new(0.0, 2.0, 1.0)));
+        let flat = normal_from_local(Mat3::from_diagonal(Vec3::new(0.0, 2.0, 1.0))).0;
         assert!(flat.is_finite());
         assert_eq!((flat * Vec3::new(0.6, 0.8, 0.0)).normalize(), Vec3::X);
         assert_eq!((flat * Vec3::NEG_X).normalize(), Vec3::NEG_X);
         for singular in [Mat3::ZERO, Mat3::from_diagonal(Vec3::new(0.0, 0.0, 1.0))] {
-            assert_eq!(normal_from_local(singular), Mat3::ZERO, "no area: no normal");
+            assert_eq!(normal_from_local(singular).0, Mat3::ZERO, "no area: no normal");
         }
         let inst = GpuInstance::new(Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0)), (Vec3::ZERO, 1.0), 0, 0, 1);
         let floats = inst.world_from_local_rows.iter().chain(&inst.normal_rows).chain([&inst.bounding_sphere]);
         assert!(floats.flatten().all(|v| v.is_finite()), "{inst:?}");
+    }
+
+    /// A mirroring scale so small that `det` underflows to -0: the winding and the normals
+    /// both still see the mirror (the normal of +x then points to -x, and the winding is -1).
+    #[test]
+    fn winding_and_normals_agree_on_tiny_mirrored_scales() {
+        for scale in [1.0, 1e-16, 1e-30] {
+            let m = Mat4::from_scale(Vec3::new(-scale, scale, scale));
+            let inst = GpuInstance::new(m, (Vec3::ZERO, 1.0), 0, 0, 1);
+            let normal_of_x = Vec3::new(inst.normal_rows[0][0], inst.normal_rows[1][0], inst.normal_rows[2][0]);
+            assert!(normal_of_x.x < 0.0, "{scale}: {normal_of_x}");
+            assert_eq!(inst.normal_rows[0][3], -1.0, "{scale}: the winding sees the mirror too");
+        }
     }
 
     #[test]
