@@ -409,8 +409,15 @@ impl Renderer {
         self.stats.bytes_uploaded = upload.bytes + uniform_bytes + shadow_bytes + draw_base_bytes;
         self.stats.upload_writes = upload.writes + uniform_writes + shadow_writes + u32::from(draw_base_bytes > 0);
         self.stats.instances = self.scene.instance_count();
-        // Two indirect draws per geometry pass and per shadow cascade.
-        self.stats.draw_calls = 4 + if self.frame.shadows { 2 * shadow::CASCADES as u32 } else { 0 };
+        // Per geometry pass (depth prepass, G-buffer) and per shadow cascade: two indirect
+        // draws, or without an indirect first instance one per non-empty bucket.
+        let views = 2 + if self.frame.shadows { shadow::CASCADES as u32 } else { 0 };
+        let per_view = if self.gpu.caps.indirect_first_instance {
+            2
+        } else {
+            crate::passes::bucket_draws::bucket_draw_count(&self.scene, &self.frame)
+        };
+        self.stats.draw_calls = views * per_view;
         let end = Instant::now();
         self.stats.cpu_frame_ms_x1000 = (end.duration_since(start).as_secs_f64() * 1e6) as u64;
         self.stats.flush_us = flushed.duration_since(start).as_micros() as u64;

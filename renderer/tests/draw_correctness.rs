@@ -406,3 +406,31 @@ fn missing_normals_face_the_camera_on_back_faces() {
     assert!(stand_in * 10 > lit * 7, "the stand-in normal faces the camera, lit like the true one");
     assert_eq!(r.gpu.error_count(), 0);
 }
+
+/// `FrameStats::draw_calls` counts what is issued: two indirect draws per geometry pass and
+/// shadow cascade on the normal path, one per non-empty bucket in the fallback.
+#[test]
+fn draw_calls_count_one_per_bucket_in_the_fallback() {
+    let size = (32, 32);
+    let Some((mut normal, mut fallback)) = normal_and_fallback(false) else { return };
+    let camera = Camera::look_at(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO);
+    let mut last = None;
+    for r in [&mut normal, &mut fallback] {
+        let sun = LightDesc::directional(Vec3::new(0.3, -1.0, -0.2), Vec3::ONE, 5.0);
+        r.scene.insert_actor(SceneActor::Light(sun, Movability::Movable)).expect("sun");
+        let one_sided = material(r, MaterialDesc::default());
+        let two_sided = material(r, MaterialDesc { double_sided: true, ..MaterialDesc::default() });
+        let meshes = [primitives::cube(0.5), primitives::sphere(0.3, 8, 6), primitives::plane(1.0, 1.0)]
+            .map(|mesh| r.scene.insert_mesh(&mesh).expect("mesh"));
+        // Buckets (cube, one-sided), (sphere, one-sided), (plane, one-sided), (cube, two-sided).
+        for (i, mesh) in meshes.into_iter().enumerate() {
+            object(r, mesh, one_sided, Mat4::from_translation(Vec3::new(i as f32 - 1.0, 0.0, 0.0)));
+        }
+        last = Some(object(r, meshes[0], two_sided, Mat4::from_translation(Vec3::Y)));
+    }
+    let views = 2 + 4; // depth prepass, G-buffer, four cascades
+    assert_eq!(normal.render(&camera, size).expect("frame").draw_calls, 2 * views);
+    assert_eq!(fallback.render(&camera, size).expect("frame").draw_calls, 4 * views);
+    fallback.scene.remove_object(last.expect("inserted")).expect("remove");
+    assert_eq!(fallback.render(&camera, size).expect("frame").draw_calls, 3 * views, "an emptied bucket is skipped");
+}

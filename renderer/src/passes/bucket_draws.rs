@@ -77,6 +77,12 @@ impl DrawBases {
     }
 }
 
+/// How many draw calls [`draw_each_bucket`] issues for one view: one per non-empty bucket.
+pub fn bucket_draw_count(scene: &Scene, frame: &FrameResources) -> u32 {
+    let buckets = 2 * scene.section_capacity().min(frame.section_capacity) as usize;
+    scene.bucket_instance_counts().iter().take(buckets).filter(|&&count| count > 0).count() as u32
+}
+
 /// Draws `view`'s culled commands one bucket at a time (single-sided buckets with
 /// `pipelines[0]`, double-sided with `pipelines[1]`); buckets that hold no instance at all are
 /// skipped. `group0` is the view's group 0, whose draw-base binding each draw moves.
