@@ -70,7 +70,7 @@ fn render(r: &mut Renderer) -> image::RgbaImage {
 }
 
 fn assert_no_wgpu_errors(r: &Renderer) {
-    let errors = r.gpu.uncaptured_errors.lock().map(|e| e.clone()).unwrap_or_default();
+    let errors = r.gpu.uncaptured_errors.distinct();
     assert!(errors.is_empty(), "wgpu reported errors: {errors:?}");
 }
 
