@@ -29,19 +29,46 @@ debian_mirror() {
         [ -f "$f" ] || continue
         # deb [options] URI SUITE COMPONENTS...
         awk '$1 == "deb" {
-                 i = 2; if ($i ~ /^\[/) { while ($i !~ /\]$/) i++; i++ }
-                 if ($(i + 1) == "bookworm" && $i !~ /security/) print $i
+                 i = 2; if ($i ~ /^\[/) { while (i <= NF && $i !~ /\]$/) i++; i++ }
+                 if (i < NF && $(i + 1) == "bookworm" && $i !~ /security/) print $i
              }' "$f"
     done
 }
 
-# True when an active (uncommented) apt source already names bookworm-backports. One awk per
-# file, no pipes: under `set -o pipefail` a grep pipeline fails on missing files or SIGPIPE.
+# The first line of `debian_mirror`, without a pipe: under `set -o pipefail`,
+# `debian_mirror | head -n1` fails when a later awk dies of SIGPIPE after head has exited.
+debian_first_mirror() {
+    local mirrors
+    mirrors=$(debian_mirror)
+    printf '%s\n' "${mirrors%%$'\n'*}"
+}
+
+# True when an active apt source already names bookworm-backports: an enabled deb822 stanza
+# (uncommented, `Enabled:` not `no`) or an uncommented one-line `deb` entry. One awk per file,
+# no pipes: under `set -o pipefail` a grep pipeline fails on missing files or SIGPIPE.
 debian_sources_have_backports() {
     local f
-    for f in "$APT_ETC"/sources.list "$APT_ETC"/sources.list.d/*.list "$APT_ETC"/sources.list.d/*.sources; do
+    for f in "$APT_ETC"/sources.list.d/*.sources; do
         [ -f "$f" ] || continue
-        if awk '!/^[[:space:]]*#/ && /(^|[[:space:]])bookworm-backports([[:space:]]|$)/ { found = 1 }
+        if awk '
+            function flush() {
+                if (enabled != "no" && suites ~ /(^| )bookworm-backports( |$)/) found = 1
+                suites = ""; enabled = ""
+            }
+            /^[[:space:]]*#/ { next }
+            /^[[:space:]]*$/ { flush(); next }
+            tolower($1) == "suites:"  { $1 = ""; suites = $0 " " }
+            tolower($1) == "enabled:" { enabled = tolower($2) }
+            END { flush(); exit !found }' "$f"; then
+            return 0
+        fi
+    done
+    for f in "$APT_ETC"/sources.list "$APT_ETC"/sources.list.d/*.list; do
+        [ -f "$f" ] || continue
+        if awk '$1 == "deb" {
+                    i = 2; if ($i ~ /^\[/) { while (i <= NF && $i !~ /\]$/) i++; i++ }
+                    if (i < NF && $(i + 1) == "bookworm-backports") found = 1
+                }
                 END { exit !found }' "$f"; then
             return 0
         fi

@@ -77,6 +77,16 @@ impl AssetLibrary {
         self.root = root.into();
     }
 
+    /// The limits a model is read again with (after its CPU copy was released, an undo or
+    /// unhide reads it from disk): the same as the import that brought it in.
+    pub fn set_limits(&mut self, limits: &ImportLimits) {
+        if self.limits != *limits {
+            self.limits = limits.clone();
+            // What failed under other limits may fit these.
+            self.failures.clear();
+        }
+    }
+
     /// Makes an already imported model available under its project-relative `path`.
     pub fn add_model(&mut self, path: &str, scene: Arc<ImportedScene>) {
         self.failures.remove(path);
@@ -107,7 +117,10 @@ impl AssetLibrary {
                 Ok(scene)
             }
             Err(e) => {
-                self.failures.insert(path.to_owned(), e.to_string());
+                // A read error may pass (a file being synced or copied): tried again next time.
+                if !matches!(e, crate::import::ImportError::Io { .. }) {
+                    self.failures.insert(path.to_owned(), e.to_string());
+                }
                 Err(AssetError::Unavailable { asset: path.to_owned(), message: e.to_string() })
             }
         }

@@ -32,7 +32,7 @@ pub fn is_temporary_name(name: &str) -> bool {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     let io = |error| FileError::Io { path: path.to_owned(), error };
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(io)?;
+    create_dir_all_synced(dir).map_err(io)?;
     let tmp = temporary_path(path);
     let written = write_synced(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
     if let Err(error) = written {
@@ -48,6 +48,24 @@ fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let mut file = std::fs::OpenOptions::new().write(true).create_new(true).open(path)?;
     file.write_all(bytes)?;
     file.sync_all()
+}
+
+/// `create_dir_all`, then syncs the parent of every folder it created (deepest first), so the
+/// new folders' names are as durable as the files later synced inside them.
+pub fn create_dir_all_synced(dir: &Path) -> std::io::Result<()> {
+    let mut missing = Vec::new();
+    let mut probe = Some(dir);
+    while let Some(folder) = probe.filter(|f| !f.as_os_str().is_empty() && f.symlink_metadata().is_err()) {
+        missing.push(folder.to_owned());
+        probe = folder.parent();
+    }
+    std::fs::create_dir_all(dir)?;
+    for folder in &missing {
+        if let Some(parent) = folder.parent().filter(|p| !p.as_os_str().is_empty()) {
+            sync_dir(parent)?;
+        }
+    }
+    Ok(())
 }
 
 /// Makes the folder's entries durable: after a rename, the new name survives a power cut only
@@ -111,6 +129,16 @@ mod tests {
         write_atomic(&path, b"new content").expect("second write");
         assert_eq!(std::fs::read(&path).expect("read"), b"new content");
         assert_eq!(names(&dir), ["main.scene.ron"]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn create_dir_all_synced_makes_every_missing_folder() {
+        let dir = temp_dir("synced-folders");
+        let deep = dir.join("a").join("b").join("c");
+        create_dir_all_synced(&deep).expect("folders");
+        assert!(deep.is_dir());
+        create_dir_all_synced(&deep).expect("existing folders are fine");
         let _ = std::fs::remove_dir_all(&dir);
     }
 

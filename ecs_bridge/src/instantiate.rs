@@ -22,6 +22,8 @@ pub enum InstantiateError {
     Copy { path: PathBuf, error: std::io::Error },
     #[error(transparent)]
     World(#[from] WorldError),
+    #[error("{path}: cannot copy into the project: {error}")]
+    Destination { path: PathBuf, error: crate::project_path::PathError },
 }
 
 /// What an import brought in.
@@ -118,15 +120,13 @@ pub fn spawn_imported(
 fn copy_into(files: &[PathBuf], model_dir: &Path, dest_dir: &Path) -> Result<u64, InstantiateError> {
     let mut bytes = 0;
     for file in files {
-        let rel = file.strip_prefix(model_dir).unwrap_or(file.as_path());
-        let dest = dest_dir.join(rel);
-        if let Some(parent) = dest.parent() {
-            std::fs::create_dir_all(parent).map_err(|error| InstantiateError::Copy { path: dest.clone(), error })?;
-        }
-        if file.canonicalize().ok() != dest.canonicalize().ok() {
-            bytes +=
-                std::fs::copy(file, &dest).map_err(|error| InstantiateError::Copy { path: file.clone(), error })?;
-        }
+        // The importer reads only inside the model's folder; anything else is never joined
+        // (an absolute path would replace `dest_dir`).
+        let Ok(rel) = file.strip_prefix(model_dir) else {
+            log::warn!("{}: not inside the model's folder; not copied", file.display());
+            continue;
+        };
+        bytes += copy_file(file, &dest_dir.join(rel))?;
     }
     Ok(bytes)
 }
@@ -170,24 +170,71 @@ pub fn prepare_import(
 ) -> Result<PreparedImport, InstantiateError> {
     let started = Instant::now();
     let imported = import_file(file, limits)?;
-    let asset_path = match project.relative(file) {
+    // A model already in the project is used where it is, if its path can be written in a
+    // scene file; anything else is copied under `assets/` with a name that can.
+    let asset_path = match project.relative(file).filter(|rel| crate::project_path::check_relative(rel).is_ok()) {
         Some(rel) => rel,
-        None => {
-            let stem = file.file_stem().map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
-            let mut folder = format!("assets/{stem}");
-            let mut n = 2;
-            while project.root.join(&folder).exists() {
-                folder = format!("assets/{stem} {n}");
-                n += 1;
-            }
-            let model_dir = file.parent().and_then(|p| p.canonicalize().ok()).unwrap_or_default();
-            let files: Vec<PathBuf> = imported.files_read.iter().filter_map(|f| f.canonicalize().ok()).collect();
-            copy_into(&files, &model_dir, &project.root.join(&folder))?;
-            let name = file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            format!("{folder}/{name}")
-        }
+        None => copy_model(project, file, &imported)?,
     };
+    debug_assert!(crate::project_path::check_relative(&asset_path).is_ok(), "{asset_path}");
     Ok(PreparedImport { imported, asset_path, started })
+}
+
+/// Copies `file` and every file its import read into a new folder `assets/<stem>/` and returns
+/// the model's project-relative path. The folder and the model's own file get names a scene
+/// file can hold (a name's `\\`, NUL or non-UTF-8 bytes become `_`; the files the model names
+/// keep theirs, since the model refers to them), and the folder is resolved through the
+/// project's path gate, so an `assets` link out of the project is refused, not written through.
+fn copy_model(project: &Project, file: &Path, imported: &ImportedScene) -> Result<String, InstantiateError> {
+    let destination = |error| InstantiateError::Destination { path: file.to_owned(), error };
+    let stem = file.file_stem().map_or_else(|| "model".to_owned(), |s| plain_name(&s.to_string_lossy()));
+    let name = file.file_name().map_or_else(|| "model".to_owned(), |s| plain_name(&s.to_string_lossy()));
+    let mut folder = format!("assets/{stem}");
+    let mut n = 2;
+    // `symlink_metadata`: a dangling link is taken, not free.
+    while project.root.join(&folder).symlink_metadata().is_ok() {
+        folder = format!("assets/{stem} {n}");
+        n += 1;
+    }
+    let asset_path = format!("{folder}/{name}");
+    let dest_dir = project.resolve(&folder).map_err(|e| match e {
+        crate::scene_file::FileError::Path { error, .. } => destination(error),
+        other => destination(crate::project_path::PathError::Unresolvable {
+            path: folder.clone(),
+            message: other.to_string(),
+        }),
+    })?;
+    crate::project_path::check_relative(&asset_path).map_err(destination)?;
+    let model_dir = file.parent().and_then(|p| p.canonicalize().ok()).unwrap_or_default();
+    let model = file.canonicalize().ok();
+    let files: Vec<PathBuf> = imported.files_read.iter().filter_map(|f| f.canonicalize().ok()).collect();
+    let others: Vec<PathBuf> = files.iter().filter(|f| Some(*f) != model.as_ref()).cloned().collect();
+    copy_into(&others, &model_dir, &dest_dir)?;
+    if let Some(model) = &model {
+        copy_file(model, &dest_dir.join(&name))?;
+    }
+    Ok(asset_path)
+}
+
+/// `name` with the characters a project path part cannot hold replaced by `_`, and never
+/// empty, `.` or `..`.
+fn plain_name(name: &str) -> String {
+    let plain: String =
+        name.chars().map(|c| if matches!(c, '\\' | '/' | '\0' | '\u{FFFD}') { '_' } else { c }).collect();
+    match plain.as_str() {
+        "" | "." | ".." => "model".to_owned(),
+        _ => plain,
+    }
+}
+
+fn copy_file(from: &Path, to: &Path) -> Result<u64, InstantiateError> {
+    if let Some(parent) = to.parent() {
+        std::fs::create_dir_all(parent).map_err(|error| InstantiateError::Copy { path: to.to_owned(), error })?;
+    }
+    if from.canonicalize().ok() == to.canonicalize().ok() {
+        return Ok(0);
+    }
+    std::fs::copy(from, to).map_err(|error| InstantiateError::Copy { path: from.to_owned(), error })
 }
 
 /// The quick half of an import, on the thread that owns the world: adds the materials,

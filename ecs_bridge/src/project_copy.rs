@@ -6,7 +6,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use crate::atomic_file::{is_temporary_name, sync_dir};
+use crate::atomic_file::{create_dir_all_synced, is_temporary_name, sync_dir};
 use crate::components::AssetRef;
 use crate::import::{ImportLimits, import_file};
 use crate::project::{PROJECT_FILE, Project, ProjectFile};
@@ -73,7 +73,14 @@ impl ProjectCopy {
         let mut models = BTreeSet::new();
         collect_models(&copy.current, &mut models);
         for name in source.scenes().into_iter().filter(|n| n != current_name) {
-            let path = source.scene_path(&name)?;
+            // A scene that leads out of the project is left behind, not the whole copy.
+            let path = match source.scene_path(&name) {
+                Ok(path) => path,
+                Err(e) => {
+                    copy.warnings.push(format!("{e}; scene '{name}' not copied"));
+                    continue;
+                }
+            };
             match SceneFile::load(&path) {
                 Ok(scene) => collect_models(&scene, &mut models),
                 // Copied all the same: a damaged scene is still the user's work.
@@ -81,7 +88,7 @@ impl ProjectCopy {
             }
             copy.files.insert(project_path::scene_file_name(&name).map_err(|error| FileError::Path { path, error })?);
         }
-        copy.add_tree(source, "assets")?;
+        copy.add_tree(source, "assets", &mut BTreeSet::new())?;
         // Models outside `assets/` (imported in place) and any that the walk did not copy
         // (reached through a linked folder), with the files they read.
         for model in &models {
@@ -102,14 +109,14 @@ impl ProjectCopy {
     pub fn write(&self) -> Result<Project, CopyError> {
         for dir in ["scenes", "assets"] {
             let dir = self.target.join(dir);
-            std::fs::create_dir_all(&dir).map_err(|error| CopyError::Copy { path: dir, error })?;
+            create_dir_all_synced(&dir).map_err(|error| CopyError::Copy { path: dir, error })?;
         }
         if let Some(root) = &self.source_root {
             let mut folders = BTreeSet::new();
             for rel in &self.files {
                 let (from, to) = (root.join(rel), self.target.join(rel));
                 if let Some(folder) = to.parent() {
-                    std::fs::create_dir_all(folder).map_err(|error| CopyError::Copy { path: to.clone(), error })?;
+                    create_dir_all_synced(folder).map_err(|error| CopyError::Copy { path: to.clone(), error })?;
                     folders.insert(folder.to_owned());
                 }
                 copy_synced(&from, &to)?;
@@ -140,9 +147,20 @@ impl ProjectCopy {
     }
 
     /// Every regular file under the project-relative folder `dir` (links that stay inside the
-    /// project count as their target; temporaries of killed saves do not count).
-    fn add_tree(&mut self, source: &Project, dir: &str) -> Result<(), CopyError> {
+    /// project count as their target, a linked folder as a folder of its own, so a model reached
+    /// through it keeps its files beside it; temporaries of killed saves do not count).
+    /// `walked` holds the real folders walked so far: a link back up is not followed.
+    fn add_tree(&mut self, source: &Project, dir: &str, walked: &mut BTreeSet<PathBuf>) -> Result<(), CopyError> {
         let folder = source.root.join(dir);
+        if let Ok(real) = folder.canonicalize() {
+            // A folder already walked, or one holding a walked folder (a link back up).
+            if walked.iter().any(|done| done.starts_with(&real)) {
+                self.warnings
+                    .push(format!("{}: links back to a folder being copied; not copied again", folder.display()));
+                return Ok(());
+            }
+            walked.insert(real);
+        }
         let Ok(entries) = std::fs::read_dir(&folder) else {
             return Ok(());
         };
@@ -154,8 +172,9 @@ impl ProjectCopy {
             };
             let rel = format!("{dir}/{name}");
             let kind = entry.file_type().map_err(|error| CopyError::Copy { path: entry.path(), error })?;
-            if kind.is_dir() {
-                self.add_tree(source, &rel)?;
+            let linked_folder = kind.is_symlink() && source.resolve(&rel).is_ok_and(|path| path.is_dir());
+            if kind.is_dir() || linked_folder {
+                self.add_tree(source, &rel, walked)?;
             } else if is_temporary_name(&name) {
                 continue;
             } else {

@@ -193,3 +193,23 @@ fn a_real_model_fits_a_small_budget_and_not_a_tiny_one() {
     assert!(peak < usize::try_from(used).unwrap_or(usize::MAX) * 2 + (8 << 20), "peak {peak} B for {used} B reserved");
     expect_budget_error(&duck, &limits(used / 2), "budget of");
 }
+
+/// An OBJ's text is parsed by tobj before the importer sees any array, so its bound (a byte of
+/// text can become about a dozen bytes of triangles) is reserved first: a one-line polygon
+/// that fans into hundreds of thousands of triangles is refused before tobj builds them, and
+/// the import never holds more than its budget.
+#[test]
+fn an_obj_polygon_is_refused_before_tobj_builds_it() {
+    let _serial = SERIAL.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let dir = TempDir::new("obj-fan");
+    let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\nf");
+    text.push_str(&" 1 2 3".repeat(200_000));
+    text.push('\n');
+    let path = dir.write("fan.obj", text.as_bytes());
+    let budget = 4 << 20;
+    let (result, peak, _) = measured(&path, &limits(budget));
+    let error = result.expect_err("the fan does not fit 4 MiB");
+    assert!(matches!(error, ImportError::BudgetExceeded { .. }), "{error}");
+    assert!(error.to_string().contains("parsing the OBJ text"), "{error}");
+    assert!(peak < budget as usize, "the import allocated {peak} bytes, over its budget of {budget}");
+}

@@ -75,18 +75,32 @@ pub fn max_stretch(linear: Mat3) -> f32 {
 /// the normals and the face winding never disagree, also where `det(linear)` itself would
 /// underflow to 0 or overflow.
 pub fn normal_from_local(linear: Mat3) -> (Mat3, f32) {
-    let largest = |m: Mat3| m.to_cols_array().iter().fold(0.0_f32, |l, v| l.max(v.abs()));
-    // Scaled to unit size first, so neither huge nor tiny scales overflow or underflow.
-    let scale = largest(linear);
-    if !(scale > 0.0 && scale.is_finite()) {
+    let Some(unit) = unit_scaled(linear) else {
         return (Mat3::ZERO, 1.0);
-    }
-    let unit = linear * scale.recip();
+    };
     let (a, b, c) = (unit.x_axis, unit.y_axis, unit.z_axis);
     let cofactor = Mat3::from_cols(b.cross(c), c.cross(a), a.cross(b));
     let sign = if unit.determinant() < 0.0 { -1.0 } else { 1.0 };
     let size = largest(cofactor);
     (if size > 0.0 { cofactor * (sign / size) } else { Mat3::ZERO }, sign)
+}
+
+fn largest(m: Mat3) -> f32 {
+    m.to_cols_array().iter().fold(0.0_f32, |l, v| l.max(v.abs()))
+}
+
+/// `linear` divided by its largest entry, so neither huge nor tiny scales overflow or
+/// underflow in a determinant; `None` for a zero or non-finite matrix.
+fn unit_scaled(linear: Mat3) -> Option<Mat3> {
+    let scale = largest(linear);
+    (scale > 0.0 && scale.is_finite()).then(|| linear * scale.recip())
+}
+
+/// Whether `world_from_local` mirrors (its winding is reversed), by the same unit-scaled
+/// determinant as [`normal_from_local`]'s sign, so the draw bucket (which faces are culled)
+/// and the shader's winding always agree, even at scales whose raw determinant underflows.
+pub fn is_mirrored(world_from_local: &Mat4) -> bool {
+    unit_scaled(Mat3::from_mat4(*world_from_local)).is_some_and(|unit| unit.determinant() < 0.0)
 }
 
 impl GpuInstance {

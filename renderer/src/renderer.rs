@@ -232,6 +232,8 @@ impl Renderer {
         self.last_atmosphere = None;
         self.last_display = None;
         self.prev_clip_from_world = None;
+        // A pick in flight names a slot of the old scene: drop it with its readback buffers.
+        self.pick = PickReadback::new(&self.gpu.device);
         Ok(())
     }
 

@@ -434,3 +434,29 @@ fn draw_calls_count_one_per_bucket_in_the_fallback() {
     fallback.scene.remove_object(last.expect("inserted")).expect("remove");
     assert_eq!(fallback.render(&camera, size).expect("frame").draw_calls, 3 * views, "an emptied bucket is skipped");
 }
+
+/// A mirrored instance at a scale whose raw determinant underflows to -0.0 (three factors of
+/// 1e-16) still lands in the mirrored bucket: culling and the shader's winding come from the
+/// same unit-scaled determinant, so it draws like the same cube mirrored at scale 1 instead
+/// of inside out.
+#[test]
+fn tiny_mirrored_scales_cull_and_shade_like_mirrored_ones() {
+    let size = (64, 64);
+    let Some(mut r) = renderer(false) else { return };
+    let sun = LightDesc::directional(Vec3::new(-0.6, -1.0, -0.2), Vec3::ONE, 5.0);
+    r.scene.insert_actor(SceneActor::Light(sun, Movability::Movable)).expect("sun");
+    let red = material(&mut r, MaterialDesc { base_color: Vec4::new(0.8, 0.2, 0.1, 1.0), ..MaterialDesc::default() });
+    let camera = Camera::look_at(Vec3::new(2.0, 1.5, 2.5), Vec3::ZERO);
+    let unit = r.scene.insert_mesh(&primitives::cube(1.0)).expect("cube");
+    let mirrored = object(&mut r, unit, red, Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)));
+    let expected = settle(&mut r, &camera, size);
+    r.scene.remove_object(mirrored).expect("remove");
+    let huge = r.scene.insert_mesh(&primitives::cube(1e16)).expect("huge cube");
+    let tiny = Mat4::from_scale(Vec3::new(-1e-16, 1e-16, 1e-16));
+    assert_eq!(tiny.determinant(), 0.0, "the raw determinant underflows");
+    object(&mut r, huge, red, tiny);
+    let actual = settle(&mut r, &camera, size);
+    let (cmp, _) = compare(&expected, &actual, &Tolerance::default());
+    assert!(cmp.within(&Tolerance::default()), "the tiny mirrored cube draws like the mirrored one: {cmp:?}");
+    assert_eq!(r.gpu.error_count(), 0);
+}

@@ -152,3 +152,34 @@ fn blended_surfaces_pick_only_where_their_alpha_is_visible() {
     assert_eq!(pick(&mut r, Vec3::new(0.2, 0.0, -4.0)), Some(behind));
     assert_eq!(pick(&mut r, Vec3::new(0.8, 0.7, -4.0)), None);
 }
+
+/// A pick in flight when the scene is replaced (File > Open, restoring a recovery file) is
+/// dropped: its slot number means nothing in the new scene.
+#[test]
+fn a_pick_in_flight_across_clear_scene_names_nothing_in_the_new_scene() {
+    let Some(mut r) = renderer() else { return };
+    let light = LightDesc::directional(Vec3::new(0.0, -1.0, -1.0), Vec3::ONE, 5.0);
+    r.scene.insert_light(light, Movability::Movable);
+    let cube = r.scene.insert_mesh(&primitives::cube(1.0)).expect("cube");
+    let grey = r.scene.insert_material(MaterialDesc::default()).expect("material");
+    let at = Mat4::from_translation(Vec3::new(0.0, 0.0, -4.0));
+    let centre = pixel_of(Vec3::new(0.0, 0.0, -4.0));
+    place(&mut r, cube, grey, at);
+    r.request_pick(centre);
+    r.render(&camera(), SIZE).expect("the pick frame");
+
+    r.clear_scene().expect("a new scene");
+    r.scene.insert_light(light, Movability::Movable);
+    let cube = r.scene.insert_mesh(&primitives::cube(1.0)).expect("cube");
+    let grey = r.scene.insert_material(MaterialDesc::default()).expect("material");
+    let newcomer = place(&mut r, cube, grey, at);
+    for _ in 0..5 {
+        r.wait_idle();
+        if let Some(result) = r.poll_pick() {
+            assert_ne!(result.object, Some(newcomer), "the old scene's click never names a new object");
+        }
+        r.render(&camera(), SIZE).expect("frame");
+    }
+    assert!(!r.pick_pending(), "nothing is left waiting");
+    assert_eq!(r.pick_now(&camera(), SIZE, centre).expect("pick"), Some(newcomer), "new clicks work");
+}

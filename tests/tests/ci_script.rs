@@ -97,3 +97,43 @@ fn no_sources_prints_nothing() {
     let apt = apt_etc("empty", &[]);
     assert_eq!(first_mirror(&apt), None, ".ci/run then falls back to deb.debian.org");
 }
+
+#[test]
+fn a_disabled_backports_stanza_does_not_count_and_an_enabled_one_does() {
+    let disabled = "Types: deb
+URIs: http://deb.debian.org/debian
+Suites: bookworm-backports
+Components: main
+Enabled: no
+";
+    let apt = apt_etc("bpo-disabled", &[("sources.list.d/debian-backports.sources", disabled)]);
+    assert!(!run("debian_sources_have_backports", &apt).0, "Enabled: no is not a source apt uses");
+    let enabled = disabled.replace("Enabled: no\n", "");
+    let apt = apt_etc("bpo-enabled", &[("sources.list.d/debian-backports.sources", &enabled)]);
+    assert!(run("debian_sources_have_backports", &apt).0, "an enabled stanza counts");
+}
+
+#[test]
+fn the_first_mirror_of_several_files_is_taken_without_a_pipe() {
+    let apt = apt_etc(
+        "several",
+        &[
+            ("sources.list.d/a.sources", "Types: deb\nURIs: http://a.example/debian\nSuites: bookworm\n"),
+            ("sources.list.d/b.sources", "Types: deb\nURIs: http://b.example/debian\nSuites: bookworm\n"),
+            ("sources.list", "deb http://c.example/debian bookworm main\n"),
+        ],
+    );
+    let (ok, out) = run("debian_first_mirror", &apt);
+    assert!(ok, "pipefail-safe");
+    assert_eq!(out, "http://a.example/debian\n");
+}
+
+#[test]
+fn an_unclosed_option_bracket_ends_instead_of_looping() {
+    let list = "deb [arch=amd64 http://broken.example/debian bookworm main\n";
+    let apt = apt_etc("unclosed", &[("sources.list", list)]);
+    let started = std::time::Instant::now();
+    assert_eq!(first_mirror(&apt), None);
+    assert!(!run("debian_sources_have_backports", &apt).0);
+    assert!(started.elapsed() < std::time::Duration::from_secs(10));
+}

@@ -34,7 +34,7 @@ pub use budget::{
 pub use error::ImportError;
 
 /// Upper bounds an import must stay within; checked before allocating.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ImportLimits {
     /// Largest model, buffer, material library or image file read from disk.
     pub max_file_bytes: u64,

@@ -15,10 +15,17 @@ use super::geometry::{self, RawPrimitive, Repairs};
 use super::images::{self, Encoded, EncodedBytes};
 use super::{Ctx, ImportError, ImportStats, ImportedMaterial, ImportedNode, ImportedScene, ImportedTextureRef, uri};
 
+/// Most bytes tobj allocates per byte of OBJ text (see [`import`]).
+const OBJ_EXPANSION: u64 = 12;
+
 pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportError> {
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     // An error that must end the import (time, memory budget) met inside tobj's callback.
     let fatal = RefCell::new(None);
+    // tobj builds its arrays before anything here sees them; what it builds is bounded by the
+    // text (an n-gon's extra vertex, two bytes, becomes a triangle: 12 bytes of indices and at
+    // most 12 of vertex), so that bound is reserved first.
+    ctx.reserve((bytes.len() as u64).saturating_mul(OBJ_EXPANSION), || "parsing the OBJ text".to_owned())?;
     // Last line of defence: a panic inside tobj is a clear error, not a crash.
     let loaded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |p| load_mtl(ctx, p, &fatal))

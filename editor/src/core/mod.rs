@@ -175,6 +175,7 @@ impl Editor {
 
     /// Applies pending world changes to the renderer.
     pub fn sync_now(&mut self) -> &SyncReport {
+        self.assets.set_limits(&self.limits);
         self.last_sync = self.sync.sync(&mut self.world, &mut self.renderer.scene, &mut self.assets);
         self.apply_render_settings();
         // Keep a scene without lights readable: a default sun, removed once the scene has one.

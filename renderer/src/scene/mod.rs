@@ -542,7 +542,7 @@ impl Scene {
                 let (slot, double_sided) = self.material_slot_and_sidedness(material)?;
                 // A mirroring transform flips the winding: such instances draw without culling and
                 // their fragment shaders discard the back faces of single-sided materials.
-                let mirrored = object.world_from_local.determinant() < 0.0;
+                let mirrored = crate::gpu_types::is_mirrored(&object.world_from_local);
                 let bucket = section * 2 + u32::from(double_sided || mirrored);
                 Ok((bucket, GpuInstance::new(object.world_from_local, mesh.local_sphere, bucket, slot, object.groups)))
             })
@@ -679,7 +679,8 @@ impl Scene {
             }
             return Ok(());
         }
-        let flipped = (object.world_from_local.determinant() < 0.0) != (world_from_local.determinant() < 0.0);
+        let flipped =
+            crate::gpu_types::is_mirrored(&object.world_from_local) != crate::gpu_types::is_mirrored(&world_from_local);
         let old = std::mem::replace(&mut object.world_from_local, world_from_local);
         if flipped {
             // The winding changed: the instances move between draw buckets.
