@@ -249,8 +249,7 @@ fn cull(
         let inst = instances[index];
         bucket = inst.bucket;
         visible = inst.bucket != INACTIVE_SECTION
-            && (inst.groups_lo & frame.counts.x) == 0u
-            && (inst.groups_hi & frame.counts.y) == 0u
+            && groups_shown(inst.groups_lo, inst.groups_hi, frame.counts.xy, frame.solo)
             && sphere_visible(inst.bounding_sphere);
         if (visible && occlusion.config.w != 0u && occluded_by_hiz(inst.bounding_sphere, occlusion.prev_clip_from_world)) {
             visible = false;
@@ -319,9 +318,7 @@ fn cull_cascades(
     if (index < frame.counts.z) {
         let inst = instances[index];
         bucket = inst.bucket;
-        if (inst.bucket != INACTIVE_SECTION
-            && (inst.groups_lo & frame.counts.x) == 0u
-            && (inst.groups_hi & frame.counts.y) == 0u) {
+        if (inst.bucket != INACTIVE_SECTION && groups_shown(inst.groups_lo, inst.groups_hi, frame.counts.xy, frame.solo)) {
             for (var c = 0u; c < CASCADES; c = c + 1u) {
                 if (sphere_in_planes(inst.bounding_sphere, cascade_cull.planes[c])) {
                     slots[c] = claim_cascade_slot(c * bucket_stride + bucket);

@@ -112,15 +112,10 @@ pub struct CameraComponent {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MovabilityComponent(pub Movability);
 
-/// Visibility group mask; the entity is hidden when it intersects the hidden mask.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Visibility group mask; the entity is hidden when it intersects the hidden mask. New
+/// entities and imports are in no group (0) until the user assigns one.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Groups(pub u64);
-
-impl Default for Groups {
-    fn default() -> Self {
-        Self(1)
-    }
-}
 
 /// Per-entity visibility toggle (the outliner's eye).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -110,6 +110,8 @@ fn default_true() -> bool {
     true
 }
 
+/// A record written without a `groups` field (older, hand-written files) keeps the mask those
+/// files always meant: group 0. New records are in no group (see [`EntityRecord::named`]).
 fn default_groups() -> u64 {
     1
 }
@@ -169,7 +171,8 @@ impl EntityRecord {
             light: None,
             camera: None,
             movability: MovabilityDef::Movable,
-            groups: 1,
+            // New entities and imports are in no visibility group until the user picks one.
+            groups: 0,
             visible: true,
         }
     }

@@ -51,6 +51,9 @@ pub struct SceneFile {
     pub version: u32,
     #[serde(default)]
     pub hidden_groups: u64,
+    /// Soloed groups (absent in older files and while nothing is soloed).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub solo_groups: u64,
     /// Named groups by bit index.
     #[serde(default)]
     pub groups: BTreeMap<u8, GroupDef>,
@@ -66,12 +69,17 @@ pub struct SceneFile {
     pub entities: Vec<EntityRecord>,
 }
 
+fn is_zero(value: &u64) -> bool {
+    *value == 0
+}
+
 impl SceneFile {
     pub fn from_world(world: &TrackedWorld) -> Self {
         Self {
             format: SCENE_FORMAT.to_owned(),
             version: SCENE_VERSION,
             hidden_groups: world.hidden_groups(),
+            solo_groups: world.solo_groups(),
             groups: world.group_defs().clone(),
             viewpoint: world.viewpoint,
             render_settings: world.render_settings.clone(),
@@ -87,6 +95,7 @@ impl SceneFile {
             world.set_material(key, def.clone());
         }
         world.set_hidden_groups(self.hidden_groups);
+        world.set_solo_groups(self.solo_groups);
         world.viewpoint = self.viewpoint;
         world.render_settings = self.render_settings.clone();
         for (bit, def) in &self.groups {

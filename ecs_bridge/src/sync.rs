@@ -54,7 +54,8 @@ pub struct SyncSystem {
     material_keys: HashMap<MaterialId, String>,
     /// What may have lost its last user in this sync (released at its end).
     unused: Unused,
-    hidden_applied: Option<u64>,
+    /// The (hidden, solo) group masks last given to the renderer.
+    hidden_applied: Option<(u64, u64)>,
     /// Syncs that found nothing to do.
     pub idle_frames: u64,
     reported: HashSet<String>,
@@ -161,7 +162,7 @@ impl Scratch {
             global: global.as_ref().map_or(Mat4::IDENTITY, |g| g.0),
             visible: visible.is_none_or(|v| v.0),
             movability: movability.map_or(Movability::Movable, |m| m.0),
-            groups: groups.map_or(1, |g| g.0),
+            groups: groups.map_or(0, |g| g.0),
             has_light: light.is_some(),
         });
         self.mark(e, (self.work.len() - 1) as u32);
@@ -449,9 +450,11 @@ impl SyncSystem {
     /// Applies every change since the last sync.
     pub fn sync(&mut self, world: &mut TrackedWorld, scene: &mut Scene, assets: &mut AssetLibrary) -> SyncReport {
         let mut report = SyncReport::default();
-        if self.hidden_applied != Some(world.hidden_groups()) {
-            scene.set_hidden_groups(world.hidden_groups());
-            self.hidden_applied = Some(world.hidden_groups());
+        let masks = (world.hidden_groups(), world.solo_groups());
+        if self.hidden_applied != Some(masks) {
+            scene.set_hidden_groups(masks.0);
+            scene.set_solo_groups(masks.1);
+            self.hidden_applied = Some(masks);
             report.renderer_calls += 1;
         }
         if world.journal.is_empty() && world.pending_removals.is_empty() {

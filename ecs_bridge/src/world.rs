@@ -56,6 +56,7 @@ pub struct TrackedWorld {
     by_id: HashMap<EntityId, hecs::Entity>,
     next_id: u64,
     hidden_groups: u64,
+    solo_groups: u64,
     groups: BTreeMap<u8, GroupDef>,
     /// The view saved with the scene (not an entity; never journaled).
     pub viewpoint: Option<Viewpoint>,
@@ -237,7 +238,7 @@ impl TrackedWorld {
         r.light = self.get::<Light>(e).map(|l| (&l).into());
         r.camera = self.get::<CameraComponent>(e).map(|c| (&c).into());
         r.movability = self.get::<MovabilityComponent>(e).map(|m| m.0.into()).unwrap_or_default();
-        r.groups = self.get::<Groups>(e).map_or(1, |g| g.0);
+        r.groups = self.get::<Groups>(e).map_or(0, |g| g.0);
         r.visible = self.get::<Visible>(e).is_none_or(|v| v.0);
         Some(r)
     }
@@ -510,6 +511,21 @@ impl TrackedWorld {
     /// Hides exactly the groups in `mask` (one renderer uniform, no per-entity work).
     pub fn set_hidden_groups(&mut self, mask: u64) {
         self.hidden_groups = mask;
+    }
+
+    pub fn solo_groups(&self) -> u64 {
+        self.solo_groups
+    }
+
+    /// Solos the groups in `mask` (0: none): while set, exactly their members are drawn and the
+    /// hidden mask is kept for when the solo ends (one renderer uniform, no per-entity work).
+    pub fn set_solo_groups(&mut self, mask: u64) {
+        self.solo_groups = mask;
+    }
+
+    /// Whether an entity with group mask `groups` is drawn under the hidden and solo masks.
+    pub fn groups_shown(&self, groups: u64) -> bool {
+        renderer::scene::groups_shown(groups, self.hidden_groups, self.solo_groups)
     }
 
     /// Named visibility groups by bit index (0..64); unnamed bits still work as groups.

@@ -28,7 +28,7 @@ pub struct CpuDraws {
 }
 
 /// Culls every instance on the CPU.
-pub fn cpu_cull(scene: &Scene, clip_from_world: Mat4, hidden_groups: u64, out: &mut CpuDraws) {
+pub fn cpu_cull(scene: &Scene, clip_from_world: Mat4, out: &mut CpuDraws) {
     let planes: [Vec4; 6] = frustum_planes(clip_from_world);
     out.visible.clear();
     out.draws[0].clear();
@@ -39,7 +39,7 @@ pub fn cpu_cull(scene: &Scene, clip_from_world: Mat4, hidden_groups: u64, out: &
             continue;
         }
         let groups = u64::from(inst.groups_lo) | (u64::from(inst.groups_hi) << 32);
-        if groups & hidden_groups != 0 {
+        if !scene.groups_shown(groups) {
             continue;
         }
         let [x, y, z, r] = inst.bounding_sphere;

@@ -230,6 +230,8 @@ pub struct GpuFrame {
     pub ambient_ground: [f32; 4],
     /// Debug view index, tier (1 full), unused, unused.
     pub debug: [u32; 4],
+    /// Soloed group mask lo/hi, 1 when any group is soloed (then it overrides the hidden mask), unused.
+    pub solo: [u32; 4],
 }
 
 /// Cascaded-shadow uniform of the lighting pass (mirrors `shaders/common/shadow.inc.wgsl`).

@@ -292,7 +292,7 @@ impl Renderer {
         let aspect = size.0 as f32 / size.1 as f32;
         let clip_from_world = camera.clip_from_world(aspect);
         let planes = frustum_planes(clip_from_world);
-        let hidden = self.scene.hidden_groups();
+        let (hidden, solo) = (self.scene.hidden_groups(), self.scene.solo_groups());
         let s = &self.settings;
         GpuFrame {
             clip_from_world: clip_from_world.to_cols_array_2d(),
@@ -310,6 +310,7 @@ impl Renderer {
                 self.frame.section_capacity,
                 0,
             ],
+            solo: [solo as u32, (solo >> 32) as u32, u32::from(solo != 0), 0],
         }
     }
 
@@ -338,7 +339,7 @@ impl Renderer {
         if self.settings.cpu_driven {
             let mut draws = self.frame.cpu_draws.take().unwrap_or_default();
             let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
-            crate::baseline::cpu_cull(&self.scene, clip_from_world, self.scene.hidden_groups(), &mut draws);
+            crate::baseline::cpu_cull(&self.scene, clip_from_world, &mut draws);
             queue.write_buffer(&self.frame.visible_instances, 0, bytemuck::cast_slice(&draws.visible));
             cpu_bytes = draws.visible.len() as u64 * 4;
             self.frame.cpu_draws = Some(draws);

@@ -46,7 +46,7 @@ impl TransparentDraws {
                     return None;
                 }
                 let groups = u64::from(inst.groups_lo) | (u64::from(inst.groups_hi) << 32);
-                if groups & scene.hidden_groups() != 0 {
+                if !scene.groups_shown(groups) {
                     return None;
                 }
                 let centre = Vec3::from_slice(&inst.bounding_sphere[..3]);

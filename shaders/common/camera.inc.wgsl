@@ -14,7 +14,18 @@ struct Frame {
     ambient_ground: vec4<f32>,
     // debug view, tier, unused, unused.
     debug: vec4<u32>,
+    // soloed groups lo, hi, 1 when any is soloed (it overrides the hidden mask), unused.
+    solo: vec4<u32>,
 };
+
+// The visibility rule of groups (mirrors renderer::scene::groups_shown): `hidden` is the
+// frame's counts.xy, `solo` its solo field.
+fn groups_shown(groups_lo: u32, groups_hi: u32, hidden: vec2<u32>, solo: vec4<u32>) -> bool {
+    if (solo.z != 0u) {
+        return (groups_lo & solo.x) != 0u || (groups_hi & solo.y) != 0u;
+    }
+    return (groups_lo & hidden.x) == 0u && (groups_hi & hidden.y) == 0u;
+}
 
 // Reverse-Z: depth 1 at the near plane, 0 at infinity.
 fn world_from_screen(frame: Frame, uv: vec2<f32>, depth: f32) -> vec3<f32> {

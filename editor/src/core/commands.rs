@@ -167,6 +167,11 @@ pub enum EditorCommand {
     SetHiddenGroups {
         mask: u64,
     },
+    /// Solo the groups of `mask` (0 ends the solo): only their members are drawn; the hidden
+    /// mask is kept for when the solo ends.
+    SetSoloGroups {
+        mask: u64,
+    },
     /// Name, recolour or lock a visibility group (bit 0..64); `None` forgets its name.
     SetGroupDef {
         bit: u8,

@@ -567,6 +567,11 @@ impl Editor {
                 let old = self.world.hidden_groups();
                 self.push("Group visibility", vec![Change::HiddenGroups(old)], vec![Change::HiddenGroups(mask)], None)?;
             }
+            EditorCommand::SetSoloGroups { mask } => {
+                let old = self.world.solo_groups();
+                let label = if mask == 0 { "End solo" } else { "Solo groups" };
+                self.push(label, vec![Change::SoloGroups(old)], vec![Change::SoloGroups(mask)], None)?;
+            }
             EditorCommand::SetGroupDef { bit, def } => {
                 if bit >= 64 {
                     bail!("group {bit} does not exist (groups are 0..64)");

@@ -17,6 +17,7 @@ pub enum Change {
     /// Set or remove a material of the table.
     Material(String, Option<Box<MaterialDef>>),
     HiddenGroups(u64),
+    SoloGroups(u64),
     /// Set or forget a named group.
     GroupDef(u8, Option<GroupDef>),
     /// Set or clear the scene's render settings.
@@ -48,6 +49,7 @@ impl Change {
                 world.remove_material(key);
             }
             Self::HiddenGroups(mask) => world.set_hidden_groups(*mask),
+            Self::SoloGroups(mask) => world.set_solo_groups(*mask),
             Self::GroupDef(bit, def) => world.set_group_def(*bit, def.clone()),
             Self::RenderSettings(def) => world.render_settings = def.as_deref().cloned(),
         }

@@ -1,6 +1,7 @@
 //! The Visibility Groups panel: up to 64 groups (one bit of each entity's mask) with a name, a
-//! colour tag, hide/show, solo, lock and assigning the selection, plus the cost of the last
-//! toggle as the renderer measured it (one uniform write, no per-entity work).
+//! colour tag, hide/show, solo (shows exactly the soloed groups' members; again restores), lock
+//! and assigning the selection, plus the cost of the last toggle as the renderer measured it
+//! (one uniform write, no per-entity work).
 
 use anyhow::{Result, anyhow};
 use ecs_bridge::{EntityId, GroupDef, Groups};
@@ -41,6 +42,7 @@ pub struct GroupRow {
     pub named: bool,
     pub members: usize,
     pub hidden: bool,
+    pub soloed: bool,
 }
 
 /// Default tag colours for new groups, picked by bit.
@@ -59,11 +61,11 @@ fn bit_mask(bit: u8) -> u64 {
     1u64 << (bit % MAX_GROUPS)
 }
 
-/// How many entities have each bit (an entity without a `Groups` component is in group 0).
+/// How many entities have each bit (an entity without a `Groups` component is in no group).
 pub fn member_counts(editor: &Editor) -> [usize; 64] {
     let mut counts = [0usize; 64];
     for (_, (_, groups)) in editor.world.world().query::<(&EntityId, Option<&Groups>)>().iter() {
-        let mut mask = groups.map_or(1, |g| g.0);
+        let mut mask = groups.map_or(0, |g| g.0);
         while mask != 0 {
             counts[mask.trailing_zeros() as usize] += 1;
             mask &= mask - 1;
@@ -77,6 +79,7 @@ pub fn group_rows(editor: &Editor) -> Vec<GroupRow> {
     let counts = member_counts(editor);
     let defs = editor.world.group_defs();
     let hidden = editor.world.hidden_groups();
+    let solo = editor.world.solo_groups();
     (0..MAX_GROUPS)
         .filter_map(|bit| {
             let def = defs.get(&bit);
@@ -92,14 +95,16 @@ pub fn group_rows(editor: &Editor) -> Vec<GroupRow> {
                 named: def.is_some(),
                 members,
                 hidden: hidden & bit_mask(bit) != 0,
+                soloed: solo & bit_mask(bit) != 0,
             })
         })
         .collect()
 }
 
-/// The hidden mask that shows only `bit`: every other listed group is hidden.
+/// The solo mask after pressing Solo on `bit`: soloed groups are toggled in and out, so
+/// pressing it again on the last soloed group ends the solo (the hidden mask is untouched).
 pub fn solo_mask(editor: &Editor, bit: u8) -> u64 {
-    group_rows(editor).iter().filter(|r| r.bit != bit).fold(0, |m, r| m | bit_mask(r.bit))
+    editor.world.solo_groups() ^ bit_mask(bit)
 }
 
 /// Bits of the locked groups (their entities cannot be picked in the viewport).
@@ -111,8 +116,8 @@ pub fn locked_mask(editor: &Editor) -> u64 {
 pub fn free_bit(editor: &Editor) -> Option<u8> {
     let counts = member_counts(editor);
     let defs = editor.world.group_defs();
-    let hidden = editor.world.hidden_groups();
-    (0..MAX_GROUPS).find(|b| !defs.contains_key(b) && counts[usize::from(*b)] == 0 && hidden & bit_mask(*b) == 0)
+    let in_use = editor.world.hidden_groups() | editor.world.solo_groups();
+    (0..MAX_GROUPS).find(|b| !defs.contains_key(b) && counts[usize::from(*b)] == 0 && in_use & bit_mask(*b) == 0)
 }
 
 /// Names a free bit as a new group; returns its bit.
@@ -148,7 +153,7 @@ pub fn assign_selection(editor: &mut Editor, bit: u8, add: bool) -> Result<()> {
     let mut by_mask: std::collections::BTreeMap<u64, Vec<u64>> = std::collections::BTreeMap::new();
     for id in &editor.selection {
         let Some(e) = editor.world.entity(*id) else { continue };
-        let old = editor.world.get::<Groups>(e).map_or(1, |g| g.0);
+        let old = editor.world.get::<Groups>(e).map_or(0, |g| g.0);
         let new = if add { old | bit_mask(bit) } else { old & !bit_mask(bit) };
         if new != old {
             by_mask.entry(new).or_default().push(*id);
@@ -164,6 +169,22 @@ fn run(editor: &mut Editor, result: impl FnOnce(&mut Editor) -> Result<()>) {
     if let Err(e) = result(editor) {
         report(log::Level::Error, &format!("{e:#}"));
     }
+}
+
+/// Width of the group name column (label or rename field), points: room for a readable name.
+pub const NAME_WIDTH: f32 = 140.0;
+
+/// A small toggle button drawn highlighted (selected) while `on`; its accessible state is the
+/// toggle, so tests and screen readers see it too.
+fn toggle_button(ui: &mut egui::Ui, icon: &str, on: bool, label: &str, hover: &str) -> bool {
+    let text = if on { RichText::new(icon).strong() } else { RichText::new(icon).weak() };
+    let response = ui.add(egui::Button::selectable(on, text).small()).on_hover_text(hover);
+    response.widget_info(|| egui::WidgetInfo::selected(egui::Role::Button, true, on, label));
+    if response.clicked() {
+        // The row was laid out with the old state: draw again so the button shows the new one.
+        ui.ctx().request_repaint();
+    }
+    response.clicked()
 }
 
 /// A small icon button whose accessible label says what it does (for tests and screen readers).
@@ -215,18 +236,31 @@ fn row_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState, row: 
     if icon_button(ui, if row.hidden { "—" } else { "👁" }, !row.hidden, &hide_label) {
         *new_mask ^= bit_mask(row.bit);
     }
-    if icon_button(ui, "S", false, &format!("Solo {}", row.name)) {
-        *new_mask = solo_mask(editor, row.bit);
+    let solo_hover = if row.soloed {
+        "Soloed: only the soloed groups' members are drawn; click to end"
+    } else {
+        "Solo: draw exactly this group's members (click again to restore)"
+    };
+    if toggle_button(ui, "S", row.soloed, &format!("Solo {}", row.name), solo_hover) {
+        let mask = solo_mask(editor, row.bit);
+        run(editor, |ed| ed.execute(EditorCommand::SetSoloGroups { mask }));
+        state.toggled_after_frame = Some(editor.renderer.stats().frame);
     }
-    let lock_label = format!("{} {}", if row.locked { "Unlock" } else { "Lock" }, row.name);
-    if icon_button(ui, if row.locked { "🔒" } else { "🔓" }, row.locked, &lock_label) {
+    let lock_hover = if row.locked {
+        "Locked: cannot be picked in the viewport; click to unlock"
+    } else {
+        "Lock: no picking in the viewport"
+    };
+    if toggle_button(ui, if row.locked { "🔒" } else { "🔓" }, row.locked, &format!("Lock {}", row.name), lock_hover)
+    {
         let locked = !row.locked;
         run(editor, |ed| edit_group(ed, row.bit, |d| d.locked = locked));
     }
     if let Some((bit, text)) = &mut state.renaming
         && *bit == row.bit
     {
-        let resp = ui.add(egui::TextEdit::singleline(text).desired_width(110.0).id_salt(("group-rename", row.bit)));
+        let field = egui::TextEdit::singleline(text).desired_width(NAME_WIDTH).id_salt(("group-rename", row.bit));
+        let resp = ui.add(field).accessible_name(format!("Name of group {}", row.bit));
         resp.request_focus();
         if ui.input(|i| i.key_pressed(egui::Key::Escape)) {
             state.renaming = None;
@@ -245,7 +279,10 @@ fn row_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState, row: 
         if !row.named {
             text = text.italics();
         }
-        let resp = ui.add(egui::Label::new(text).sense(egui::Sense::click())).on_hover_text("Double-click to rename");
+        let size = [NAME_WIDTH, ui.spacing().interact_size.y];
+        let resp = ui
+            .add_sized(size, egui::Label::new(text).truncate().sense(egui::Sense::click()))
+            .on_hover_text(format!("{}: double-click to rename", row.name));
         if resp.double_clicked() {
             state.renaming = Some((row.bit, row.name.clone()));
         }
@@ -292,6 +329,11 @@ pub fn groups_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState
         }
         if ui.add_enabled(hidden != 0, egui::Button::new("Show all")).clicked() {
             run(editor, |ed| ed.execute(EditorCommand::SetHiddenGroups { mask: 0 }));
+            state.toggled_after_frame = Some(editor.renderer.stats().frame);
+        }
+        let solo = editor.world.solo_groups();
+        if ui.add_enabled(solo != 0, egui::Button::new("End solo")).clicked() {
+            run(editor, |ed| ed.execute(EditorCommand::SetSoloGroups { mask: 0 }));
             state.toggled_after_frame = Some(editor.renderer.stats().frame);
         }
     });

@@ -48,7 +48,7 @@ fn rows(editor: &Editor, state: &OutlinerState) -> Vec<Row> {
                 name,
                 has_children: !children.is_empty(),
                 visible: editor.world.get::<ecs_bridge::Visible>(e).is_none_or(|v| v.0),
-                groups: editor.world.get::<ecs_bridge::Groups>(e).map_or(1, |g| g.0),
+                groups: editor.world.get::<ecs_bridge::Groups>(e).map_or(0, |g| g.0),
             });
         }
         if needle.is_empty() && state.collapsed.contains(&id) {
@@ -96,7 +96,7 @@ pub fn entity_menu_ui(ui: &mut egui::Ui, editor: &mut Editor, parent: Option<u64
             .first()
             .and_then(|id| editor.world.entity(*id))
             .and_then(|e| editor.world.get::<ecs_bridge::Groups>(e))
-            .map_or(1, |g| g.0);
+            .map_or(0, |g| g.0);
         if let Some(g) = super::inspector::groups_editor_ui(ui, groups) {
             run(editor, EditorCommand::SetGroups { ids: sel.clone(), groups: g });
         }
@@ -162,6 +162,9 @@ pub fn outliner_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut OutlinerS
     egui::ScrollArea::vertical().auto_shrink(false).show(ui, |ui| {
         for row in &rows {
             row_ui(ui, editor, state, &rows, row);
+        }
+        if rows.is_empty() && !state.search.is_empty() {
+            ui.weak(format!("No entities match '{}'", state.search));
         }
         // Dropping below the rows unparents.
         let (rect, resp) = ui.allocate_exact_size(

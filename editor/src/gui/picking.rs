@@ -156,19 +156,18 @@ pub fn resolve_click(editor: &Editor, gpu_hit: Option<u64>, origin: Vec3, dir: V
         editor
             .world
             .entity(*id)
-            .is_some_and(|e| editor.world.get::<ecs_bridge::Groups>(e).map_or(1, |g| g.0) & locked == 0)
+            .is_some_and(|e| editor.world.get::<ecs_bridge::Groups>(e).map_or(0, |g| g.0) & locked == 0)
     };
     gpu_hit.filter(selectable).or_else(|| pick_skipping(editor, origin, dir, locked, true).map(|(id, _)| id))
 }
 
 /// The nearest visible entity under a ray whose groups do not intersect `skip_groups`.
 fn pick_skipping(editor: &Editor, origin: Vec3, dir: Vec3, skip_groups: u64, lights_only: bool) -> Option<(u64, f32)> {
-    let hidden = editor.world.hidden_groups() | skip_groups;
     let mut best: Option<(u64, f32)> = None;
     for e in editor.world.hierarchy_order() {
         let visible = editor.world.get::<ecs_bridge::Visible>(e).is_none_or(|v| v.0);
-        let groups = editor.world.get::<ecs_bridge::Groups>(e).map_or(1, |g| g.0);
-        if !visible || groups & hidden != 0 {
+        let groups = editor.world.get::<ecs_bridge::Groups>(e).map_or(0, |g| g.0);
+        if !visible || !editor.world.groups_shown(groups) || groups & skip_groups != 0 {
             continue;
         }
         let has_mesh = editor.world.get::<MeshRef>(e).is_some();

@@ -83,6 +83,8 @@ pub enum Step {
     },
     /// Sets the hidden-groups mask (bit i hides group i).
     HideGroups(u64),
+    /// Solos the groups of the mask (0 ends the solo): only their members are drawn.
+    SoloGroups(u64),
     /// Names, recolours or locks group `bit` (None forgets its name).
     SetGroup {
         bit: u8,

@@ -67,6 +67,7 @@ pub fn step_from_command(editor: &Editor, command: &EditorCommand) -> Vec<Step> 
             Step::SetVisible { entities: paths(editor, ids), visible: *visible }
         }
         EditorCommand::SetHiddenGroups { mask } => Step::HideGroups(*mask),
+        EditorCommand::SetSoloGroups { mask } => Step::SoloGroups(*mask),
         EditorCommand::SetGroupDef { bit, def } => Step::SetGroup { bit: *bit, def: def.clone() },
         EditorCommand::SetRenderSettings { settings, .. } => Step::RenderSettings(settings.clone()),
         EditorCommand::Undo => Step::Undo,

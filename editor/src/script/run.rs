@@ -148,6 +148,7 @@ fn run_step(editor: &mut Editor, script: &LoadedScript, step: &Step) -> Result<(
             editor.execute(EditorCommand::SetVisible { ids: ids(editor, entities)?, visible: *visible })?;
         }
         Step::HideGroups(mask) => editor.execute(EditorCommand::SetHiddenGroups { mask: *mask })?,
+        Step::SoloGroups(mask) => editor.execute(EditorCommand::SetSoloGroups { mask: *mask })?,
         Step::SetGroup { bit, def } => editor.execute(EditorCommand::SetGroupDef { bit: *bit, def: def.clone() })?,
         Step::RenderSettings(settings) => {
             editor.execute(EditorCommand::SetRenderSettings { settings: settings.clone(), merge: None })?;

@@ -123,6 +123,12 @@ struct TextureRecord {
     users: u32,
 }
 
+/// The visibility rule of groups (the cull shader's too): with a solo mask, an object is
+/// shown exactly when it is in a soloed group; without one, when it is in no hidden group.
+pub fn groups_shown(groups: u64, hidden: u64, solo: u64) -> bool {
+    if solo == 0 { groups & hidden == 0 } else { groups & solo != 0 }
+}
+
 struct ObjectRecord {
     mesh: MeshId,
     /// The mesh's bounding sphere, kept here so that moving an object needs no mesh lookup.
@@ -170,6 +176,8 @@ pub struct Scene {
     /// The lights table is full: lights past it are not drawn (warned once).
     warned_lights: bool,
     hidden_groups: u64,
+    /// Soloed groups: when non-zero, only objects in one of them are drawn.
+    solo_groups: u64,
     pending_upload_bytes: u64,
     active_instances: u32,
     /// Instance slots whose material blends (drawn by the transparent pass, not the opaque ones).
@@ -250,6 +258,7 @@ impl Scene {
             limits,
             warned_lights: false,
             hidden_groups: 0,
+            solo_groups: 0,
             pending_upload_bytes: 0,
             active_instances: 0,
             blended_instances: std::collections::BTreeSet::new(),
@@ -795,6 +804,21 @@ impl Scene {
 
     pub fn hidden_groups(&self) -> u64 {
         self.hidden_groups
+    }
+
+    /// Solos the groups in `mask` (0: no solo): while set, exactly the objects in one of them
+    /// are drawn, whatever the hidden mask says. Like hiding, one uniform write.
+    pub fn set_solo_groups(&mut self, mask: u64) {
+        self.solo_groups = mask;
+    }
+
+    pub fn solo_groups(&self) -> u64 {
+        self.solo_groups
+    }
+
+    /// Whether an object with group mask `groups` is drawn under the hidden and solo masks.
+    pub fn groups_shown(&self, groups: u64) -> bool {
+        groups_shown(groups, self.hidden_groups, self.solo_groups)
     }
 
     pub fn object_count(&self) -> usize {
