@@ -4,6 +4,7 @@
 
 pub mod builtin;
 pub mod commands;
+pub mod framing;
 mod render_settings;
 pub mod undo;
 pub mod view;
@@ -316,9 +317,11 @@ impl Editor {
         Some(())
     }
 
-    /// Points the viewport camera at the whole scene.
+    /// Points the viewport camera at the whole scene, leaving out objects far larger than the
+    /// rest (a ground plane) unless they are all there is (see [`framing::framing_bounds`]).
     pub fn frame_all(&mut self) {
-        if let Some((lo, hi)) = self.bounds(None) {
+        let entities = self.world.hierarchy_order();
+        if let Some((lo, hi)) = framing::framing_bounds(&self.world, &self.assets, entities, 0.25) {
             self.camera.frame_bounds(lo, hi);
         }
     }

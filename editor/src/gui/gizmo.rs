@@ -43,6 +43,8 @@ pub struct GizmoState {
     pub local: bool,
     drag: Option<Drag>,
     drags: u64,
+    /// The axis under the pointer (or being dragged) this frame, for painting.
+    hovered: Option<usize>,
 }
 
 const AXIS_COLORS: [Color32; 3] =
@@ -69,8 +71,9 @@ pub fn top_level_selection(editor: &Editor) -> Vec<u64> {
 
 fn pivot_and_axes(editor: &Editor, local: bool) -> Option<(Vec3, [Vec3; 3])> {
     let ids = top_level_selection(editor);
+    // Computed now, not the sync's cache: an edit earlier in this frame is where it will render.
     let mats: Vec<Mat4> =
-        ids.iter().filter_map(|id| editor.world.entity(*id)).map(|e| editor.world.global_transform(e)).collect();
+        ids.iter().filter_map(|id| editor.world.entity(*id)).map(|e| editor.world.compute_world_transform(e)).collect();
     let first = mats.first()?;
     let pivot = mats.iter().map(|m| m.w_axis.truncate()).sum::<Vec3>() / mats.len() as f32;
     let rotation = if local { first.to_scale_rotation_translation().1 } else { Quat::IDENTITY };
@@ -140,7 +143,8 @@ impl GizmoState {
         best.map(|(i, _)| i)
     }
 
-    /// Draws the gizmo and runs its drag. Returns true when it owns the pointer this frame.
+    /// Runs the gizmo's hover and drag (hit-tested with `vp`, the camera on screen); returns
+    /// true when it owns the pointer this frame. [`Self::paint_ui`] draws it afterwards.
     pub fn gizmo_ui(
         &mut self,
         ui: &egui::Ui,
@@ -150,6 +154,7 @@ impl GizmoState {
     ) -> bool {
         let Some((pivot, axes)) = pivot_and_axes(editor, self.local) else {
             self.drag = None;
+            self.hovered = None;
             return false;
         };
         let len = vp.pixel_size_at(pivot) * HANDLE_PX;
@@ -159,7 +164,7 @@ impl GizmoState {
             (None, Some(p)) if response.hovered() => self.hovered_axis(vp, pivot, &axes, len, p),
             _ => None,
         };
-        self.paint(ui, vp, pivot, &axes, len, hovered);
+        self.hovered = hovered;
 
         if self.drag.is_none()
             && response.drag_started_by(egui::PointerButton::Primary)
@@ -213,10 +218,11 @@ impl GizmoState {
             .into_iter()
             .filter_map(|id| {
                 let e = editor.world.entity(id)?;
-                let parent_world = editor.world.parent(e).map_or(Mat4::IDENTITY, |p| editor.world.global_transform(p));
+                let parent_world =
+                    editor.world.parent(e).map_or(Mat4::IDENTITY, |p| editor.world.compute_world_transform(p));
                 Some(Start {
                     record: editor.world.record_of(e)?,
-                    world: editor.world.global_transform(e),
+                    world: editor.world.compute_world_transform(e),
                     parent_world,
                 })
             })
@@ -290,16 +296,13 @@ impl GizmoState {
         }
     }
 
-    fn paint(
-        &self,
-        ui: &egui::Ui,
-        vp: &ViewProjection,
-        pivot: Vec3,
-        axes: &[Vec3; 3],
-        len: f32,
-        hovered: Option<usize>,
-    ) {
-        let painter = ui.painter_at(vp.rect);
+    /// Draws the gizmo at the selection as it is now, seen through `vp`.
+    pub fn paint_ui(&self, painter: &egui::Painter, vp: &ViewProjection, editor: &Editor) {
+        let Some((pivot, axes)) = pivot_and_axes(editor, self.local) else {
+            return;
+        };
+        let len = vp.pixel_size_at(pivot) * HANDLE_PX;
+        let hovered = self.hovered;
         let Some(centre) = vp.project(pivot) else {
             return;
         };

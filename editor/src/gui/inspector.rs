@@ -25,11 +25,22 @@ impl Tracker {
     }
 }
 
+/// A field's value as shown: a value that rounds to zero shows as `0`, never `-0` (display
+/// only; the value itself is untouched).
+pub fn display_number(value: f64, decimals: std::ops::RangeInclusive<usize>) -> String {
+    let text = egui::emath::format_with_decimals_in_range(value, decimals);
+    match text.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_owned(),
+        _ => text,
+    }
+}
+
 fn drag3(ui: &mut egui::Ui, t: &mut Tracker, name: &str, v: &mut [f32; 3], speed: f64) {
     ui.label(name);
     ui.horizontal(|ui| {
         for (i, axis) in ["X", "Y", "Z"].into_iter().enumerate() {
-            let r = ui.add(DragValue::new(&mut v[i]).speed(speed).max_decimals(3).prefix(format!("{axis} ")));
+            let drag = DragValue::new(&mut v[i]).speed(speed).max_decimals(3).custom_formatter(display_number);
+            let r = ui.add(drag.prefix(format!("{axis} ")));
             t.track(&r.accessible_name(format!("{name} {axis}")));
         }
     });

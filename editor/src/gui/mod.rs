@@ -198,6 +198,8 @@ pub fn shell_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
         }
     }
     menu::modals_ui(&ctx, editor, gui);
+    // Every panel and modal has run: the overlay shows the state the viewport renders next.
+    viewport::overlay_ui(&ctx, editor, &mut gui.panels.viewport);
     gui.panels.files.autosave_tick(editor);
     console::report_gpu_errors(&editor.renderer.gpu.uncaptured_errors);
     gui.panels.toasts.scan_log(&mut gui.panels.console);

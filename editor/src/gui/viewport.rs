@@ -2,7 +2,8 @@
 //! fly camera controls, click selection through the renderer's GPU picking pass (read back
 //! asynchronously; lights by their bounds), the grid toggle (the renderer draws the grid,
 //! depth-tested), axis gizmo, selection outlines, the transform gizmo, and file drops that
-//! import under the cursor.
+//! import under the cursor. The overlay (outlines, gizmo, axes) is painted by [`overlay_ui`]
+//! once every panel has run, from the camera and transforms the frame is rendered with.
 
 use std::path::PathBuf;
 
@@ -31,6 +32,8 @@ pub struct ViewportState {
     flying: bool,
     /// A click waiting for the GPU pick: how it selects and the ray through it (for lights).
     pending_pick: Option<PendingPick>,
+    /// Where this frame's overlay goes: the image's layer and rect (set by [`viewport_ui`]).
+    overlay_target: Option<(egui::LayerId, Rect)>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -82,18 +85,35 @@ fn axis_gizmo_ui(painter: &egui::Painter, vp: &ViewProjection) {
     }
 }
 
+/// World box of a group's or an imported model's subtree, from transforms computed now (so an
+/// edit made earlier in this frame shows in this frame's overlay, as it does in the render).
+fn subtree_box(editor: &Editor, root: hecs::Entity) -> Option<(Vec3, Vec3)> {
+    let mut bounds: Option<(Vec3, Vec3)> = None;
+    for e in editor.world.subtree(root) {
+        let mesh = editor.world.get::<ecs_bridge::MeshRef>(e).and_then(|m| editor.assets.mesh_bounds(&m.0));
+        let (centre, radius) = mesh.unwrap_or((Vec3::ZERO, 0.25));
+        let m = editor.world.compute_world_transform(e);
+        let r = radius * m.to_scale_rotation_translation().0.abs().max_element();
+        let c = m.transform_point3(centre);
+        let (lo, hi) = (c - Vec3::splat(r), c + Vec3::splat(r));
+        bounds = Some(bounds.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+    }
+    bounds
+}
+
 fn outline_ui(painter: &egui::Painter, vp: &ViewProjection, editor: &Editor) {
     for (i, id) in editor.selection.iter().enumerate() {
         let Some(e) = editor.world.entity(*id) else {
             continue;
         };
         let has_mesh = editor.world.get::<ecs_bridge::MeshRef>(e).is_some();
-        let c = match editor.bounds(Some(&[*id])).filter(|_| !has_mesh && !editor.world.children(e).is_empty()) {
+        let group_box = (!has_mesh && !editor.world.children(e).is_empty()).then(|| subtree_box(editor, e)).flatten();
+        let c = match group_box {
             // A group or an imported model's root: the world box of what is under it.
             Some((lo, hi)) => picking::corners(lo, hi),
             None => {
                 let (lo, hi) = picking::local_box(editor, e);
-                let m = editor.world.global_transform(e);
+                let m = editor.world.compute_world_transform(e);
                 picking::corners(lo, hi).map(|p| m.transform_point3(p))
             }
         };
@@ -248,13 +268,14 @@ pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportS
             painter.rect_filled(rect, 0.0, Color32::from_gray(30));
         }
     }
+    // Input is hit-tested against what is on screen: the camera the last frame was drawn with.
     let vp = ViewProjection::new(&editor.camera, rect);
-    outline_ui(&painter, &vp, editor);
     let gizmo_owns = state.gizmo.gizmo_ui(ui, &response, editor, &vp);
     if !gizmo_owns {
         camera_input(ui, &response, editor, &vp, state);
     }
-    axis_gizmo_ui(&painter, &vp);
+    // Painted after every panel has run (see `overlay_ui`), on top of the image.
+    state.overlay_target = Some((ui.layer_id(), rect));
     if response.hovered() {
         shortcuts(ui, editor, state);
     }
@@ -290,4 +311,17 @@ pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportS
             egui::StrokeKind::Inside,
         );
     }
+}
+
+/// Paints the viewport overlay (selection boxes, transform gizmo, axis gizmo) from the camera
+/// and world the renderer draws this frame: the shell calls it after every panel has run, so
+/// camera moves, gizmo drags and inspector edits of this frame are in both the image and the
+/// overlay (none of them a frame behind). Does nothing when the viewport was not shown.
+pub fn overlay_ui(ctx: &egui::Context, editor: &Editor, state: &mut ViewportState) {
+    let Some((layer, rect)) = state.overlay_target.take() else { return };
+    let painter = egui::Painter::new(ctx.clone(), layer, rect);
+    let vp = ViewProjection::new(&editor.camera, rect);
+    outline_ui(&painter, &vp, editor);
+    state.gizmo.paint_ui(&painter, &vp, editor);
+    axis_gizmo_ui(&painter, &vp);
 }
