@@ -148,7 +148,7 @@ fn import_save_and_reopen_restore_the_scene() {
     ed.execute(EditorCommand::SetField { id: cube, field: "translation.1".into(), value: "1.25".into() })
         .expect("move");
     assert!(ed.dirty);
-    assert!(ed.title().starts_with('●'));
+    assert!(ed.title().starts_with(editor::core::UNSAVED_MARKER));
     ed.execute(EditorCommand::Save).expect("save");
     assert!(!ed.dirty);
     let count = ed.world.len();

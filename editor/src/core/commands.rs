@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use ecs_bridge::{EntityRecord, LightKindDef, LightRecord, MaterialDef};
+use ecs_bridge::{EntityRecord, GroupDef, LightKindDef, LightRecord, MaterialDef};
 use serde::{Deserialize, Serialize};
 
 /// How a selection command combines with the current selection.
@@ -197,6 +197,38 @@ impl EditorCommand {
     }
 }
 
+/// The undo label of a `SetGroupDef` that turns `old` into `new`: it names the one thing the
+/// user did and the group it was done to, e.g. `Rename group 'Group 3' to 'Sweep'` or
+/// `Lock group 'Sweep'`. An unnamed bit counts as the group `Group N`, unlocked.
+pub fn group_def_label(bit: u8, old: Option<&GroupDef>, new: Option<&GroupDef>) -> String {
+    let implicit = format!("Group {bit}");
+    let Some(new) = new else {
+        return format!("Delete group '{}'", old.map_or(implicit.as_str(), |d| d.name.as_str()));
+    };
+    let (old_name, old_locked, old_color) = match old {
+        Some(d) => (d.name.as_str(), d.locked, Some(d.color)),
+        // Locking or recolouring an unnamed bit names it implicitly; anything else creates it.
+        None if new.name == implicit => (implicit.as_str(), false, None),
+        None => return format!("Create group '{}'", new.name),
+    };
+    let mut actions = Vec::new();
+    if new.name != old_name {
+        actions.push(format!("Rename group '{old_name}' to '{}'", new.name));
+    }
+    if new.locked != old_locked {
+        let verb = if new.locked { "Lock" } else { "Unlock" };
+        actions.push(format!("{verb} group '{}'", new.name));
+    }
+    if old_color.is_some_and(|c| c != new.color) {
+        actions.push(format!("Recolour group '{}'", new.name));
+    }
+    match actions.len() {
+        0 if old.is_none() => format!("Create group '{}'", new.name),
+        1 => actions.remove(0),
+        _ => format!("Edit group '{}'", new.name),
+    }
+}
+
 /// Sets `field` (a dot path into the record: struct fields, sequence indices and enum
 /// variant names, e.g. `light.kind.Point.intensity_cd`) to `value`.
 pub fn set_record_field(record: &EntityRecord, field: &str, value: &str) -> Result<EntityRecord, String> {
@@ -252,6 +284,23 @@ fn walk<'a>(tree: &'a mut serde_json::Value, field: &str) -> Result<&'a mut serd
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn group_labels_name_the_one_action_and_the_group() {
+        let def = |name: &str, locked| GroupDef { name: name.into(), color: [1, 2, 3], locked };
+        let g3 = def("Group 3", false);
+        let sweep = def("Sweep", false);
+        let locked = def("Sweep", true);
+        assert_eq!(group_def_label(3, None, Some(&g3)), "Create group 'Group 3'");
+        assert_eq!(group_def_label(3, Some(&g3), Some(&sweep)), "Rename group 'Group 3' to 'Sweep'");
+        assert_eq!(group_def_label(3, Some(&sweep), Some(&locked)), "Lock group 'Sweep'");
+        assert_eq!(group_def_label(3, Some(&locked), Some(&sweep)), "Unlock group 'Sweep'");
+        let red = GroupDef { color: [200, 0, 0], ..sweep.clone() };
+        assert_eq!(group_def_label(3, Some(&sweep), Some(&red)), "Recolour group 'Sweep'");
+        assert_eq!(group_def_label(3, Some(&sweep), None), "Delete group 'Sweep'");
+        assert_eq!(group_def_label(5, None, Some(&def("Group 5", true))), "Lock group 'Group 5'");
+        assert_eq!(group_def_label(3, Some(&g3), Some(&locked)), "Edit group 'Sweep'");
+    }
 
     #[test]
     fn fields_are_set_by_path() {

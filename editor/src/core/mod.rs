@@ -22,6 +22,9 @@ pub use commands::{CreateKind, EditorCommand, SelectMode};
 use undo::{Change, UndoEntry, UndoStack};
 pub use view::OrbitCamera;
 
+/// Starts the title of a scene with unsaved changes (window title and menu bar alike).
+pub const UNSAVED_MARKER: &str = "* ";
+
 /// Material every world has; primitives start with it.
 pub const DEFAULT_MATERIAL: &str = "default";
 
@@ -37,10 +40,12 @@ pub struct Editor {
     /// Selected entities by stable id, in selection order.
     pub selection: Vec<u64>,
     pub camera: OrbitCamera,
-    /// Unsaved changes since the last save or load.
+    /// Unsaved changes: the undo history is not at the position last saved or loaded.
     pub dirty: bool,
     /// Script steps of the commands executed while recording (Tools > Record script).
     pub recording: Option<Vec<crate::script::Step>>,
+    /// How many steps the last recorded command added (a merged drag replaces them).
+    recorded_last_steps: usize,
     pub last_sync: SyncReport,
     pub limits: ImportLimits,
     /// What the last import brought in.
@@ -75,6 +80,7 @@ impl Editor {
             camera: OrbitCamera::default(),
             dirty: false,
             recording: None,
+            recorded_last_steps: 0,
             last_sync: SyncReport::default(),
             limits: ImportLimits::default(),
             default_light: None,
@@ -83,10 +89,15 @@ impl Editor {
         }
     }
 
-    /// Title for the window: project, scene and an unsaved marker.
+    /// Title for the window and the menu bar: project, scene and the unsaved marker.
     pub fn title(&self) -> String {
         let project = self.project.as_ref().map_or("untitled", |p| p.file.name.as_str());
-        format!("{}{project} — {} — Scene Editor", if self.dirty { "● " } else { "" }, self.scene_name)
+        format!("{}{project} — {} — Scene Editor", if self.dirty { UNSAVED_MARKER } else { "" }, self.scene_name)
+    }
+
+    /// Recomputes [`Self::dirty`] from the undo history's saved position.
+    fn refresh_dirty(&mut self) {
+        self.dirty = !self.undo.is_at_saved();
     }
 
     /// Empties the renderer's scene so the current world syncs into it afresh (after a load).
@@ -119,7 +130,8 @@ impl Editor {
         let world = SceneFile::load(path)?.to_world(path)?;
         let scene = self.scene_name.clone();
         self.install_scene(project, scene, world)?;
-        self.dirty = true;
+        self.undo.forget_saved();
+        self.refresh_dirty();
         Ok(())
     }
 
@@ -164,7 +176,8 @@ impl Editor {
         let path = project.scene_path(&self.scene_name)?;
         self.world.viewpoint = Some(self.camera.viewpoint());
         SceneFile::from_world(&self.world).save(&path)?;
-        self.dirty = false;
+        self.undo.mark_saved();
+        self.refresh_dirty();
         Ok(path)
     }
 
@@ -290,6 +303,7 @@ impl Editor {
     /// Starts recording commands as script steps.
     pub fn start_recording(&mut self) {
         self.recording = Some(Vec::new());
+        self.recorded_last_steps = 0;
     }
 
     /// Stops recording and returns the script of what was done.
@@ -342,7 +356,7 @@ impl Editor {
             change.apply(&mut self.world)?;
         }
         self.undo.push(UndoEntry { label: label.into(), undo, redo, merge_key });
-        self.dirty = true;
+        self.refresh_dirty();
         Ok(())
     }
 
@@ -374,13 +388,29 @@ impl Editor {
     }
 
     /// Runs one command. Errors are returned (the GUI shows them as toasts), never panics.
+    ///
+    /// While recording, the command's script steps are taken before it runs (paths name the
+    /// entities as they were); a command that merged into the previous undo entry (one drag)
+    /// replaces that command's steps, so a drag or a typed value records one step.
     pub fn execute(&mut self, command: EditorCommand) -> Result<()> {
-        if self.recording.is_some() {
-            let steps = crate::script::step_from_command(self, &command);
-            if let Some(rec) = &mut self.recording {
-                rec.extend(steps);
-            }
+        let steps = self.recording.is_some().then(|| crate::script::step_from_command(self, &command));
+        self.undo.take_last_push_merged();
+        let result = self.run_command(command);
+        let merged = self.undo.take_last_push_merged();
+        if let (Some(steps), Some(rec)) = (steps, &mut self.recording) {
+            let steps = if merged {
+                let previous = rec.split_off(rec.len().saturating_sub(self.recorded_last_steps));
+                crate::script::merge_steps(&previous, steps)
+            } else {
+                steps
+            };
+            self.recorded_last_steps = steps.len();
+            rec.extend(steps);
         }
+        result
+    }
+
+    fn run_command(&mut self, command: EditorCommand) -> Result<()> {
         match command {
             EditorCommand::NewProject { path } => self.new_project(&path, false)?,
             EditorCommand::NewStarterProject { path } => self.new_project(&path, true)?,
@@ -502,7 +532,7 @@ impl Editor {
                     redo: vec![Change::Restore(after)],
                     merge_key: None,
                 });
-                self.dirty = true;
+                self.refresh_dirty();
             }
             EditorCommand::Rename { id, name } => {
                 let before = self.records(&[id])?;
@@ -572,7 +602,7 @@ impl Editor {
                     bail!("group {bit} does not exist (groups are 0..64)");
                 }
                 let old = self.world.group_defs().get(&bit).cloned();
-                let label = def.as_ref().map_or_else(|| format!("Forget group {bit}"), |d| format!("Group {}", d.name));
+                let label = commands::group_def_label(bit, old.as_ref(), def.as_ref());
                 self.push(label, vec![Change::GroupDef(bit, old)], vec![Change::GroupDef(bit, def)], None)?;
             }
             EditorCommand::SetRenderSettings { settings, merge } => {
@@ -589,7 +619,7 @@ impl Editor {
                     for change in &entry.undo {
                         change.apply(&mut self.world)?;
                     }
-                    self.dirty = true;
+                    self.refresh_dirty();
                     self.selection.retain(|id| self.world.entity(*id).is_some());
                 }
             }
@@ -598,7 +628,7 @@ impl Editor {
                     for change in &entry.redo {
                         change.apply(&mut self.world)?;
                     }
-                    self.dirty = true;
+                    self.refresh_dirty();
                     self.selection.retain(|id| self.world.entity(*id).is_some());
                 }
             }
@@ -636,6 +666,7 @@ impl Editor {
             // Imports run through here from the GUI's worker; record them like the command.
             let command = EditorCommand::Import { file: file.to_path_buf(), parent, position };
             let steps = crate::script::step_from_command(self, &command);
+            self.recorded_last_steps = steps.len();
             if let Some(rec) = &mut self.recording {
                 rec.extend(steps);
             }
@@ -679,7 +710,7 @@ impl Editor {
             redo,
             merge_key: None,
         });
-        self.dirty = true;
+        self.refresh_dirty();
         self.selection = vec![root_id];
         log::debug!(
             "imported {}: {} entities, {} meshes, {} materials, {} textures in {:.0} ms",
@@ -710,7 +741,8 @@ impl Editor {
         // meshes and textures stay valid, and later loads resolve inside the new folder.
         self.assets.set_root(&project.root);
         self.project = Some(project);
-        self.dirty = false;
+        self.undo.mark_saved();
+        self.refresh_dirty();
         Ok(())
     }
 }

@@ -227,7 +227,11 @@ fn row_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState, row: 
         && *bit == row.bit
     {
         let resp = ui.add(egui::TextEdit::singleline(text).desired_width(110.0).id_salt(("group-rename", row.bit)));
-        resp.request_focus();
+        // Focus the field when it opens; re-requesting it every frame would undo the
+        // surrender that Enter or a click elsewhere makes, so the rename never committed.
+        if !resp.has_focus() && !resp.lost_focus() {
+            resp.request_focus();
+        }
         if ui.input(|i| i.key_pressed(egui::Key::Escape)) {
             state.renaming = None;
         } else if resp.lost_focus() {

@@ -1,13 +1,14 @@
 //! The Inspector panel: every component of the selection (Name, Transform with Euler degrees,
 //! Mesh and Materials, Light, Movability, Groups, Visible), edited with drags and text fields.
-//! Edits go to all selected entities as one `Edit` command, merged per drag into one undo step.
+//! Edits go to all selected entities as one `Edit` command, merged per drag into one undo step;
+//! a typed number is one command when it is committed (Enter or focus loss).
 
 use ecs_bridge::{AssetRef, EntityRecord, LightKindDef, LightRecord, MovabilityDef, RenderLink};
-use egui::{DragValue, Response};
+use egui::Response;
 use glam::{EulerRot, Quat};
 
 use super::console::report;
-use super::material_ui::{Tracker, material_ui};
+use super::material_ui::{Tracker, color_rgb_ui, material_ui, number};
 use crate::core::{DEFAULT_MATERIAL, Editor, EditorCommand};
 
 /// State of the Inspector panel.
@@ -29,7 +30,8 @@ fn drag3(ui: &mut egui::Ui, t: &mut Tracker, name: &str, v: &mut [f32; 3], speed
     ui.label(name);
     ui.horizontal(|ui| {
         for (i, axis) in ["X", "Y", "Z"].into_iter().enumerate() {
-            let r = ui.add(DragValue::new(&mut v[i]).speed(speed).max_decimals(3).prefix(format!("{axis} ")));
+            let field = number(&mut v[i], f32::NEG_INFINITY..=f32::INFINITY);
+            let r = ui.add(field.speed(speed).max_decimals(3).prefix(format!("{axis} ")));
             t.track(&r.accessible_name(format!("{name} {axis}")));
         }
     });
@@ -155,11 +157,11 @@ fn light_ui(ui: &mut egui::Ui, t: &mut Tracker, light: &mut LightRecord, is_sun:
         }
         ui.end_row();
         ui.label("Colour");
-        t.track(&ui.color_edit_button_rgb(&mut light.color));
+        t.track(&color_rgb_ui(ui, &mut light.color).accessible_name("Light colour"));
         ui.end_row();
         let mut num = |ui: &mut egui::Ui, label: &str, v: &mut f32, suffix: &str, max: f32| {
             ui.label(label);
-            let r = ui.add(DragValue::new(v).speed(0.1).range(0.0..=max).suffix(suffix));
+            let r = ui.add(number(v, 0.0..=max).speed(0.1).suffix(suffix));
             t.track(&r.accessible_name(label));
             ui.end_row();
         };
@@ -172,9 +174,13 @@ fn light_ui(ui: &mut egui::Ui, t: &mut Tracker, light: &mut LightRecord, is_sun:
             LightKindDef::Spot { intensity_cd, range_m, inner_cone_deg, outer_cone_deg } => {
                 num(ui, "Intensity", intensity_cd, " cd", 1.0e7);
                 num(ui, "Range", range_m, " m", 1.0e4);
+                let cones = (*inner_cone_deg, *outer_cone_deg);
                 num(ui, "Inner cone", inner_cone_deg, "°", 89.0);
                 num(ui, "Outer cone", outer_cone_deg, "°", 89.0);
-                *inner_cone_deg = inner_cone_deg.min(*outer_cone_deg);
+                // Only an edit of the cones keeps the inner one inside the outer one.
+                if cones != (*inner_cone_deg, *outer_cone_deg) {
+                    *inner_cone_deg = inner_cone_deg.min(*outer_cone_deg);
+                }
             }
         }
         ui.label("Shadows");
@@ -332,8 +338,12 @@ pub fn inspector_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut Inspecto
             };
             let mut def2 = def.clone();
             ui.separator();
+            let changed_before = mt.changed;
+            mt.changed = false;
             material_ui(ui, &mut mt, key, &mut def2);
-            if def2 != def {
+            let changed = mt.changed;
+            mt.changed |= changed_before;
+            if changed && def2 != def {
                 let merge = Some(mt.merge_key(state, key));
                 if let Err(e) =
                     editor.execute(EditorCommand::SetMaterial { key: key.clone(), def: Box::new(def2), merge })
@@ -342,7 +352,8 @@ pub fn inspector_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut Inspecto
                 }
             }
         }
-        if t.finished || mt.finished {
+        // A release of the pointer ends any drag in progress (a colour picker's, too).
+        if t.finished || mt.finished || ui.input(|i| i.pointer.any_released()) {
             editor.undo.seal();
             state.seq += 1;
         }
@@ -352,5 +363,8 @@ pub fn inspector_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut Inspecto
 /// Marks the interaction as changed / finished from a widget's response.
 pub fn track_response(t: &mut Tracker, r: &Response) {
     t.changed |= r.changed();
-    t.finished |= r.drag_stopped() || r.lost_focus() || (r.changed() && !r.dragged() && !r.has_focus());
+    // A change while the pointer is held is part of a drag (the widget's own, or one in a
+    // colour picker's popup): it merges until the release.
+    let held = r.ctx.input(|i| i.pointer.any_down());
+    t.finished |= r.drag_stopped() || r.lost_focus() || (r.changed() && !r.dragged() && !r.has_focus() && !held);
 }

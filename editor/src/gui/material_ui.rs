@@ -1,10 +1,11 @@
 //! Material parameters in the Inspector: base colour, metallic, roughness, emissive, alpha
 //! and the texture slots (shown, not yet reassignable), plus the edit tracker the Inspector
-//! uses to merge one drag into one undo step.
+//! uses to merge one drag into one undo step and the value widgets that write only what the
+//! user changed (showing a value never writes it).
 
 use ecs_bridge::MaterialDef;
 use ecs_bridge::materials::{AlphaModeDef, TextureSlot};
-use egui::DragValue;
+use egui::{DragValue, Response, SliderClamping};
 
 /// Whether the widgets of this frame changed a value and whether the interaction ended.
 #[derive(Debug, Default)]
@@ -17,6 +18,40 @@ impl Tracker {
     pub fn track(&mut self, r: &egui::Response) {
         super::inspector::track_response(self, r);
     }
+}
+
+/// A colour button that writes `rgb` only when the user picked a colour. egui's picker
+/// converts the value through HSV every frame, so writing its output back unconditionally
+/// would change a value the user only looked at (0.35 becomes 0.35000014).
+pub fn color_rgb_ui(ui: &mut egui::Ui, rgb: &mut [f32; 3]) -> Response {
+    let mut shown = *rgb;
+    let response = ui.color_edit_button_rgb(&mut shown);
+    if response.changed() {
+        *rgb = shown;
+    }
+    response
+}
+
+/// [`color_rgb_ui`] for unmultiplied linear RGBA.
+pub fn color_rgba_ui(ui: &mut egui::Ui, rgba: &mut [f32; 4]) -> Response {
+    let mut shown = *rgba;
+    let response = ui.color_edit_button_rgba_unmultiplied(&mut shown);
+    if response.changed() {
+        *rgba = shown;
+    }
+    response
+}
+
+/// A number field: typed text commits on Enter or focus loss (one edit, not one per key),
+/// and a stored value outside `range` is shown as it is, not clamped on display.
+pub fn number(value: &mut f32, range: std::ops::RangeInclusive<f32>) -> DragValue<'_> {
+    DragValue::new(value).range(range).update_while_editing(false).clamp_existing_to_range(false)
+}
+
+/// A 0..=1 slider whose text field commits on Enter or focus loss and that never clamps a
+/// value it only shows.
+fn unit_slider(value: &mut f32) -> egui::Slider<'_> {
+    egui::Slider::new(value, 0.0..=1.0).update_while_editing(false).clamping(SliderClamping::Edits)
 }
 
 fn slot_ui(ui: &mut egui::Ui, name: &str, slot: Option<&TextureSlot>) {
@@ -35,18 +70,19 @@ pub fn material_ui(ui: &mut egui::Ui, t: &mut Tracker, key: &str, def: &mut Mate
     ui.strong(format!("Material: {key}"));
     egui::Grid::new(("material", key)).num_columns(2).show(ui, |ui| {
         ui.label("Base colour");
-        t.track(&ui.color_edit_button_rgba_unmultiplied(&mut def.base_color));
+        t.track(&color_rgba_ui(ui, &mut def.base_color).accessible_name("Base colour"));
         ui.end_row();
         ui.label("Metallic");
-        t.track(&ui.add(egui::Slider::new(&mut def.metallic, 0.0..=1.0)).accessible_name("Metallic"));
+        t.track(&ui.add(unit_slider(&mut def.metallic)).accessible_name("Metallic"));
         ui.end_row();
         ui.label("Roughness");
-        t.track(&ui.add(egui::Slider::new(&mut def.roughness, 0.0..=1.0)).accessible_name("Roughness"));
+        t.track(&ui.add(unit_slider(&mut def.roughness)).accessible_name("Roughness"));
         ui.end_row();
         ui.label("Emissive");
         ui.horizontal(|ui| {
-            t.track(&ui.color_edit_button_rgb(&mut def.emissive));
-            t.track(&ui.add(DragValue::new(&mut def.emissive_strength).speed(0.05).range(0.0..=1000.0).prefix("× ")));
+            t.track(&color_rgb_ui(ui, &mut def.emissive).accessible_name("Emissive colour"));
+            let strength = number(&mut def.emissive_strength, 0.0..=1000.0).speed(0.05).prefix("× ");
+            t.track(&ui.add(strength).accessible_name("Emissive strength"));
         });
         ui.end_row();
         ui.label("Alpha");
@@ -68,7 +104,9 @@ pub fn material_ui(ui: &mut egui::Ui, t: &mut Tracker, key: &str, def: &mut Mate
                 };
             }
             if let AlphaModeDef::Mask(cutoff) = &mut def.alpha_mode {
-                t.track(&ui.add(DragValue::new(cutoff).speed(0.01).range(0.0..=1.0).prefix("cutoff ")));
+                t.track(
+                    &ui.add(number(cutoff, 0.0..=1.0).speed(0.01).prefix("cutoff ")).accessible_name("Alpha cutoff"),
+                );
             }
         });
         ui.end_row();

@@ -127,7 +127,7 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
             }
         });
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-            ui.weak(editor.title().replace('●', "*"));
+            ui.weak(editor.title());
         });
     });
 }

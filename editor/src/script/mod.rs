@@ -14,7 +14,7 @@ use ecs_bridge::{EntityRecord, MaterialDef};
 use serde::{Deserialize, Serialize};
 
 use crate::core::CreateKind;
-pub use record::step_from_command;
+pub use record::{merge_steps, step_from_command};
 pub use run::{Outcome, run_script};
 
 /// Components an entity-count assertion can filter by.

@@ -74,3 +74,22 @@ pub fn step_from_command(editor: &Editor, command: &EditorCommand) -> Vec<Step> 
     };
     vec![step]
 }
+
+/// The steps of a command that merged into the previous one (one drag, one typed name):
+/// the new values, addressed as the first command of the run addressed them, since a replay
+/// applies the merged step to the state before the whole run.
+pub fn merge_steps(previous: &[Step], next: Vec<Step>) -> Vec<Step> {
+    if previous.len() != next.len() {
+        return next;
+    }
+    previous
+        .iter()
+        .zip(next)
+        .map(|(before, step)| match (before, step) {
+            (Step::SetRecord { entity, .. }, Step::SetRecord { record, .. }) => {
+                Step::SetRecord { entity: entity.clone(), record }
+            }
+            (_, step) => step,
+        })
+        .collect()
+}

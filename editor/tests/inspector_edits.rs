@@ -1,0 +1,194 @@
+//! The Inspector's edits in an egui_kittest harness over a headless `Editor`: showing a value
+//! never writes it (selecting the demo's Pillar keeps the scene saved and its material exact),
+//! a typed number is one command on Enter or focus loss, and a drag is one undo step and one
+//! recorded script step.
+
+use std::path::{Path, PathBuf};
+
+use editor::core::{CreateKind, Editor, EditorCommand, UNSAVED_MARKER};
+use editor::gui::inspector::{InspectorState, inspector_ui};
+use editor::gui::{GuiState, shell_ui};
+use editor::script::Step;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+
+/// A headless editor on the CPU adapter (see `renderer::headless::test_renderer`).
+fn editor() -> Option<Editor> {
+    renderer::headless::test_renderer(false).map(Editor::new)
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("mkdir");
+    for entry in std::fs::read_dir(from).expect("read dir") {
+        let entry = entry.expect("entry");
+        let target = to.join(entry.file_name());
+        if entry.file_type().expect("type").is_dir() {
+            copy_dir(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), &target).expect("copy");
+        }
+    }
+}
+
+/// A copy of `projects/demo` in a temporary folder (tests save into it).
+fn demo_copy(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("editor-inspector-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../projects/demo"), &dir);
+    dir
+}
+
+fn x_of(ed: &Editor, id: u64) -> f32 {
+    let e = ed.world.entity(id).expect("alive");
+    ed.world.get::<ecs_bridge::Transform>(e).expect("transform").translation.x
+}
+
+fn inspector_harness<'a>(ed: Editor) -> Harness<'a, (Editor, InspectorState)> {
+    Harness::builder().with_size([420.0, 700.0]).with_accessibility_check(false).build_ui_state(
+        |ui, s: &mut (Editor, InspectorState)| inspector_ui(ui, &mut s.0, &mut s.1),
+        (ed, InspectorState::default()),
+    )
+}
+
+fn position_steps(steps: &[Step]) -> Vec<f32> {
+    steps
+        .iter()
+        .filter_map(|s| match s {
+            Step::SetRecord { record, .. } => Some(record.translation[0]),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn selecting_the_pillar_after_a_save_writes_nothing() {
+    let Some(mut ed) = editor() else { return };
+    let dir = demo_copy("pillar");
+    ed.execute(EditorCommand::OpenProject { path: dir.clone(), scene: None }).expect("open demo");
+    ed.execute(EditorCommand::Save).expect("save");
+    let blue = ed.world.material("props/blue").cloned().expect("the demo's blue material");
+    let gui = GuiState::new(None);
+    let mut h = Harness::builder()
+        .with_size([1400.0, 900.0])
+        .with_accessibility_check(false)
+        .build_ui_state(|ui, s: &mut (Editor, GuiState)| shell_ui(ui, &mut s.0, &mut s.1), (ed, gui));
+    h.run_steps(3);
+    h.get_by_label("Pillar").click();
+    // Frames of the Inspector showing the Pillar and its material (the colour buttons too).
+    h.run_steps(6);
+    let (ed, _) = h.state();
+    assert_eq!(ed.selection.len(), 1, "the Pillar is selected");
+    assert_eq!(ed.undo.undo_label(), None, "showing the Pillar recorded no edit");
+    assert!(!ed.dirty, "the scene is still saved");
+    assert!(!ed.title().starts_with(UNSAVED_MARKER), "{}", ed.title());
+    assert_eq!(ed.world.material("props/blue"), Some(&blue), "the material is exactly as loaded");
+    h.state_mut().0.execute(EditorCommand::Save).expect("save again");
+    let text = std::fs::read_to_string(dir.join("scenes/main.scene.ron")).expect("scene");
+    assert!(text.contains("base_color: (0.15, 0.35, 0.8, 1.0)"), "the saved colour did not drift");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_typed_number_is_one_command_on_enter() {
+    let Some(mut ed) = editor() else { return };
+    ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("create");
+    let cube = ed.selection[0];
+    let steps_before = ed.undo.len();
+    ed.start_recording();
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_label("Position X").click();
+    h.run();
+    for key in ["2", ".", "2", "5"] {
+        h.get_by_label("Position X").type_text(key);
+        h.run();
+    }
+    assert_eq!(x_of(&h.state().0, cube), 0.0, "typing alone changes nothing yet");
+    h.key_press(egui::Key::Enter);
+    h.run();
+    let (ed, _) = h.state_mut();
+    assert_eq!(x_of(ed, cube), 2.25, "Enter commits the typed value");
+    assert_eq!(ed.undo.len(), steps_before + 1, "one undo step");
+    assert_eq!(ed.undo.undo_label(), Some("Edit Cube"));
+    let script = ed.stop_recording();
+    assert_eq!(position_steps(&script.steps), [2.25], "one recorded step: {:?}", script.steps);
+    ed.execute(EditorCommand::Undo).expect("undo");
+    assert_eq!(x_of(ed, cube), 0.0, "one undo takes the whole edit back");
+}
+
+#[test]
+fn a_typed_number_commits_on_focus_loss() {
+    let Some(mut ed) = editor() else { return };
+    ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("create");
+    let cube = ed.selection[0];
+    ed.start_recording();
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_label("Position X").click();
+    h.run();
+    h.get_by_label("Position X").type_text("-1.5");
+    h.run();
+    // Clicking another field moves the focus away: the typed value is committed.
+    h.get_by_label("Position Z").click();
+    h.run();
+    let (ed, _) = h.state_mut();
+    assert_eq!(x_of(ed, cube), -1.5);
+    let script = ed.stop_recording();
+    assert_eq!(position_steps(&script.steps), [-1.5], "{:?}", script.steps);
+}
+
+#[test]
+fn a_drag_is_one_undo_step_and_one_recorded_step() {
+    let Some(mut ed) = editor() else { return };
+    ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("create");
+    let cube = ed.selection[0];
+    let steps_before = ed.undo.len();
+    ed.start_recording();
+    let mut h = inspector_harness(ed);
+    h.run();
+    let start = h.get_by_label("Position X").rect().center();
+    h.hover_at(start);
+    h.run();
+    h.drag_at(start);
+    h.run();
+    for i in 1..=8 {
+        h.hover_at(start + egui::vec2(10.0 * i as f32, 0.0));
+        h.run();
+    }
+    h.drop_at(start + egui::vec2(80.0, 0.0));
+    h.run();
+    let (ed, _) = h.state_mut();
+    let x = x_of(ed, cube);
+    assert!(x > 0.3, "the drag moved the cube (x = {x})");
+    assert_eq!(ed.undo.len(), steps_before + 1, "one undo step per drag");
+    let script = ed.stop_recording();
+    assert_eq!(position_steps(&script.steps), [x], "one recorded step with the final value: {:?}", script.steps);
+    ed.execute(EditorCommand::Undo).expect("undo");
+    assert_eq!(x_of(ed, cube), 0.0);
+}
+
+#[test]
+fn typing_a_name_records_one_step_that_replays() {
+    let Some(mut ed) = editor() else { return };
+    ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("create");
+    let cube = ed.selection[0];
+    ed.start_recording();
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "Name").click();
+    h.run();
+    for key in ["a", "b", "c"] {
+        h.get_by_role_and_label(egui::accesskit::Role::TextInput, "Name").type_text(key);
+        h.run();
+    }
+    h.key_press(egui::Key::Enter);
+    h.run();
+    let (ed, _) = h.state_mut();
+    let name = ed.world.name(ed.world.entity(cube).expect("alive"));
+    assert!(name.contains("abc"), "{name}");
+    let script = ed.stop_recording();
+    let [Step::SetRecord { entity, record }] = script.steps.as_slice() else {
+        panic!("one recorded step: {:?}", script.steps);
+    };
+    assert_eq!((entity.as_str(), record.name.as_str()), ("Cube", name.as_str()), "addressed by the name before");
+}
