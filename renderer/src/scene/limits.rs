@@ -30,11 +30,6 @@ pub struct SceneLimits {
 /// rounded up to a power of two. Sections are capped so that this stays inside one binding.
 pub(super) const FRAME_BYTES_PER_SECTION: u64 = 2 * 2 * CASCADES as u64 * DRAW_COMMAND_BYTES;
 
-/// Bytes of the fallback's draw-base buffer one mesh section needs at most: two buckets
-/// (single- and double-sided), each a uniform slot at the largest offset alignment WebGPU
-/// allows (256 B), with the buffer rounded up to a power of two.
-pub(super) const DRAW_BASE_BYTES_PER_SECTION: u64 = 2 * 2 * 256;
-
 impl SceneLimits {
     /// The device's own limits.
     pub fn of_device(device: &wgpu::Device) -> Self {
@@ -68,14 +63,9 @@ impl SceneLimits {
         self.table_slots(std::mem::size_of::<GpuInstance>() as u64)
     }
 
-    /// Mesh sections the scene may hold: bounded by the frame's draw-command buffers (one
-    /// storage binding) and by the draw-base buffer of the no-first-instance fallback (one
-    /// buffer).
+    /// Mesh sections the scene may hold (bounded by the frame's draw-command buffers).
     pub fn max_sections(&self) -> u32 {
-        // The buffer's slot 0 (zero) comes first.
-        let by_draw_bases =
-            (self.buffer_bytes.saturating_sub(256) / DRAW_BASE_BYTES_PER_SECTION).clamp(1, u64::from(u32::MAX)) as u32;
-        self.table_slots(FRAME_BYTES_PER_SECTION).min(by_draw_bases)
+        self.table_slots(FRAME_BYTES_PER_SECTION)
     }
 }
 
@@ -125,30 +115,4 @@ pub struct LimitExceeded {
     pub value: u64,
     /// What accepting the resource would have needed, in the limit's unit.
     pub needed: u64,
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The fallback's draw-base buffer for the most sections the scene accepts fits one
-    /// buffer, whatever the ratio of the device's binding and buffer sizes (it did not with a
-    /// 128 MiB binding and a 256 MiB buffer: about 420k sections needed 268 MB).
-    #[test]
-    fn the_draw_bases_of_the_most_sections_fit_one_buffer() {
-        for (binding, buffer) in
-            [(128 << 20, 256 << 20), (1 << 30, 1 << 30), (2 << 30, 256 << 20), (64 << 10, 64 << 10)]
-        {
-            let limits = SceneLimits {
-                bindless_textures: 1024,
-                texture_array_layers: 256,
-                storage_binding_bytes: binding,
-                buffer_bytes: buffer,
-            };
-            let buckets = u64::from(2 * limits.max_sections()).next_power_of_two();
-            let draw_base_bytes = (buckets + 1) * 256;
-            assert!(draw_base_bytes <= buffer, "{binding}/{buffer}: {draw_base_bytes} bytes of draw bases");
-            assert!(u64::from(limits.max_sections()) * FRAME_BYTES_PER_SECTION <= binding);
-        }
-    }
 }
