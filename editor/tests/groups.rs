@@ -100,7 +100,9 @@ fn solo_draws_exactly_the_soloed_groups_members_and_ends_where_it_began() {
     ed.frame_all();
     assert_eq!(visible_after_frame(&mut ed), 18, "walls hidden");
 
+    assert!(!ed.group_visibility_pending());
     ed.execute(EditorCommand::SetSoloGroups { mask: groups::solo_mask(&ed, 2) }).expect("solo");
+    assert!(ed.group_visibility_pending(), "the window loop renders the solo");
     assert_eq!(ed.world.solo_groups(), 1 << 2);
     let soloed: Vec<String> = groups::group_rows(&ed).into_iter().filter(|r| r.soloed).map(|r| r.name).collect();
     assert_eq!(soloed, ["Props"]);
@@ -267,9 +269,8 @@ fn the_group_name_is_wide_enough_to_read() {
         (ed, GroupsState::default()),
     );
     h.run();
-    let galley_width = h.ctx.fonts_mut(|f| {
-        f.layout_no_wrap(name.to_owned(), egui::FontId::proportional(14.0), egui::Color32::WHITE).size().x
-    });
+    let font = egui::TextStyle::Body.resolve(&h.ctx.global_style());
+    let galley_width = h.ctx.fonts_mut(|f| f.layout_no_wrap(name.to_owned(), font, egui::Color32::WHITE).size().x);
     let label = h.get_by_label(name);
     let rect = label.rect();
     assert!(rect.width() >= galley_width, "the name gets {} of the {galley_width} points it needs", rect.width());
@@ -278,5 +279,6 @@ fn the_group_name_is_wide_enough_to_read() {
     h.state_mut().1.renaming = Some((2, name.to_owned()));
     h.run();
     let field = h.get_by_label("Name of group 2");
-    assert!(field.rect().width() >= galley_width, "the rename field is {} wide", field.rect().width());
+    let field_width = field.rect().width();
+    assert!(field_width >= galley_width, "the rename field is {field_width} wide");
 }

@@ -317,6 +317,13 @@ impl Editor {
         Some(())
     }
 
+    /// Whether the hidden or solo group mask changed since the renderer last got them (the
+    /// window loop renders a frame then; neither touches the journal).
+    pub fn group_visibility_pending(&self) -> bool {
+        let scene = &self.renderer.scene;
+        scene.hidden_groups() != self.world.hidden_groups() || scene.solo_groups() != self.world.solo_groups()
+    }
+
     /// Points the viewport camera at the whole scene, leaving out objects far larger than the
     /// rest (a ground plane) unless they are all there is (see [`framing::framing_bounds`]).
     pub fn frame_all(&mut self) {

@@ -235,7 +235,7 @@ impl Shell {
             || vp.rendered_camera != Some(self.editor.camera)
             || size != self.rendered_size
             || !self.editor.world.journal().is_empty()
-            || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups()
+            || self.editor.group_visibility_pending()
             || self.editor.render_settings_pending();
         if changed {
             // Temporal ambient occlusion settles over its accumulation window.

@@ -171,9 +171,6 @@ fn run(editor: &mut Editor, result: impl FnOnce(&mut Editor) -> Result<()>) {
     }
 }
 
-/// Width of the group name column (label or rename field), points: room for a readable name.
-pub const NAME_WIDTH: f32 = 140.0;
-
 /// A small toggle button drawn highlighted (selected) while `on`; its accessible state is the
 /// toggle, so tests and screen readers see it too.
 fn toggle_button(ui: &mut egui::Ui, icon: &str, on: bool, label: &str, hover: &str) -> bool {
@@ -256,10 +253,29 @@ fn row_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState, row: 
         let locked = !row.locked;
         run(editor, |ed| edit_group(ed, row.bit, |d| d.locked = locked));
     }
+    // The buttons on the right take what they need; the name gets the rest of the row.
+    ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+        row_tail_ui(ui, editor, row);
+        let size = egui::vec2(ui.available_width(), ui.spacing().interact_size.y);
+        ui.allocate_ui_with_layout(size, egui::Layout::left_to_right(egui::Align::Center), |ui| {
+            name_ui(ui, editor, state, row, color, size.x);
+        });
+    });
+}
+
+/// The group's name (double-click or the context menu renames it), `width` points wide.
+fn name_ui(
+    ui: &mut egui::Ui,
+    editor: &mut Editor,
+    state: &mut GroupsState,
+    row: &GroupRow,
+    color: [u8; 3],
+    width: f32,
+) {
     if let Some((bit, text)) = &mut state.renaming
         && *bit == row.bit
     {
-        let field = egui::TextEdit::singleline(text).desired_width(NAME_WIDTH).id_salt(("group-rename", row.bit));
+        let field = egui::TextEdit::singleline(text).desired_width(width).id_salt(("group-rename", row.bit));
         let resp = ui.add(field).accessible_name(format!("Name of group {}", row.bit));
         resp.request_focus();
         if ui.input(|i| i.key_pressed(egui::Key::Escape)) {
@@ -271,48 +287,50 @@ fn row_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState, row: 
                 run(editor, |ed| edit_group(ed, row.bit, |d| d.name = name));
             }
         }
-    } else {
-        let mut text = RichText::new(&row.name).color(Color32::from_rgb(color[0], color[1], color[2]));
-        if row.hidden {
-            text = text.weak();
-        }
-        if !row.named {
-            text = text.italics();
-        }
-        let size = [NAME_WIDTH, ui.spacing().interact_size.y];
-        let resp = ui
-            .add_sized(size, egui::Label::new(text).truncate().sense(egui::Sense::click()))
-            .on_hover_text(format!("{}: double-click to rename", row.name));
-        if resp.double_clicked() {
+        return;
+    }
+    let mut text = RichText::new(&row.name).color(Color32::from_rgb(color[0], color[1], color[2]));
+    if row.hidden {
+        text = text.weak();
+    }
+    if !row.named {
+        text = text.italics();
+    }
+    let resp = ui
+        .add(egui::Label::new(text).truncate().sense(egui::Sense::click()))
+        .on_hover_text(format!("{}: double-click to rename", row.name));
+    if resp.double_clicked() {
+        state.renaming = Some((row.bit, row.name.clone()));
+    }
+    resp.context_menu(|ui| {
+        if ui.button("Rename").clicked() {
             state.renaming = Some((row.bit, row.name.clone()));
         }
-        resp.context_menu(|ui| {
-            if ui.button("Rename").clicked() {
-                state.renaming = Some((row.bit, row.name.clone()));
-            }
-            if ui.add_enabled(row.named, egui::Button::new("Delete group")).clicked() {
-                run(editor, |ed| delete_group(ed, row.bit));
-            }
-        });
-    }
-    ui.weak(format!("{}", row.members));
-    let has_selection = !editor.selection.is_empty();
-    ui.add_enabled_ui(has_selection, |ui| {
-        if ui.small_button("+").on_hover_text("Add the selection to this group").clicked() {
-            run(editor, |ed| assign_selection(ed, row.bit, true));
-        }
-        if ui.small_button("−").on_hover_text("Remove the selection from this group").clicked() {
-            run(editor, |ed| assign_selection(ed, row.bit, false));
+        if ui.add_enabled(row.named, egui::Button::new("Delete group")).clicked() {
+            run(editor, |ed| delete_group(ed, row.bit));
         }
     });
-    let deletable = row.named;
+}
+
+/// The right end of a row, laid out right to left: delete, remove / add the selection, count.
+fn row_tail_ui(ui: &mut egui::Ui, editor: &mut Editor, row: &GroupRow) {
     if ui
-        .add_enabled(deletable, egui::Button::new("🗑").small().frame(false))
+        .add_enabled(row.named, egui::Button::new("🗑").small().frame(false))
         .on_hover_text("Delete the group's name, colour and lock (members keep their bit)")
         .clicked()
     {
         run(editor, |ed| delete_group(ed, row.bit));
     }
+    let has_selection = !editor.selection.is_empty();
+    ui.add_enabled_ui(has_selection, |ui| {
+        if ui.small_button("−").on_hover_text("Remove the selection from this group").clicked() {
+            run(editor, |ed| assign_selection(ed, row.bit, false));
+        }
+        if ui.small_button("+").on_hover_text("Add the selection to this group").clicked() {
+            run(editor, |ed| assign_selection(ed, row.bit, true));
+        }
+    });
+    ui.weak(format!("{}", row.members)).on_hover_text("Members");
 }
 
 /// The Visibility Groups panel.
@@ -341,12 +359,10 @@ pub fn groups_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState
     ui.separator();
     let mut new_mask = hidden;
     egui::ScrollArea::vertical().auto_shrink(false).show(ui, |ui| {
-        egui::Grid::new("groups").striped(true).num_columns(8).min_col_width(0.0).spacing([4.0, 4.0]).show(ui, |ui| {
-            for row in &rows {
-                row_ui(ui, editor, state, row, &mut new_mask);
-                ui.end_row();
-            }
-        });
+        ui.spacing_mut().item_spacing = egui::vec2(4.0, 4.0);
+        for row in &rows {
+            ui.horizontal(|ui| row_ui(ui, editor, state, row, &mut new_mask));
+        }
         if rows.is_empty() {
             ui.weak("No groups yet: “New group”, then add the selection with +.");
         }
