@@ -224,9 +224,21 @@ struct Toast {
     /// How many times its error happened (shown from 2 on).
     count: u64,
     raised_at: Instant,
+    /// Frames it was drawn in.
+    frames_shown: u32,
 }
 
-/// Short messages in the corner of the window that fade after a few seconds.
+impl Toast {
+    /// Whether it has been on screen long enough: [`Toasts::LIFETIME`] and
+    /// [`Toasts::MIN_FRAMES_SHOWN`] frames, so a slow frame rate cannot hide it.
+    fn expired(&self, now: Instant) -> bool {
+        self.frames_shown >= Toasts::MIN_FRAMES_SHOWN
+            && now.saturating_duration_since(self.raised_at) >= Toasts::LIFETIME
+    }
+}
+
+/// Short messages in the corner of the window that fade after a few seconds and a number of
+/// frames drawn.
 #[derive(Debug, Default)]
 pub struct Toasts {
     items: Vec<Toast>,
@@ -236,6 +248,11 @@ pub struct Toasts {
 
 impl Toasts {
     const LIFETIME: Duration = Duration::from_secs(6);
+    /// Frames a toast is drawn in at least (at the idle redraw of [`Self::REDRAW_EVERY`] that is
+    /// about its lifetime; with slow frames it stays longer).
+    pub const MIN_FRAMES_SHOWN: u32 = 12;
+    /// How often the window redraws while a toast is up.
+    const REDRAW_EVERY: Duration = Duration::from_millis(500);
     /// An error repeated within this time of its toast updates that toast's count (or, once it
     /// faded, only the console's): at most one toast per error and period.
     pub const QUIET: Duration = Duration::from_secs(30);
@@ -249,7 +266,7 @@ impl Toasts {
     }
 
     fn push(&mut self, level: log::Level, text: String, count: u64) {
-        self.items.push(Toast { level, text, count, raised_at: Instant::now() });
+        self.items.push(Toast { level, text, count, raised_at: Instant::now(), frames_shown: 0 });
     }
 
     /// Raises an error toast for a console line seen `count` times in all, unless the same
@@ -287,13 +304,22 @@ impl Toasts {
         self.items.iter().map(|t| t.text.as_str()).collect()
     }
 
+    /// Drops the toasts that have expired at `now` and counts this frame for the others;
+    /// true when some are left to draw.
+    fn next_frame(&mut self, now: Instant) -> bool {
+        self.items.retain(|t| !t.expired(now));
+        for toast in &mut self.items {
+            toast.frames_shown = toast.frames_shown.saturating_add(1);
+        }
+        !self.items.is_empty()
+    }
+
     /// Draws the toasts in the bottom-right corner.
     pub fn toasts_ui(&mut self, ctx: &egui::Context) {
-        self.items.retain(|t| t.raised_at.elapsed() < Self::LIFETIME);
-        if self.items.is_empty() {
+        if !self.next_frame(Instant::now()) {
             return;
         }
-        ctx.request_repaint_after(Duration::from_millis(500));
+        ctx.request_repaint_after(Self::REDRAW_EVERY);
         egui::Area::new(egui::Id::unique("toasts"))
             .anchor(egui::Align2::RIGHT_BOTTOM, [-12.0, -12.0])
             .order(egui::Order::Tooltip)
@@ -334,4 +360,37 @@ fn shortened(text: &str) -> String {
     let mut short: String = text.chars().take(MAX_CHARS).collect();
     short.push_str("… (see the console)");
     short
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_toast_lasts_its_frames_even_when_frames_are_slow() {
+        let mut toasts = Toasts::default();
+        toasts.info("saved");
+        let raised = toasts.items[0].raised_at;
+        // One frame every 3 s: after 4 frames (9 s, past the lifetime) it is still up.
+        for frame in 0..4u32 {
+            assert!(toasts.next_frame(raised + Duration::from_secs(3) * frame), "frame {frame}");
+        }
+        assert_eq!(toasts.texts(), ["saved"]);
+        for frame in 4..Toasts::MIN_FRAMES_SHOWN {
+            assert!(toasts.next_frame(raised + Duration::from_secs(3) * frame), "frame {frame}");
+        }
+        assert!(!toasts.next_frame(raised + Duration::from_secs(3) * Toasts::MIN_FRAMES_SHOWN), "shown enough");
+    }
+
+    #[test]
+    fn a_toast_lasts_its_lifetime_even_when_frames_are_fast() {
+        let mut toasts = Toasts::default();
+        toasts.error("failed");
+        let raised = toasts.items[0].raised_at;
+        // 600 frames at 100 frames per second: 6 s, just the lifetime.
+        for frame in 0..599u32 {
+            assert!(toasts.next_frame(raised + Duration::from_millis(10) * frame), "frame {frame}");
+        }
+        assert!(!toasts.next_frame(raised + Toasts::LIFETIME), "gone after its lifetime");
+    }
 }
