@@ -372,6 +372,11 @@ impl FrameResources {
         }
     }
 
+    /// Whether a culling stats copy is on its way back (submitted, not yet taken in).
+    pub fn stats_in_flight(&self) -> bool {
+        self.readback.slots.iter().any(|s| s.state.load(Ordering::Acquire) != FREE)
+    }
+
     /// The newest culling stats that have arrived, if any.
     pub fn poll_stats(&mut self) -> Option<GpuCullStats> {
         self.readback.poll()

@@ -45,6 +45,7 @@ pub mod ao;
 pub mod assets;
 pub mod baseline;
 pub mod camera;
+pub mod convergence;
 pub mod debug_view;
 pub mod demo;
 pub mod device;
@@ -82,7 +83,7 @@ pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId}
 pub use output::{DisplaySettings, OutputEncoding, Tonemapper, ViewSettings};
 pub use picking::PickResult;
 pub use quality::QualityPreset;
-pub use renderer::{DebugView, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
+pub use renderer::{DebugView, FrameSpan, FrameStats, RenderError, RenderSettings, Renderer, TIMING_HISTORY};
 pub use scene::{
     Limit, LimitExceeded, Movability, ObjectDesc, Scene, SceneActor, SceneActorId, SceneError, SceneLimits, SceneMemory,
 };

@@ -77,6 +77,21 @@ impl Default for RenderSettings {
     }
 }
 
+/// When a frame of the timing history started on the CPU and when its results (GPU times)
+/// were taken in: its GPU work ran between the two.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameSpan {
+    pub started: Instant,
+    pub results_at: Instant,
+}
+
+impl FrameSpan {
+    /// Milliseconds from the frame's start to its results.
+    pub fn wall_ms(&self) -> f64 {
+        self.results_at.saturating_duration_since(self.started).as_secs_f64() * 1e3
+    }
+}
+
 /// Statistics of the latest frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameStats {
@@ -130,8 +145,12 @@ pub struct Renderer {
     shaders: ShaderLibrary,
     stats: FrameStats,
     timings: VecDeque<Vec<PassTiming>>,
-    pending_gpu: VecDeque<(u64, Vec<PassTiming>)>,
+    /// When each frame of `timings` started and when its results arrived, same order.
+    timing_spans: VecDeque<FrameSpan>,
+    pending_gpu: VecDeque<(u64, Instant, Vec<PassTiming>)>,
     frame_index: u64,
+    /// Whether the temporal effects of an unchanged view still change the image.
+    convergence: crate::convergence::Convergence,
     last_uniform: Option<GpuFrame>,
     last_shadow: Option<(GpuShadow, [GpuFrame; shadow::CASCADES], u64)>,
     last_atmosphere: Option<GpuAtmosphere>,
@@ -208,8 +227,10 @@ impl Renderer {
             shaders: ShaderLibrary::new(ShaderSource::from_env_or_source_tree(), crate::graph::tier_defines(&gpu.caps)),
             stats: FrameStats::default(),
             timings: VecDeque::new(),
+            timing_spans: VecDeque::new(),
             pending_gpu: VecDeque::new(),
             frame_index: 0,
+            convergence: crate::convergence::Convergence::default(),
             last_uniform: None,
             last_shadow: None,
             last_atmosphere: None,
@@ -281,6 +302,36 @@ impl Renderer {
     /// Per-pass timings of the last frames, oldest first. GPU times fill in a few frames late.
     pub fn pass_timings(&self) -> &VecDeque<Vec<PassTiming>> {
         &self.timings
+    }
+
+    /// When each frame of [`Self::pass_timings`] started and its results arrived, same order:
+    /// wall times between frames, and a bound no real GPU time of the frame can exceed.
+    pub fn pass_timing_spans(&self) -> &VecDeque<FrameSpan> {
+        &self.timing_spans
+    }
+
+    /// Whether rendering the same view again would still change the image (temporal ambient
+    /// occlusion converging, occlusion culling catching up after a change). A window renders
+    /// while this is true and may sleep once it is false.
+    pub fn needs_more_frames(&self) -> bool {
+        self.convergence.needs_more_frames()
+    }
+
+    /// Whether results of submitted frames (culling stats, GPU times, a pick) are still on
+    /// their way; [`Self::poll_results`] takes them in without rendering.
+    pub fn results_pending(&self) -> bool {
+        self.frame.stats_in_flight()
+            || (self.gpu.caps.timestamps && !self.pending_gpu.is_empty())
+            || self.pick.pending()
+    }
+
+    /// Takes in the results that have arrived (never blocks); true when new stats or GPU times
+    /// came in (a panel showing them should draw again).
+    pub fn poll_results(&mut self) -> bool {
+        let _ = self.gpu.device.poll(wgpu::PollType::Poll);
+        let (stats, pending) = (self.stats, self.pending_gpu.len());
+        self.collect_results(None);
+        self.stats != stats || self.pending_gpu.len() < pending
     }
 
     /// The sRGB output texture of the last frame (create a `Rgba8Unorm` view of it for egui).
@@ -419,11 +470,14 @@ impl Renderer {
             log::debug!("profiler: {e}");
         }
         let _ = device.poll(wgpu::PollType::Poll);
-        self.collect_results(Some(timings));
+        self.collect_results(Some((start, timings)));
 
         self.stats.frame = self.frame_index;
         // The draw bases are filled when created (the buffer grew): one upload.
         self.stats.bytes_uploaded = upload.bytes + uniform_bytes + shadow_bytes + draw_base_bytes;
+        // Anything uploaded (view, size, settings, scene) restarts the temporal accumulation.
+        let settle = crate::convergence::frames_to_settle(ao_enabled && self.settings.ao.temporal, occlusion);
+        self.convergence.frame_rendered(self.stats.bytes_uploaded > 0, settle);
         self.stats.upload_writes = upload.writes + uniform_writes + shadow_writes + u32::from(draw_base_bytes > 0);
         self.stats.instances = self.scene.instance_count();
         // Per geometry pass (depth prepass, G-buffer) and per shadow cascade: two indirect
@@ -520,7 +574,7 @@ impl Renderer {
     }
 
     /// Takes in whatever results have arrived: culling stats and GPU pass times.
-    fn collect_results(&mut self, timings: Option<Vec<PassTiming>>) {
+    fn collect_results(&mut self, timings: Option<(Instant, Vec<PassTiming>)>) {
         if let Some(stats) = self.frame.poll_stats() {
             self.stats.visible_instances = stats.visible_instances;
             self.stats.occlusion_culled = stats.occlusion_culled;
@@ -532,12 +586,12 @@ impl Renderer {
             self.stats.occlusion_culled = 0;
             self.stats.draw_commands = cpu.visible.len() as u32;
         }
-        if let Some(timings) = timings {
-            self.pending_gpu.push_back((self.frame_index, timings));
+        if let Some((start, timings)) = timings {
+            self.pending_gpu.push_back((self.frame_index, start, timings));
         }
         let period = self.gpu.queue.get_timestamp_period();
         while let Some(results) = self.profiler.process_finished_frame(period) {
-            let Some((_, mut frame)) = self.pending_gpu.pop_front() else {
+            let Some((_, start, mut frame)) = self.pending_gpu.pop_front() else {
                 break;
             };
             for timing in &mut frame {
@@ -547,21 +601,23 @@ impl Renderer {
                     .and_then(|r| r.time.as_ref())
                     .map(|t| (t.end - t.start) * 1e3);
             }
-            self.push_timings(frame);
+            self.push_timings(start, frame);
         }
         // Without timestamps nothing comes back from the profiler: keep CPU times flowing.
         let max_pending = if self.gpu.caps.timestamps { 8 } else { 0 };
         while self.pending_gpu.len() > max_pending {
-            if let Some((_, frame)) = self.pending_gpu.pop_front() {
-                self.push_timings(frame);
+            if let Some((_, start, frame)) = self.pending_gpu.pop_front() {
+                self.push_timings(start, frame);
             }
         }
     }
 
-    fn push_timings(&mut self, frame: Vec<PassTiming>) {
+    fn push_timings(&mut self, started: Instant, frame: Vec<PassTiming>) {
         self.timings.push_back(frame);
+        self.timing_spans.push_back(FrameSpan { started, results_at: Instant::now() });
         while self.timings.len() > TIMING_HISTORY {
             self.timings.pop_front();
+            self.timing_spans.pop_front();
         }
     }
 
