@@ -15,6 +15,7 @@ pub mod menu;
 pub mod outliner;
 pub mod picking;
 pub mod profiler;
+pub mod profiler_checks;
 pub mod render_settings;
 pub mod shaders;
 pub mod viewport;

@@ -1,10 +1,14 @@
 //! The Profiler panel: the latest frame as a CPU and a GPU lane of pass bars, the last 300
-//! frames stacked by pass with a 16.6 ms line, per-pass statistics, pass toggles, frame totals
-//! and Chrome trace export. While it is shown and not paused the viewport renders every frame.
+//! frames stacked by pass on a scale that follows them (with the 16.6 ms line when in range),
+//! per-pass statistics, pass toggles, frame totals and Chrome trace export. GPU times that
+//! cannot be real are marked unreliable and left out of the charts and statistics. While it is
+//! shown and not paused the viewport renders every frame.
 
 use egui::{Color32, Rect, RichText, Sense, Stroke, pos2, vec2};
+use renderer::FrameSpan;
 use renderer::graph::PassTiming;
 
+use super::profiler_checks::{frame_interval_ms, history_top_ms, implausible_gpu_time};
 use crate::core::Editor;
 use crate::profile_trace::{self, TimeStats};
 
@@ -20,8 +24,8 @@ pub enum Lane {
 #[derive(Debug, Default)]
 pub struct ProfilerState {
     pub paused: bool,
-    /// The frames held while paused.
-    frozen: Option<Vec<Vec<PassTiming>>>,
+    /// The frames (and their spans) held while paused.
+    frozen: Option<(Vec<Vec<PassTiming>>, Vec<FrameSpan>)>,
     pub history_lane: Lane,
     /// Where "Export trace" writes (empty: `<project>/.editor/trace.json`).
     pub trace_path: String,
@@ -40,6 +44,34 @@ impl ProfilerState {
 
 /// Height of the 16.6 ms line (60 frames per second).
 const BUDGET_MS: f64 = 1000.0 / 60.0;
+
+/// The frames shown, with the GPU times of frames whose times cannot be real taken out.
+struct Shown {
+    frames: Vec<Vec<PassTiming>>,
+    spans: Vec<FrameSpan>,
+    /// Per frame: why its GPU times were dropped.
+    unreliable: Vec<Option<String>>,
+}
+
+impl Shown {
+    fn new(mut frames: Vec<Vec<PassTiming>>, spans: Vec<FrameSpan>) -> Self {
+        // The spans match the frames one to one (the renderer keeps them together).
+        let unreliable: Vec<Option<String>> =
+            frames.iter().enumerate().map(|(i, f)| implausible_gpu_time(f, spans.get(i))).collect();
+        for (frame, why) in frames.iter_mut().zip(&unreliable) {
+            if why.is_some() {
+                for t in frame {
+                    t.gpu_ms = None;
+                }
+            }
+        }
+        Self { frames, spans, unreliable }
+    }
+
+    fn unreliable_count(&self) -> usize {
+        self.unreliable.iter().filter(|u| u.is_some()).count()
+    }
+}
 
 /// One colour per pass, by its position in the render graph (golden-ratio hue steps keep
 /// neighbours apart); unknown names fall back to grey.
@@ -112,7 +144,7 @@ fn lane_ui(
 
 /// The latest frame: one lane of pass bars for the CPU (back to back from the frame start)
 /// and one for the GPU (measured durations in order).
-fn timeline_ui(ui: &mut egui::Ui, palette: &Palette, frame: &[PassTiming], timestamps: bool) {
+fn timeline_ui(ui: &mut egui::Ui, palette: &Palette, frame: &[PassTiming], timestamps: bool, unreliable: Option<&str>) {
     let mut cpu = Vec::new();
     let mut gpu = Vec::new();
     let (mut cpu_at, mut gpu_at) = (0.0, 0.0);
@@ -133,15 +165,25 @@ fn timeline_ui(ui: &mut egui::Ui, palette: &Palette, frame: &[PassTiming], times
             ui.add_sized([label_w, 20.0], egui::Label::new(RichText::new(lane).strong()));
             let (rect, _) = ui.allocate_exact_size(vec2(width, 20.0), Sense::hover());
             if lane == "GPU" && bars.is_empty() {
-                let text = if timestamps { "waiting for GPU times…" } else { "GPU times are unavailable" };
+                let text = match unreliable {
+                    Some(_) => "GPU times unreliable (cannot be real): not shown",
+                    None if timestamps => "waiting for GPU times…",
+                    None => "GPU times are unavailable",
+                };
+                let color =
+                    if unreliable.is_some() { ui.visuals().warn_fg_color } else { ui.visuals().weak_text_color() };
                 ui.painter_at(rect).rect_filled(rect, 2.0, ui.visuals().extreme_bg_color);
                 ui.painter().text(
                     rect.center(),
                     egui::Align2::CENTER_CENTER,
                     text,
                     egui::FontId::proportional(11.0),
-                    ui.visuals().weak_text_color(),
+                    color,
                 );
+                if let Some(why) = unreliable {
+                    ui.interact(rect, ui.scope_id().with("gpu unreliable"), Sense::hover())
+                        .on_hover_text(format!("The device reported {why}. Lavapipe's timestamps do this at times."));
+                }
             } else {
                 lane_ui(ui, palette, rect, width / total_ms.max(1e-6) as f32, bars, lane);
             }
@@ -149,7 +191,9 @@ fn timeline_ui(ui: &mut egui::Ui, palette: &Palette, frame: &[PassTiming], times
     }
     ui.horizontal(|ui| {
         ui.add_space(label_w + 8.0);
-        ui.weak(format!("from the frame start; each lane spans its total: CPU {cpu_at:.3} ms, GPU {gpu_at:.3} ms"));
+        ui.weak(format!(
+            "from the frame start; each lane spans its total: CPU {cpu_at:.3} ms (recording the passes), GPU {gpu_at:.3} ms"
+        ));
     });
 }
 
@@ -160,23 +204,34 @@ fn value(t: &PassTiming, lane: Lane) -> f64 {
     }
 }
 
-/// The last 300 frames, one column each, stacked by pass, with the 16.6 ms line.
-fn history_ui(ui: &mut egui::Ui, palette: &Palette, frames: &[Vec<PassTiming>], lane: Lane) {
+/// The last 300 frames, one column each, stacked by pass, on a scale that follows them, with
+/// the 16.6 ms line when it is in range; in the GPU lane frames with unreliable times are a
+/// thin warning mark at the bottom, not a column.
+fn history_ui(ui: &mut egui::Ui, palette: &Palette, shown: &Shown, lane: Lane) {
+    let frames = &shown.frames;
     let height = 130.0;
     let (rect, response) = ui.allocate_exact_size(vec2(ui.available_width().max(50.0), height), Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, ui.visuals().extreme_bg_color);
     let slots = renderer::TIMING_HISTORY.max(1);
     let col_w = rect.width() / slots as f32;
-    // Scale to the 95th percentile so one slow frame (the first, a resize) does not flatten
-    // the rest; taller columns are clipped at the top.
-    let totals: Vec<f64> = frames.iter().map(|f| f.iter().map(|t| value(t, lane)).sum()).collect();
-    let typical = TimeStats::of(&totals).map_or(0.0, |s| s.p95_ms);
-    let top_ms = (typical.max(BUDGET_MS) * 1.25) as f32;
+    // A robust maximum of what is shown; taller columns are clipped at the top.
+    let totals: Vec<f64> = frames
+        .iter()
+        .zip(&shown.unreliable)
+        .filter(|(_, u)| lane == Lane::Cpu || u.is_none())
+        .map(|(f, _)| f.iter().map(|t| value(t, lane)).sum())
+        .collect();
+    let top_ms = history_top_ms(&totals) as f32;
     let y_of = |v: f32| rect.bottom() - v / top_ms * rect.height();
     let first_slot = slots.saturating_sub(frames.len());
     for (i, frame) in frames.iter().enumerate() {
         let x0 = rect.left() + (first_slot + i) as f32 * col_w;
+        if lane == Lane::Gpu && shown.unreliable[i].is_some() {
+            let mark = Rect::from_min_max(pos2(x0, rect.bottom() - 4.0), pos2(x0 + col_w.max(1.0), rect.bottom()));
+            painter.rect_filled(mark, 0.0, ui.visuals().warn_fg_color);
+            continue;
+        }
         let mut acc = 0.0f32;
         for t in frame {
             let v = value(t, lane) as f32;
@@ -188,16 +243,18 @@ fn history_ui(ui: &mut egui::Ui, palette: &Palette, frames: &[Vec<PassTiming>], 
             acc += v;
         }
     }
-    let y = y_of(BUDGET_MS as f32);
-    painter
-        .line_segment([pos2(rect.left(), y), pos2(rect.right(), y)], Stroke::new(1.0, Color32::from_rgb(230, 80, 80)));
-    painter.text(
-        pos2(rect.left() + 4.0, y - 2.0),
-        egui::Align2::LEFT_BOTTOM,
-        "16.6 ms",
-        egui::FontId::proportional(11.0),
-        Color32::from_rgb(230, 80, 80),
-    );
+    if BUDGET_MS < f64::from(top_ms) {
+        let y = y_of(BUDGET_MS as f32);
+        let red = Color32::from_rgb(230, 80, 80);
+        painter.line_segment([pos2(rect.left(), y), pos2(rect.right(), y)], Stroke::new(1.0, red));
+        painter.text(
+            pos2(rect.left() + 4.0, y - 2.0),
+            egui::Align2::LEFT_BOTTOM,
+            "16.6 ms",
+            egui::FontId::proportional(11.0),
+            red,
+        );
+    }
     painter.text(
         rect.right_top() + vec2(-4.0, 2.0),
         egui::Align2::RIGHT_TOP,
@@ -207,12 +264,17 @@ fn history_ui(ui: &mut egui::Ui, palette: &Palette, frames: &[Vec<PassTiming>], 
     );
     if let Some(pos) = response.hover_pos() {
         let slot = ((pos.x - rect.left()) / col_w) as usize;
-        if let Some(frame) = slot.checked_sub(first_slot).and_then(|i| frames.get(i)) {
+        if let Some(i) = slot.checked_sub(first_slot).filter(|i| *i < frames.len()) {
+            let frame = &frames[i];
             let lines: Vec<String> = frame.iter().map(|t| format!("{}: {:.3} ms", t.name, value(t, lane))).collect();
             let total: f64 = frame.iter().map(|t| value(t, lane)).sum();
+            let warning = match &shown.unreliable[i] {
+                Some(why) if lane == Lane::Gpu => format!("\nGPU times unreliable, not plotted ({why})"),
+                _ => String::new(),
+            };
             response.on_hover_text_at_pointer(format!(
-                "frame {} of {}: {total:.3} ms\n{}",
-                slot - first_slot + 1,
+                "frame {} of {}: {total:.3} ms{warning}\n{}",
+                i + 1,
                 frames.len(),
                 lines.join("\n")
             ));
@@ -272,13 +334,37 @@ fn table_ui(
     toggled
 }
 
-fn totals_ui(ui: &mut egui::Ui, editor: &Editor, latest: Option<&Vec<PassTiming>>) {
+/// The frame totals: the wall time between frames against the renderer's own CPU work (the two
+/// CPU numbers, explained on hover), the GPU time, draws, visibility and uploads.
+fn totals_ui(ui: &mut egui::Ui, editor: &Editor, shown: &Shown) {
     let stats = editor.renderer.stats();
-    let gpu = latest.and_then(|f| profile_trace::frame_gpu_ms(f));
+    let gpu = shown.frames.last().and_then(|f| profile_trace::frame_gpu_ms(f));
+    let interval = frame_interval_ms(&shown.spans);
     ui.horizontal_wrapped(|ui| {
-        ui.label(format!("CPU frame {:.3} ms", stats.cpu_frame_ms()));
+        ui.label(format!("Frame interval {}", interval.map_or_else(|| "–".to_owned(), |v| format!("{v:.1} ms"))))
+            .on_hover_text(
+                "Wall time between the starts of the last two rendered frames: the editor's UI, waits for the \
+                 GPU and the display, and any idle time between frames are all in it.",
+            );
         ui.separator();
-        ui.label(format!("GPU frame {}", gpu.map_or_else(|| "–".to_owned(), |g| format!("{g:.3} ms"))));
+        ui.label(format!("Renderer CPU {:.3} ms", stats.cpu_frame_ms())).on_hover_text(
+            "CPU time of the renderer for the latest frame: uploads, recording every pass and submitting. \
+             The CPU lane below adds up the recording of each pass; neither includes the UI or GPU waits.",
+        );
+        ui.separator();
+        let gpu_text = match shown.unreliable.last() {
+            Some(Some(_)) => "unreliable".to_owned(),
+            _ => gpu.map_or_else(|| "–".to_owned(), |g| format!("{g:.3} ms")),
+        };
+        ui.label(format!("GPU frame {gpu_text}"))
+            .on_hover_text("Sum of the GPU timestamps of the latest frame's passes");
+        if shown.unreliable_count() > 0 {
+            ui.separator();
+            ui.colored_label(
+                ui.visuals().warn_fg_color,
+                format!("{} frames with impossible GPU times (not plotted)", shown.unreliable_count()),
+            );
+        }
         ui.separator();
         ui.label(format!("{} draws ({} commands)", stats.draw_calls, stats.draw_commands));
         ui.separator();
@@ -311,15 +397,20 @@ pub fn profiler_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ProfilerS
     state.shown = true;
     let timestamps = editor.renderer.caps().timestamps;
     let palette = Palette::of(editor);
-    let frames: Vec<Vec<PassTiming>> = match &state.frozen {
+    let (frames, spans) = match &state.frozen {
         Some(f) if state.paused => f.clone(),
-        _ => editor.renderer.pass_timings().iter().cloned().collect(),
+        _ => (
+            editor.renderer.pass_timings().iter().cloned().collect(),
+            editor.renderer.pass_timing_spans().iter().copied().collect(),
+        ),
     };
+    let shown = Shown::new(frames, spans.clone());
+    let frames = &shown.frames;
     ui.horizontal(|ui| {
         let label = if state.paused { "▶ Resume" } else { "⏸ Pause" };
         if ui.button(label).clicked() {
             state.paused = !state.paused;
-            state.frozen = state.paused.then(|| frames.clone());
+            state.frozen = state.paused.then(|| (shown.frames.clone(), spans.clone()));
         }
         ui.label("History:");
         ui.selectable_value(&mut state.history_lane, Lane::Cpu, "CPU");
@@ -334,14 +425,17 @@ pub fn profiler_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ProfilerS
         state.history_lane = Lane::Cpu;
     }
     let latest = frames.last();
-    totals_ui(ui, editor, latest);
+    totals_ui(ui, editor, &shown);
     ui.separator();
     egui::ScrollArea::vertical()
         .auto_shrink(false)
         .show(ui, |ui| {
             ui.strong("Latest frame");
             match latest {
-                Some(frame) => timeline_ui(ui, &palette, frame, timestamps),
+                Some(frame) => {
+                    let unreliable = shown.unreliable.last().and_then(Option::as_deref);
+                    timeline_ui(ui, &palette, frame, timestamps, unreliable);
+                }
                 None => {
                     ui.weak("No frames yet.");
                 }
@@ -352,11 +446,11 @@ pub fn profiler_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ProfilerS
                 renderer::TIMING_HISTORY,
                 if state.history_lane == Lane::Cpu { "CPU" } else { "GPU" }
             ));
-            history_ui(ui, &palette, &frames, state.history_lane);
+            history_ui(ui, &palette, &shown, state.history_lane);
             ui.add_space(6.0);
-            let toggled = table_ui(ui, editor, state, &palette, &frames);
+            let toggled = table_ui(ui, editor, state, &palette, frames);
             ui.add_space(6.0);
-            export_ui(ui, editor, state, &frames);
+            export_ui(ui, editor, state, frames);
             if let Some((error, text)) = &state.message {
                 let color = if *error { ui.visuals().error_fg_color } else { ui.visuals().weak_text_color() };
                 ui.colored_label(color, text);
