@@ -1,8 +1,10 @@
 //! Render settings saved with a scene (`render_settings` in the scene file): tonemapper, output
 //! encoding, exposure, ambient/image-based light intensity, sky and shadows on or off, a flat
-//! background, camera field of view and clip planes, anti-aliasing, and whether the reference
-//! preset's light is added. Every field has a serde default, so older files load unchanged.
+//! background, camera field of view and clip planes, anti-aliasing, whether the reference
+//! preset's light is added, the quality preset and the ambient occlusion switch (the command
+//! line's `--quality` and `--ao`). Every field has a serde default, so older files load unchanged.
 
+use renderer::QualityPreset;
 use renderer::output::{DisplaySettings, OutputEncoding, Tonemapper, ViewSettings};
 use renderer::preset::Preset;
 use serde::{Deserialize, Serialize};
@@ -21,6 +23,37 @@ pub enum EncodingDef {
     #[default]
     Srgb,
     Gamma22,
+}
+
+/// A render quality preset (`renderer::QualityPreset`): shadow filtering and resolution, GTAO.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum QualityDef {
+    Low,
+    Medium,
+    High,
+    Ultra,
+}
+
+impl QualityDef {
+    pub const ALL: [Self; 4] = [Self::Low, Self::Medium, Self::High, Self::Ultra];
+
+    pub fn preset(self) -> QualityPreset {
+        match self {
+            Self::Low => QualityPreset::Low,
+            Self::Medium => QualityPreset::Medium,
+            Self::High => QualityPreset::High,
+            Self::Ultra => QualityPreset::Ultra,
+        }
+    }
+
+    pub fn of(preset: QualityPreset) -> Self {
+        match preset {
+            QualityPreset::Low => Self::Low,
+            QualityPreset::Medium => Self::Medium,
+            QualityPreset::High => Self::High,
+            QualityPreset::Ultra => Self::Ultra,
+        }
+    }
 }
 
 /// The user-facing render settings of a scene.
@@ -44,6 +77,12 @@ pub struct RenderSettingsDef {
     pub antialiasing: bool,
     /// Add the reference preset's one directional light (3 lux along -(1,1,1)).
     pub reference_light: bool,
+    /// The quality preset, applied first (`None`: the renderer's shadow and GTAO settings).
+    #[serde(default)]
+    pub quality: Option<QualityDef>,
+    /// Screen-space ambient occlusion (GTAO) on or off after the preset (`None`: as it is).
+    #[serde(default)]
+    pub ambient_occlusion: Option<bool>,
 }
 
 impl Default for RenderSettingsDef {
@@ -81,6 +120,9 @@ impl RenderSettingsDef {
             far_m: s.view.far_m,
             antialiasing: s.display.antialiasing,
             reference_light,
+            // The look presets leave quality alone, as `--preset` and `--quality` are apart.
+            quality: None,
+            ambient_occlusion: None,
         }
     }
 
@@ -105,6 +147,12 @@ impl RenderSettingsDef {
         s.sky.enabled = self.sky;
         s.shadows.enabled = self.shadows;
         s.view = ViewSettings { fov_y_deg: self.fov_y_deg, near_m: self.near_m, far_m: self.far_m };
+        if let Some(quality) = self.quality {
+            quality.preset().apply(s);
+        }
+        if let Some(on) = self.ambient_occlusion {
+            s.ao.enabled = on;
+        }
     }
 }
 
@@ -130,5 +178,20 @@ mod tests {
         assert_eq!(def.background, Some([51, 51, 51]));
         assert_eq!(def.encoding, EncodingDef::Srgb);
         assert!(def.sky && def.shadows);
+        assert_eq!((def.quality, def.ambient_occlusion), (None, None), "older files keep the renderer's quality");
+    }
+
+    #[test]
+    fn quality_and_ambient_occlusion_apply_like_the_command_line() {
+        let def =
+            RenderSettingsDef { quality: Some(QualityDef::Low), ambient_occlusion: Some(true), ..Default::default() };
+        let mut s = renderer::RenderSettings::default();
+        def.apply(&mut s);
+        let mut expected = renderer::RenderSettings::default();
+        QualityPreset::Low.apply(&mut expected);
+        expected.ao.enabled = true;
+        assert_eq!(s, expected, "the preset first, then the switch");
+        let text = ron::to_string(&def).expect("ron");
+        assert_eq!(ron::from_str::<RenderSettingsDef>(&text).expect("parse"), def);
     }
 }

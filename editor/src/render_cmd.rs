@@ -179,6 +179,8 @@ impl RenderArgs {
         def.near_m = self.near.or(def.near_m);
         def.far_m = self.far.or(def.far_m);
         def.antialiasing = self.aa.unwrap_or(def.antialiasing);
+        def.quality = self.quality.map(ecs_bridge::render_settings::QualityDef::of).or(def.quality);
+        def.ambient_occlusion = self.ao.map(|ao| ao == OnOff::On).or(def.ambient_occlusion);
         def
     }
 
@@ -193,6 +195,8 @@ impl RenderArgs {
             || self.near.is_some()
             || self.far.is_some()
             || self.aa.is_some()
+            || self.quality.is_some()
+            || self.ao.is_some()
     }
 
     fn explicit_camera(&self) -> Option<Camera> {

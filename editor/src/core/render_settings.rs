@@ -12,6 +12,14 @@ use super::Editor;
 pub(super) struct AppliedRenderSettings {
     settings: Option<ecs_bridge::RenderSettingsDef>,
     lights: Vec<renderer::LightId>,
+    /// The renderer's shadow and ambient occlusion settings from before the scene chose a
+    /// quality or the ambient occlusion switch, put back when it no longer does (an undo).
+    quality_baseline: Option<(renderer::shadow::ShadowSettings, renderer::ao::AoSettings)>,
+}
+
+/// Whether the settings choose a quality preset or ambient occlusion.
+fn chooses_quality(def: Option<&ecs_bridge::RenderSettingsDef>) -> bool {
+    def.is_some_and(|d| d.quality.is_some() || d.ambient_occlusion.is_some())
 }
 
 impl Editor {
@@ -25,6 +33,17 @@ impl Editor {
         let wanted = self.world.render_settings.clone();
         if wanted == self.applied_render.settings {
             return;
+        }
+        let settings = &mut self.renderer.settings;
+        match (chooses_quality(wanted.as_ref()), self.applied_render.quality_baseline) {
+            (true, None) => self.applied_render.quality_baseline = Some((settings.shadows, settings.ao)),
+            (false, Some((shadows, ao))) => {
+                (settings.shadows, settings.ao) = (shadows, ao);
+                self.applied_render.quality_baseline = None;
+            }
+            // Another choice: from the baseline again, so a cleared switch leaves no trace.
+            (true, Some((shadows, ao))) => (settings.shadows, settings.ao) = (shadows, ao),
+            (false, None) => {}
         }
         match &wanted {
             Some(def) => def.apply(&mut self.renderer.settings),

@@ -1,11 +1,12 @@
 //! The Render Settings panel: presets (default, reference), then the scene's tonemapper,
 //! output encoding, exposure, ambient and image-based light intensity, sky, shadows, flat
-//! background, camera field of view and clip planes, anti-aliasing and the reference light.
+//! background, camera field of view and clip planes, anti-aliasing, the reference light, and the
+//! quality preset and ambient occlusion switch of the command line (`--quality`, `--ao`).
 //! Every edit is an undoable `SetRenderSettings` command saved with the scene; slider drags
 //! merge into one undo step.
 
 use ecs_bridge::RenderSettingsDef;
-use ecs_bridge::render_settings::{EncodingDef, TonemapperDef};
+use ecs_bridge::render_settings::{EncodingDef, QualityDef, TonemapperDef};
 use renderer::preset::Preset;
 
 use crate::core::{Editor, EditorCommand};
@@ -51,10 +52,43 @@ fn toggle(ui: &mut egui::Ui, label: &str, value: &mut bool, hover: &str) -> bool
     r.changed()
 }
 
+fn quality_label(quality: Option<QualityDef>) -> &'static str {
+    quality.map_or("Renderer's", |q| q.preset().name())
+}
+
+/// The quality preset combo and the ambient occlusion switch; `ao_now` is whether the renderer
+/// draws ambient occlusion (shown while the scene does not choose).
+fn quality_rows_ui(ui: &mut egui::Ui, def: &mut RenderSettingsDef, ao_now: bool) -> bool {
+    let mut changed = false;
+    ui.label("Quality");
+    let combo = egui::ComboBox::from_id_salt("quality").selected_text(quality_label(def.quality));
+    let shown = combo.show_ui(ui, |ui| {
+        for q in std::iter::once(None).chain(QualityDef::ALL.map(Some)) {
+            changed |= ui.selectable_value(&mut def.quality, q, quality_label(q)).changed();
+        }
+    });
+    let _ = shown
+        .response
+        .accessible_name("Quality")
+        .on_hover_text("Shadow filtering and resolution, ambient occlusion resolution and samples (--quality)");
+    if changed {
+        // A new preset decides ambient occlusion again (the switch overrides it after).
+        def.ambient_occlusion = None;
+    }
+    ui.end_row();
+    let mut ao = def.ambient_occlusion.unwrap_or(ao_now);
+    if toggle(ui, "Ambient occlusion", &mut ao, "Screen-space ambient occlusion, GTAO (--ao)") {
+        def.ambient_occlusion = Some(ao);
+        changed = true;
+    }
+    changed
+}
+
 /// Draws the controls for `def`; true when something changed.
-fn settings_grid_ui(ui: &mut egui::Ui, def: &mut RenderSettingsDef) -> bool {
+fn settings_grid_ui(ui: &mut egui::Ui, def: &mut RenderSettingsDef, ao_now: bool) -> bool {
     let mut changed = false;
     egui::Grid::new("render settings").num_columns(2).striped(true).show(ui, |ui| {
+        changed |= quality_rows_ui(ui, def, ao_now);
         ui.label("Tonemapper");
         let all =
             [TonemapperDef::None, TonemapperDef::AcesFitted, TonemapperDef::KhronosPbrNeutral, TonemapperDef::Agx];
@@ -117,7 +151,7 @@ pub fn render_settings_ui(ui: &mut egui::Ui, editor: &mut Editor) -> bool {
     }
     if let Some(mut def) = current {
         ui.separator();
-        if settings_grid_ui(ui, &mut def) {
+        if settings_grid_ui(ui, &mut def, editor.renderer.settings.ao.enabled) {
             command = Some(EditorCommand::SetRenderSettings {
                 settings: Some(Box::new(def)),
                 merge: Some(MERGE_KEY.to_owned()),

@@ -173,6 +173,20 @@ fn shortcuts(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
     });
 }
 
+/// A quality preset from the toolbar: an undoable edit of the scene's render settings when it
+/// has its own (as in the Render Settings panel), else the renderer's setting for the session.
+fn choose_quality(editor: &mut Editor, preset: renderer::QualityPreset) {
+    let Some(mut def) = editor.world.render_settings.clone() else {
+        preset.apply(&mut editor.renderer.settings);
+        return;
+    };
+    def.quality = Some(ecs_bridge::render_settings::QualityDef::of(preset));
+    def.ambient_occlusion = None;
+    if let Err(e) = editor.execute(EditorCommand::SetRenderSettings { settings: Some(Box::new(def)), merge: None }) {
+        log::error!("render quality: {e:#}");
+    }
+}
+
 /// The render quality preset combo; "Custom" when the settings match none.
 fn quality_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
     let current = renderer::QualityPreset::detect(&editor.renderer.settings);
@@ -181,7 +195,7 @@ fn quality_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState)
         .show_ui(ui, |ui| {
             for preset in renderer::QualityPreset::ALL {
                 if ui.selectable_label(current == Some(preset), preset.name()).clicked() {
-                    preset.apply(&mut editor.renderer.settings);
+                    choose_quality(editor, preset);
                     state.rendered_camera = None;
                 }
             }
