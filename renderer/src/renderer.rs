@@ -428,7 +428,9 @@ impl Renderer {
         let clip_from_world = camera.clip_from_world(size.0 as f32 / size.1 as f32);
         let prev_clip_from_world = self.prev_clip_from_world.replace(clip_from_world).unwrap_or(clip_from_world);
         let ao_enabled = self.settings.ao.enabled && self.graph.is_enabled("gtao");
-        if self.frame.ao.update(&queue, &self.settings.ao, ao_enabled, camera, size, prev_clip_from_world) {
+        let ao_written =
+            self.frame.ao.update(&queue, &self.settings.ao, ao_enabled, camera, size, prev_clip_from_world);
+        if ao_written {
             shadow_bytes += std::mem::size_of::<GpuAo>() as u64;
             shadow_writes += 1;
         }
@@ -475,9 +477,16 @@ impl Renderer {
         self.stats.frame = self.frame_index;
         // The draw bases are filled when created (the buffer grew): one upload.
         self.stats.bytes_uploaded = upload.bytes + uniform_bytes + shadow_bytes + draw_base_bytes;
-        // Anything uploaded (view, size, settings, scene) restarts the temporal accumulation.
+        // A moved view (the occlusion uniform holds the previous view), new GTAO settings or size,
+        // or a changed scene restart the temporal accumulation.
         let settle = crate::convergence::frames_to_settle(ao_enabled && self.settings.ao.temporal, occlusion);
-        self.convergence.frame_rendered(self.stats.bytes_uploaded > 0, settle);
+        let view_moved = prev_clip_from_world != clip_from_world;
+        self.convergence.frame_rendered(view_moved || ao_written || upload.bytes > 0, settle);
+        log::debug!(
+            "frame {}: uploaded scene {} B, uniforms {uniform_bytes} B, shadows and GTAO {shadow_bytes} B, draw bases {draw_base_bytes} B",
+            self.frame_index,
+            upload.bytes
+        );
         self.stats.upload_writes = upload.writes + uniform_writes + shadow_writes + u32::from(draw_base_bytes > 0);
         self.stats.instances = self.scene.instance_count();
         // Per geometry pass (depth prepass, G-buffer) and per shadow cascade: two indirect

@@ -1,6 +1,9 @@
 //! The window and its event loop: winit window, wgpu surface on an adapter the renderer's
 //! `GpuContext` takes over, egui-winit input, egui-wgpu painting, and the viewport texture.
-//! The loop waits for events (idle costs nothing) and renders the 3D view only when it changed.
+//! The loop waits for events (idle costs nothing) and renders the 3D view only when it changed
+//! or its temporal effects are still converging ([`super::redraw`] decides). It never waits for
+//! the GPU: the window paints before the viewport frame is submitted, paints are skipped while
+//! submitted work is running (input is still handled), and the loop polls until it finishes.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -14,6 +17,7 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy}
 use winit::window::{Window, WindowId};
 
 use super::files::CloseState;
+use super::redraw::{LoopState, SubmittedWork, ViewportNeeds, Wake, next_wake};
 use super::{GuiState, console};
 use crate::core::{Editor, EditorCommand};
 
@@ -63,11 +67,20 @@ struct Shell {
     next_repaint: Option<Instant>,
     title: String,
     render_errors: u32,
-    /// Extra frames rendered after a change so late GPU results (visible counts) arrive.
-    settle_frames: u8,
     /// Reloaded shaders arrived: render the viewport again.
     shaders_changed: bool,
+    /// Viewport frames and window frames submitted, and how many have finished.
+    viewport_work: SubmittedWork,
+    window_work: SubmittedWork,
+    /// Draw the window once the GPU is free: the viewport wants a frame, a finished frame is
+    /// not shown yet, or a paint was skipped while the GPU was busy.
+    draw_when_free: bool,
+    /// When the last viewport frame was submitted (results stop being waited for after a while).
+    last_submit: Instant,
 }
+
+/// Results that have not come back this long after the last frame are given up on.
+const RESULTS_GIVE_UP: Duration = Duration::from_secs(5);
 
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
@@ -86,6 +99,7 @@ impl ApplicationHandler for App {
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let Some(shell) = &mut self.shell else { return };
         let response = shell.egui_state.on_window_event(&shell.window, &event);
+        let redraw_again = super::redraw::event_requests_redraw(&event, response.repaint);
         match event {
             WindowEvent::CloseRequested => {
                 if shell.editor.dirty {
@@ -102,7 +116,7 @@ impl ApplicationHandler for App {
             WindowEvent::RedrawRequested => shell.redraw(),
             _ => {}
         }
-        if response.repaint {
+        if redraw_again {
             shell.window.request_redraw();
         }
         if shell.gui.panels.files.close == CloseState::Quit {
@@ -120,19 +134,34 @@ impl ApplicationHandler for App {
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
         let Some(shell) = &mut self.shell else { return };
-        let mut wake = shell.next_repaint;
-        if shell.editor.dirty {
-            let autosave = shell.gui.panels.files.last_autosave + super::files::AUTOSAVE_EVERY;
-            wake = Some(wake.map_or(autosave, |w| w.min(autosave)));
+        let waiting = shell.last_submit.elapsed() < RESULTS_GIVE_UP;
+        let pending = shell.gpu_busy() || (waiting && shell.editor.renderer.results_pending());
+        // A non-blocking poll: completion callbacks run, stats and GPU times come in.
+        if pending && shell.editor.renderer.poll_results() {
+            // The toolbar and the profiler show them.
+            shell.next_repaint = Some(Instant::now());
         }
-        match wake {
-            Some(at) if at <= Instant::now() => {
+        let now = Instant::now();
+        let state = LoopState {
+            now,
+            egui_repaint_at: shell.next_repaint,
+            viewport_wants_frame: shell.draw_when_free,
+            gpu_busy: shell.gpu_busy(),
+            results_pending: waiting && shell.editor.renderer.results_pending(),
+            autosave_at: shell
+                .editor
+                .dirty
+                .then(|| shell.gui.panels.files.last_autosave + super::files::AUTOSAVE_EVERY),
+        };
+        match next_wake(&state) {
+            Wake::RedrawAt(at) if at <= now => {
+                log::debug!("redraw now: {state:?}");
                 shell.next_repaint = None;
                 shell.window.request_redraw();
                 event_loop.set_control_flow(ControlFlow::Wait);
             }
-            Some(at) => event_loop.set_control_flow(ControlFlow::WaitUntil(at)),
-            None => event_loop.set_control_flow(ControlFlow::Wait),
+            Wake::RedrawAt(at) | Wake::PollAt(at) => event_loop.set_control_flow(ControlFlow::WaitUntil(at)),
+            Wake::Sleep => event_loop.set_control_flow(ControlFlow::Wait),
         }
     }
 }
@@ -204,9 +233,17 @@ impl Shell {
             next_repaint: None,
             title: String::new(),
             render_errors: 0,
-            settle_frames: 0,
             shaders_changed: false,
+            viewport_work: SubmittedWork::default(),
+            window_work: SubmittedWork::default(),
+            draw_when_free: false,
+            last_submit: Instant::now(),
         })
+    }
+
+    /// Whether submitted viewport or window work is still running on the GPU.
+    fn gpu_busy(&self) -> bool {
+        self.viewport_work.in_flight() > 0 || self.window_work.in_flight() > 0
     }
 
     fn resize(&mut self, width: u32, height: u32) {
@@ -219,7 +256,8 @@ impl Shell {
     }
 
     /// Renders the 3D view when the camera, the size, the world or the hidden groups changed,
-    /// for a few frames after that, and every frame while the profiler panel is live.
+    /// while its temporal effects converge after that, and every frame while the profiler panel
+    /// is live; never while the previous viewport frame is still running on the GPU.
     fn render_viewport(&mut self) {
         let live = self.gui.panels.profiler.wants_live_frames();
         let vp = &mut self.gui.panels.viewport;
@@ -227,32 +265,43 @@ impl Shell {
             return;
         }
         let size = vp.pixel_size;
-        let grid_changed = self.editor.renderer.settings.grid != vp.show_grid;
-        self.editor.renderer.settings.grid = vp.show_grid;
-        let changed = std::mem::take(&mut self.shaders_changed)
-            || grid_changed
-            || self.editor.renderer.pick_pending()
-            || vp.rendered_camera != Some(self.editor.camera)
-            || size != self.rendered_size
-            || !self.editor.world.journal().is_empty()
-            || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups()
-            || self.editor.render_settings_pending();
-        if changed {
-            // Temporal ambient occlusion settles over its accumulation window.
-            let ao = self.editor.renderer.settings.ao;
-            let accumulate = u8::try_from(renderer::ao::MAX_ACCUMULATED_FRAMES).unwrap_or(u8::MAX);
-            self.settle_frames = if ao.enabled && ao.temporal { accumulate } else { 3 };
-        } else if live || self.settle_frames > 0 {
-            self.settle_frames = self.settle_frames.saturating_sub(1);
-        } else {
+        let reloaded = std::mem::take(&mut self.shaders_changed);
+        let reasons = [
+            ("shaders", reloaded),
+            ("grid", self.editor.renderer.settings.grid != vp.show_grid),
+            ("camera", vp.rendered_camera != Some(self.editor.camera)),
+            ("size", size != self.rendered_size),
+            ("journal", !self.editor.world.journal().is_empty()),
+            ("groups", self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups()),
+            ("render settings", self.editor.render_settings_pending()),
+        ];
+        let changed = reasons.iter().any(|(_, r)| *r);
+        let needs = ViewportNeeds {
+            changed,
+            pick_pending: self.editor.renderer.pick_pending(),
+            accumulating: self.editor.renderer.needs_more_frames(),
+            live_profiler: live,
+            gpu_busy: self.viewport_work.in_flight() > 0,
+        };
+        self.draw_when_free |= needs.wants_frame();
+        if !needs.render_now() {
+            // The comparisons above still differ next time; a reload only flags once.
+            self.shaders_changed |= reloaded;
             return;
         }
-        if live || self.settle_frames > 0 {
-            self.next_repaint = Some(Instant::now());
+        if log::log_enabled!(log::Level::Debug) {
+            let what: Vec<&str> = reasons.iter().filter(|(_, r)| *r).map(|(name, _)| *name).collect();
+            log::debug!("viewport frame: changed {what:?}, {needs:?}");
         }
+        self.editor.renderer.settings.grid = vp.show_grid;
         vp.rendered_camera = Some(self.editor.camera);
         self.rendered_size = size;
-        if let Err(e) = self.editor.frame(size) {
+        let result = self.editor.frame(size);
+        self.viewport_work.submitted(&self.editor.renderer.gpu.queue);
+        self.last_submit = Instant::now();
+        // The new frame shows once it has finished.
+        self.draw_when_free = true;
+        if let Err(e) = result {
             self.render_errors += 1;
             if self.render_errors <= 3 {
                 console::report(log::Level::Error, &format!("viewport render failed: {e:#}"));
@@ -282,13 +331,13 @@ impl Shell {
         };
         self.viewport_texture = Some((id, texture.clone()));
         self.gui.panels.viewport.texture = Some(id);
-        // egui drew this frame with the old texture (or none): draw once more.
-        self.next_repaint = Some(Instant::now());
     }
 
     fn redraw(&mut self) {
         // Take reloaded shaders in before the panels draw their states.
         self.shaders_changed |= self.editor.renderer.shaders_mut().poll();
+        // Runs the completion callbacks of finished work; never blocks.
+        let _ = self.editor.renderer.gpu.device.poll(wgpu::PollType::Poll);
         let raw_input = self.egui_state.take_egui_input(&self.window);
         let ctx = self.egui_state.egui_ctx().clone();
         self.gui.panels.viewport.rect = None;
@@ -296,7 +345,6 @@ impl Shell {
         let (editor, gui) = (&mut self.editor, &mut self.gui);
         let full_output = ctx.run_ui(raw_input, |ui| super::shell_ui(ui, editor, gui));
         self.egui_state.handle_platform_output(&self.window, full_output.platform_output);
-        self.render_viewport();
 
         let title = self.editor.title();
         if title != self.title {
@@ -317,27 +365,43 @@ impl Shell {
                 self.egui_renderer.update_texture(device, queue, id, &delta);
             }
         }
-        let jobs = ctx.tessellate(full_output.shapes, full_output.pixels_per_point);
+        // While submitted work runs, acquiring and presenting would wait for it: the input of
+        // this frame is handled, its paint is skipped, and the loop draws again once it is done.
+        // The window paints before the viewport frame is submitted, so it shows the last
+        // finished viewport frame and never waits behind a new one.
+        self.draw_when_free = self.gpu_busy();
+        if !self.draw_when_free {
+            let jobs = ctx.tessellate(full_output.shapes, full_output.pixels_per_point);
+            self.paint(&jobs, full_output.pixels_per_point);
+        }
+        for id in textures_delta.free.drain() {
+            self.egui_renderer.free_texture(&id);
+        }
+        self.render_viewport();
+        // A new uncaptured wgpu error of this frame reaches the console and a toast in the next.
+        if self.editor.renderer.gpu.uncaptured_errors.has_fresh() {
+            self.next_repaint = Some(Instant::now());
+        }
+    }
+
+    /// Draws egui's triangles into the window and presents them.
+    fn paint(&mut self, jobs: &[egui::ClippedPrimitive], pixels_per_point: f32) {
+        let device = &self.editor.renderer.gpu.device;
+        let queue = &self.editor.renderer.gpu.queue;
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(device, &self.config);
                 self.window.request_redraw();
-                textures_delta.clear();
                 return;
             }
-            _ => {
-                textures_delta.clear();
-                return;
-            }
+            _ => return,
         };
         let target = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [self.config.width, self.config.height],
-            pixels_per_point: full_output.pixels_per_point,
-        };
+        let screen =
+            egui_wgpu::ScreenDescriptor { size_in_pixels: [self.config.width, self.config.height], pixels_per_point };
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("egui") });
-        let mut commands = self.egui_renderer.update_buffers(device, queue, &mut encoder, &jobs, &screen);
+        let mut commands = self.egui_renderer.update_buffers(device, queue, &mut encoder, jobs, &screen);
         {
             let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("egui"),
@@ -355,19 +419,13 @@ impl Shell {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            self.egui_renderer.render(&mut pass.forget_lifetime(), &jobs, &screen);
+            self.egui_renderer.render(&mut pass.forget_lifetime(), jobs, &screen);
         }
         commands.push(encoder.finish());
         queue.submit(commands);
+        self.window_work.submitted(queue);
         self.window.pre_present_notify();
         queue.present(frame);
-        for id in textures_delta.free.drain() {
-            self.egui_renderer.free_texture(&id);
-        }
-        // A new uncaptured wgpu error of this frame reaches the console and a toast in the next.
-        if self.editor.renderer.gpu.uncaptured_errors.has_fresh() {
-            self.next_repaint = Some(Instant::now());
-        }
     }
 }
 

@@ -16,6 +16,7 @@ pub mod outliner;
 pub mod picking;
 pub mod profiler;
 pub mod profiler_checks;
+pub mod redraw;
 pub mod render_settings;
 pub mod shaders;
 pub mod viewport;
