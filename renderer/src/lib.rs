@@ -68,6 +68,7 @@ pub mod reloadable;
 mod renderer;
 pub mod scene;
 pub mod shader;
+pub mod shader_cost;
 pub mod shader_library;
 pub mod shader_watch;
 pub mod shadow;

@@ -89,6 +89,9 @@ fn sample_material(mat: Material, slot: u32, uv: vec2<f32>, ddx: vec2<f32>, ddy:
     let lod = log2(max(length(t_ddx * size), length(t_ddy * size)));
     var w_uv = vec2<f32>(wrap_coord(t_uv.x, modes.x, size.x, lod), wrap_coord(t_uv.y, modes.y, size.y, lod));
     let filters = wrap >> 4u;
+    // One sample per call, after both branches: the portable tier fans every sample out to
+    // eight arrays, and drivers without uniform branching (Mesa 22's llvmpipe) run every
+    // branch, so a second call site doubled the G-buffer's texture work.
     if (filters != 0u) {
         // The one repeating linear sampler emulates glTF's other filters: the mip level is
         // chosen here (none: 0; nearest: rounded), reached with isotropic gradients, and
@@ -106,13 +109,15 @@ fn sample_material(mat: Material, slot: u32, uv: vec2<f32>, ddx: vec2<f32>, ddy:
             w_uv = (min(floor(w_uv * texels), texels - 1.0) + 0.5) / texels;
         }
         let g = exp2(level) / size;
-        return sample_texture_ref(tex_ref, w_uv, vec2<f32>(g.x, 0.0), vec2<f32>(0.0, g.y));
+        t_ddx = vec2<f32>(g.x, 0.0);
+        t_ddy = vec2<f32>(0.0, g.y);
+    } else {
+        // Beyond a clamped edge the coordinate is constant along that axis: no footprint there.
+        let outside = (t_uv < vec2<f32>(0.0)) | (t_uv > vec2<f32>(1.0));
+        let keep = select(vec2<f32>(1.0), vec2<f32>(0.0), outside & (modes == vec2<u32>(2u)));
+        t_ddx = t_ddx * keep;
+        t_ddy = t_ddy * keep;
     }
-    // Beyond a clamped edge the coordinate is constant along that axis: no footprint there.
-    let outside = (t_uv < vec2<f32>(0.0)) | (t_uv > vec2<f32>(1.0));
-    let keep = select(vec2<f32>(1.0), vec2<f32>(0.0), outside & (modes == vec2<u32>(2u)));
-    t_ddx = t_ddx * keep;
-    t_ddy = t_ddy * keep;
     return sample_texture_ref(tex_ref, w_uv, t_ddx, t_ddy);
 }
 

@@ -96,6 +96,25 @@ pub fn shader_module(ctx: &PrepareContext<'_>, name: &str) -> Option<wgpu::Shade
 /// Buffer generations a set of bind groups was built from.
 type BindingKey = (u64, u64, u64, u64, u64);
 
+/// The material sampler: repeating trilinear, anisotropic (8x) in the full tier only.
+///
+/// The portable tier fans every material sample out to one sample per texture array (no
+/// binding arrays), and the drivers it serves pay dearly for anisotropy: Mesa 22's llvmpipe
+/// runs every branch of that fan-out and filters anisotropically with an EWA loop over the
+/// footprint's texels, the cost that made the portable tier unusable on textured models there.
+pub fn material_sampler_descriptor(bindless: bool) -> wgpu::SamplerDescriptor<'static> {
+    wgpu::SamplerDescriptor {
+        label: Some("material sampler"),
+        address_mode_u: wgpu::AddressMode::Repeat,
+        address_mode_v: wgpu::AddressMode::Repeat,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Linear,
+        anisotropy_clamp: if bindless { 8 } else { 1 },
+        ..Default::default()
+    }
+}
+
 /// Bind groups 0 (view uniform, instances, the view's visible list, draw base, bucket offsets;
 /// one per view)
 /// and 1 (materials, sampler, textures) of the geometry passes, rebuilt only when a buffer
@@ -151,16 +170,7 @@ impl GeometryBindings {
         }
         let group1 = device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("materials"), entries: &entries });
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("material sampler"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            anisotropy_clamp: 8,
-            ..Default::default()
-        });
+        let sampler = device.create_sampler(&material_sampler_descriptor(bindless));
         Self { layouts: [group0, group1], sampler, groups: None }
     }
 
