@@ -32,6 +32,9 @@ pub struct ProfileArgs {
     /// what each costs.
     #[arg(long, value_delimiter = ',')]
     pub disable: Vec<String>,
+    /// Point the camera at the whole scene first (a freshly imported model, say).
+    #[arg(long)]
+    pub frame_all: bool,
 }
 
 pub fn run(args: &ProfileArgs) -> anyhow::Result<()> {
@@ -42,6 +45,9 @@ pub fn run(args: &ProfileArgs) -> anyhow::Result<()> {
     std::fs::File::create(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
     let mut editor = Editor::new(crate::render_cmd::headless_renderer()?);
     editor.open_project(&args.project, args.scene.as_deref())?;
+    if args.frame_all {
+        editor.frame_all();
+    }
     if let Some(preset) = args.quality {
         preset.apply(&mut editor.renderer.settings);
     }
