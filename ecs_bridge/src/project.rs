@@ -74,6 +74,33 @@ impl Project {
     }
 
     /// Opens the project in `root`, creating it when the folder is missing or has no project.
+    /// Makes way for a new project at `root` (a script's `overwrite: true`): deletes the folder
+    /// when it holds a project (its project file), leaves a missing or empty one alone, and
+    /// refuses anything else, so an arbitrary folder is never deleted.
+    pub fn clear_for_new(root: &Path) -> Result<(), FileError> {
+        let io = |error| FileError::Io { path: root.to_owned(), error };
+        let meta = match std::fs::symlink_metadata(root) {
+            Ok(m) => m,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+            Err(e) => return Err(io(e)),
+        };
+        if !meta.is_dir() {
+            return Err(FileError::Invalid { path: root.to_owned(), message: "cannot overwrite: not a folder".into() });
+        }
+        if std::fs::symlink_metadata(root.join(PROJECT_FILE)).is_ok_and(|m| m.is_file()) {
+            return std::fs::remove_dir_all(root).map_err(io);
+        }
+        if std::fs::read_dir(root).map_err(io)?.next().is_none() {
+            return Ok(());
+        }
+        Err(FileError::Invalid {
+            path: root.to_owned(),
+            message: format!(
+                "cannot overwrite: the folder is not empty and holds no {PROJECT_FILE}, so it is not a project"
+            ),
+        })
+    }
+
     pub fn open_or_create(root: &Path) -> Result<(Self, bool), FileError> {
         if root.join(PROJECT_FILE).exists() {
             return Self::open(root).map(|p| (p, false));

@@ -174,6 +174,21 @@ impl TrackedWorld {
         self.journal.record(e, kind);
     }
 
+    /// Journals every entity as spawned and every material as changed, so the next sync
+    /// builds the whole world into a renderer that has never seen it (one made after many
+    /// edits: the editor creates its renderer on first need). Call it only for a fresh
+    /// renderer and a fresh [`crate::SyncSystem`].
+    pub fn journal_everything(&mut self) {
+        let entities: Vec<hecs::Entity> = self.world.iter().map(|e| e.entity()).collect();
+        for e in entities {
+            self.record(e, ChangeKind::SPAWNED);
+        }
+        let keys: Vec<String> = self.materials.keys().cloned().collect();
+        for key in keys {
+            self.journal.record_material(&key);
+        }
+    }
+
     fn exists(&self, e: hecs::Entity) -> Result<(), WorldError> {
         if self.world.contains(e) { Ok(()) } else { Err(WorldError::NoSuchEntity(e)) }
     }
