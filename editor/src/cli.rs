@@ -60,11 +60,33 @@ fn init_logging() {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).format_timestamp(None).init();
 }
 
+/// Environment variables with which the user picks the GPU through Mesa's Vulkan
+/// device-selection layer; while one is set, the layer stays on.
+const DEVICE_CHOICE_ENV: [&str; 3] = ["NODEVICE_SELECT", "MESA_VK_DEVICE_SELECT", "DRI_PRIME"];
+
+/// A command that opens no window has no display whose GPU to prefer, so Mesa's Vulkan
+/// device-selection layer is switched off for it (`NODEVICE_SELECT=1`). Left on, the layer
+/// connects to Wayland to find the display's GPU, and where there is no desktop session
+/// libwayland prints `error: XDG_RUNTIME_DIR is invalid or not set in the environment.` once
+/// per adapter enumeration. The renderer's own adapter preference decides instead.
+fn skip_display_gpu_probe() {
+    if DEVICE_CHOICE_ENV.iter().any(|v| std::env::var_os(v).is_some()) {
+        return;
+    }
+    // SAFETY: called first thing in `main`, before any other thread exists, so nothing reads
+    // the environment concurrently.
+    #[allow(unsafe_code, reason = "setting an environment variable before any thread starts")]
+    unsafe {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 /// Runs the command line; every error is printed once as `error: ...`.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     // The GUI installs its own logger (it feeds the console panel).
     if cli.command.is_some() {
+        skip_display_gpu_probe();
         init_logging();
     }
     let result = match cli.command {

@@ -36,7 +36,8 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
     if created {
         println!("created project {}", args.into.display());
     }
-    let mut editor = Editor::new(crate::render_cmd::headless_renderer()?);
+    // Importing renders nothing: no GPU needed.
+    let mut editor = Editor::new_headless();
     editor.open_project(&args.into, args.scene.as_deref())?;
     if let Some(bytes) = args.memory_budget {
         editor.limits.memory_budget_bytes = bytes;
@@ -57,10 +58,6 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
             eprintln!("error: {e:#}");
             failures.push(file.display().to_string());
             continue;
-        }
-        let report = editor.sync_now().clone();
-        for e in &report.errors {
-            log::warn!("{e}");
         }
         let Some(s) = editor.last_import.clone() else {
             continue;

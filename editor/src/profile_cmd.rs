@@ -42,22 +42,24 @@ pub fn run(args: &ProfileArgs) -> anyhow::Result<()> {
     std::fs::File::create(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
     let mut editor = Editor::new(crate::render_cmd::headless_renderer()?);
     editor.open_project(&args.project, args.scene.as_deref())?;
+    let renderer = editor.ensure_renderer()?;
     if let Some(preset) = args.quality {
-        preset.apply(&mut editor.renderer.settings);
+        preset.apply(&mut renderer.settings);
     }
     for pass in &args.disable {
-        editor.renderer.set_pass_enabled(pass, false).with_context(|| format!("cannot switch off '{pass}'"))?;
+        renderer.set_pass_enabled(pass, false).with_context(|| format!("cannot switch off '{pass}'"))?;
     }
     let size = (args.size.width, args.size.height);
     for _ in 0..args.frames {
         editor.frame(size)?;
     }
-    editor.renderer.wait_idle();
-    let history = editor.renderer.pass_timings();
+    let renderer = editor.ensure_renderer()?;
+    renderer.wait_idle();
+    let history = renderer.pass_timings();
     let n = (args.frames as usize).min(history.len());
     let frames: Vec<_> = history.iter().skip(history.len() - n).cloned().collect();
     crate::profile_trace::write_chrome_trace(&args.out, &frames)?;
-    let gpu = if editor.renderer.caps().timestamps { "" } else { " (no GPU timestamps on this device)" };
+    let gpu = if renderer.caps().timestamps { "" } else { " (no GPU timestamps on this device)" };
     println!("wrote {}: {}{gpu}", args.out.display(), crate::profile_trace::summary_line(&frames));
     Ok(())
 }

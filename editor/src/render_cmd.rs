@@ -12,10 +12,11 @@ use ecs_bridge::RenderSettingsDef;
 use ecs_bridge::render_settings::{EncodingDef, TonemapperDef};
 use glam::Vec3;
 use renderer::preset::Preset;
-use renderer::{AdapterPreference, Camera, GpuContext, Movability, Renderer};
+use renderer::{Camera, Movability, Renderer};
 
 use crate::cli::Size;
 use crate::core::Editor;
+pub use crate::core::headless_renderer;
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
@@ -200,13 +201,6 @@ impl RenderArgs {
     }
 }
 
-/// A renderer on the best adapter (`RENDERER_ADAPTER` may say otherwise).
-pub fn headless_renderer() -> anyhow::Result<Renderer> {
-    let gpu = GpuContext::new_headless(AdapterPreference::from_env_or(AdapterPreference::HighPerformance))?;
-    log::info!("rendering on {}", gpu.describe());
-    Ok(Renderer::new(gpu)?)
-}
-
 fn is_model_file(path: &Path) -> bool {
     path.extension()
         .and_then(|e| e.to_str())
@@ -267,7 +261,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         }
         Some(dir) => {
             let mut editor = Editor::new(headless_renderer()?);
-            apply_settings(args, &mut editor.renderer);
+            apply_settings(args, editor.ensure_renderer()?);
             editor.open_project(dir, args.scene.as_deref())?;
             if let Some(name) = &args.camera {
                 editor.look_through(name).ok_or_else(|| anyhow!("no camera named '{name}' in the scene"))?;
@@ -282,10 +276,11 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             let image = match args.explicit_camera() {
                 Some(camera) => {
                     editor.sync_now();
+                    let renderer = editor.ensure_renderer()?;
                     for _ in 1..args.frames {
-                        editor.renderer.render(&camera, size)?;
+                        renderer.render(&camera, size)?;
                     }
-                    editor.renderer.render_to_image(&camera, size)?
+                    renderer.render_to_image(&camera, size)?
                 }
                 None => {
                     for _ in 1..args.frames {
@@ -294,7 +289,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
                     editor.screenshot(size)?
                 }
             };
-            (image, editor.renderer.stats())
+            (image, editor.ensure_renderer()?.stats())
         }
     };
     let mut writer = std::io::BufWriter::new(file);

@@ -27,14 +27,9 @@ pub fn run(args: &ScriptArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let renderer = match crate::render_cmd::headless_renderer() {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            return ExitCode::from(2);
-        }
-    };
-    let mut editor = Editor::new(renderer);
+    // The renderer comes with the first step that renders: a script that only edits runs
+    // on a machine without a GPU.
+    let mut editor = Editor::new_headless();
     if let Some(project) = &args.project
         && let Err(e) = editor.execute(EditorCommand::OpenProject { path: project.clone(), scene: None })
     {

@@ -32,16 +32,16 @@ fn create_delete_duplicate_and_their_undo() {
     let light = create(&mut ed, CreateKind::PointLight);
     assert_eq!(ed.world.len(), 2);
     ed.sync_now();
-    assert_eq!(ed.renderer.scene.object_count(), 1);
+    assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), 1);
 
     ed.execute(EditorCommand::Delete { ids: vec![cube] }).expect("delete");
     assert!(ed.world.entity(cube).is_none());
     ed.sync_now();
-    assert_eq!(ed.renderer.scene.object_count(), 0);
+    assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), 0);
     ed.execute(EditorCommand::Undo).expect("undo");
     assert!(ed.world.entity(cube).is_some(), "undo restores the deleted entity with its id");
     ed.sync_now();
-    assert_eq!(ed.renderer.scene.object_count(), 1);
+    assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), 1);
     ed.execute(EditorCommand::Redo).expect("redo");
     assert!(ed.world.entity(cube).is_none());
     ed.execute(EditorCommand::Undo).expect("undo again");
@@ -91,10 +91,10 @@ fn multi_select_edits_and_drags_are_one_step() {
     ed.execute(EditorCommand::SetGroups { ids: vec![a, b], groups: 0b110 }).expect("groups");
     ed.execute(EditorCommand::SetVisible { ids: vec![b], visible: false }).expect("hide");
     ed.sync_now();
-    assert_eq!(ed.renderer.scene.object_count(), 1);
+    assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), 1);
     ed.execute(EditorCommand::Undo).expect("undo hide");
     ed.sync_now();
-    assert_eq!(ed.renderer.scene.object_count(), 2);
+    assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), 2);
     ed.execute(EditorCommand::Rename { id: a, name: "Crate".into() }).expect("rename");
     assert_eq!(ed.world.name(ed.world.entity(a).expect("a")), "Crate");
     ed.execute(EditorCommand::Select { ids: vec![a], mode: SelectMode::Toggle }).expect("toggle");
@@ -134,7 +134,7 @@ fn reparent_keeps_world_transform_and_undoes() {
 fn import_save_and_reopen_restore_the_scene() {
     let Some(mut ed) = editor() else { return };
     let dir = temp_project("io");
-    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: dir.clone(), overwrite: false }).expect("new project");
     // A built-in starter model: this test needs nothing outside the repository.
     let model = editor::core::builtin::asset("models/BoxTextured/BoxTextured.glb");
     ed.execute(EditorCommand::Import { file: model, parent: None, position: Some([1.0, 0.0, 0.0]) }).expect("import");
@@ -169,14 +169,14 @@ fn import_save_and_reopen_restore_the_scene() {
 fn a_new_starter_project_opens_on_the_built_in_default_environment() {
     let Some(mut ed) = editor() else { return };
     let dir = temp_project("starter");
-    ed.execute(EditorCommand::NewStarterProject { path: dir.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewStarterProject { path: dir.clone(), overwrite: false }).expect("new project");
     let names: Vec<String> = ed.world.hierarchy_order().into_iter().map(|e| ed.world.name(e).to_string()).collect();
     assert_eq!(names, ["Ground", "Sun"], "File > New starts from assets/environments/default.scene.ron");
     assert!(!ed.dirty, "a new project is saved");
     assert!(ed.undo.is_empty(), "and has nothing to undo");
     let report = ed.sync_now().clone();
     assert!(report.errors.is_empty(), "{:?}", report.errors);
-    assert!(ed.renderer.scene.light_count() >= 1, "the sun is a light");
+    assert!(ed.renderer().expect("a renderer").scene.light_count() >= 1, "the sun is a light");
     let saved = ecs_bridge::SceneFile::load(&dir.join("scenes/main.scene.ron")).expect("saved scene");
     assert_eq!(saved.entities.len(), 2);
     let image = ed.screenshot((96, 96)).expect("render");

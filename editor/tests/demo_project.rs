@@ -44,7 +44,7 @@ fn material(ed: &mut Editor, key: &str, base: [f32; 4], metallic: f32, roughness
 
 fn build_demo(ed: &mut Editor, dir: &Path) {
     let _ = std::fs::remove_dir_all(dir);
-    ed.execute(EditorCommand::NewProject { path: dir.to_owned() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: dir.to_owned(), overwrite: false }).expect("new project");
     for (bit, name, color) in [(0u8, "Sweep", [230u8, 120, 60]), (1, "Props", [80, 160, 230])] {
         ed.execute(EditorCommand::SetGroupDef {
             bit,
@@ -132,7 +132,7 @@ fn demo_project_opens_and_renders() {
     assert_eq!(ed.world.group_defs().len(), 2);
     let report = ed.sync_now().clone();
     assert!(report.errors.is_empty(), "{:?}", report.errors);
-    assert!(ed.renderer.scene.light_count() >= 4);
+    assert!(ed.renderer().expect("a renderer").scene.light_count() >= 4);
     let image = ed.screenshot((640, 360)).expect("render");
     let mean =
         image.pixels().map(|p| u32::from(p[0]) + u32::from(p[1]) + u32::from(p[2])).sum::<u32>() / (640 * 360 * 3);

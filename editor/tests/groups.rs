@@ -56,8 +56,8 @@ fn hiding_a_group_is_one_uniform_write_and_removes_exactly_its_objects() {
     let size = (320, 240);
     ed.frame(size).expect("frame");
     ed.frame(size).expect("steady frame");
-    ed.renderer.wait_idle();
-    let before = ed.renderer.stats().visible_instances;
+    ed.renderer_mut().expect("a renderer").wait_idle();
+    let before = ed.renderer().expect("a renderer").stats().visible_instances;
     assert_eq!(before, 3000, "the framed camera sees every cube");
 
     ed.execute(EditorCommand::SetHiddenGroups { mask: 1 << 1 }).expect("hide");
@@ -65,14 +65,14 @@ fn hiding_a_group_is_one_uniform_write_and_removes_exactly_its_objects() {
     assert_eq!(stats.upload_writes, 1, "only the frame uniform is written: {stats:?}");
     assert!(stats.bytes_uploaded < 1024, "{} bytes uploaded", stats.bytes_uploaded);
     assert_eq!(ed.last_sync.changed_entities, 0, "no per-entity sync work");
-    ed.renderer.wait_idle();
-    assert_eq!(ed.renderer.stats().visible_instances, before - props.len() as u32);
+    ed.renderer_mut().expect("a renderer").wait_idle();
+    assert_eq!(ed.renderer().expect("a renderer").stats().visible_instances, before - props.len() as u32);
 
     ed.execute(EditorCommand::SetHiddenGroups { mask: 0 }).expect("show");
     let stats = ed.frame(size).expect("frame after showing");
     assert_eq!(stats.upload_writes, 1);
-    ed.renderer.wait_idle();
-    assert_eq!(ed.renderer.stats().visible_instances, before);
+    ed.renderer_mut().expect("a renderer").wait_idle();
+    assert_eq!(ed.renderer().expect("a renderer").stats().visible_instances, before);
 }
 
 #[test]
@@ -93,8 +93,12 @@ fn solo_hides_exactly_the_other_named_groups() {
     ed.sync_now();
     ed.frame_all();
     ed.frame((128, 128)).expect("frame");
-    ed.renderer.wait_idle();
-    assert_eq!(ed.renderer.stats().visible_instances, 6, "only the soloed group's cubes are drawn");
+    ed.renderer_mut().expect("a renderer").wait_idle();
+    assert_eq!(
+        ed.renderer().expect("a renderer").stats().visible_instances,
+        6,
+        "only the soloed group's cubes are drawn"
+    );
 }
 
 #[test]

@@ -45,7 +45,7 @@ fn frames_until(ed: &mut Editor, what: &str, done: impl Fn(&Editor) -> bool) -> 
 }
 
 fn reloads(ed: &Editor, name: &str) -> u32 {
-    ed.renderer.shaders().status(name).map_or(0, |s| s.reloads)
+    ed.renderer().expect("a renderer").shaders().status(name).map_or(0, |s| s.reloads)
 }
 
 /// The lit result of the lighting shader (its last `return vec4<f32>(..., 1.0);`) tinted red.
@@ -78,7 +78,7 @@ fn watched_scene(tag: &str) -> Option<(Editor, PathBuf)> {
     let _ = std::fs::remove_dir_all(&dir);
     copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders"), &dir);
     ed.use_shader_folder(&dir, true).expect("watch the shader copy");
-    assert!(ed.renderer.shaders().is_watching());
+    assert!(ed.renderer().expect("a renderer").shaders().is_watching());
     for (kind, position) in [(CreateKind::Cube, [-0.7, 0.0, 0.0]), (CreateKind::Sphere, [0.7, 0.0, 0.0])] {
         ed.execute(EditorCommand::Create { kind, parent: None, position: Some(position) }).expect("create");
     }
@@ -86,7 +86,7 @@ fn watched_scene(tag: &str) -> Option<(Editor, PathBuf)> {
     ed.camera.pitch_rad = 0.3;
     ed.camera.distance_m = 5.0;
     // GTAO accumulates over frames; the comparisons here are about pipelines, not convergence.
-    ed.renderer.settings.ao.enabled = false;
+    ed.renderer_mut().expect("a renderer").settings.ao.enabled = false;
     Some((ed, dir))
 }
 
@@ -102,10 +102,16 @@ fn breaking_and_fixing_a_shader_while_the_editor_renders() {
     let broken_line = broken.lines().count() as u32;
     std::fs::write(&lighting, &broken).expect("write broken shader");
     let is_error = |ed: &Editor| {
-        ed.renderer.shaders().status("lighting.wgsl").is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
+        ed.renderer()
+            .expect("a renderer")
+            .shaders()
+            .status("lighting.wgsl")
+            .is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
     };
     let error_after = frames_until(&mut ed, "the error", is_error);
-    let Some(ShaderState::Error(diagnostic)) = ed.renderer.shaders().status("lighting.wgsl").map(|s| s.state) else {
+    let Some(ShaderState::Error(diagnostic)) =
+        ed.renderer().expect("a renderer").shaders().status("lighting.wgsl").map(|s| s.state)
+    else {
         unreachable!("checked above")
     };
     assert_eq!((diagnostic.error.file.as_str(), diagnostic.error.line), ("lighting.wgsl", broken_line), "{diagnostic}");
@@ -172,15 +178,21 @@ fn a_pipeline_creation_error_keeps_the_last_good_pipeline() {
     assert!(good.contains(unbound), "tonemap.wgsl binds its input at group 1, binding 0");
     std::fs::write(&tonemap, good.replace(unbound, "@group(1) @binding(3) var hdr_tex")).expect("write");
     let failed = |ed: &Editor| {
-        ed.renderer.shaders().status("tonemap.wgsl").is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
+        ed.renderer()
+            .expect("a renderer")
+            .shaders()
+            .status("tonemap.wgsl")
+            .is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
     };
     frames_until(&mut ed, "the pipeline error", failed);
-    let Some(ShaderState::Error(diagnostic)) = ed.renderer.shaders().status("tonemap.wgsl").map(|s| s.state) else {
+    let Some(ShaderState::Error(diagnostic)) =
+        ed.renderer().expect("a renderer").shaders().status("tonemap.wgsl").map(|s| s.state)
+    else {
         unreachable!("checked above")
     };
     assert_eq!(diagnostic.error.file, "tonemap.wgsl");
     assert!(!diagnostic.error.message.is_empty());
-    assert_eq!(ed.renderer.gpu.error_count(), 0, "the error scope caught it");
+    assert_eq!(ed.renderer().expect("a renderer").gpu.error_count(), 0, "the error scope caught it");
     let during = ed.screenshot(SIZE).expect("render with the old pipeline");
     assert!(max_difference(&before, &during) <= 1, "the last good pipeline keeps drawing");
     std::fs::write(&tonemap, &good).expect("restore");
@@ -200,7 +212,11 @@ fn the_shaders_panel_shows_the_error_and_forces_a_reload() {
     assert_ne!(typo, good, "lighting.wgsl adds the ambient term");
     std::fs::write(&lighting, &typo).expect("write typo");
     let is_error = |ed: &Editor| {
-        ed.renderer.shaders().status("lighting.wgsl").is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
+        ed.renderer()
+            .expect("a renderer")
+            .shaders()
+            .status("lighting.wgsl")
+            .is_some_and(|s| matches!(s.state, ShaderState::Error(_)))
     };
     frames_until(&mut ed, "the error", is_error);
     let mut h = Harness::new_ui_state(
@@ -217,10 +233,15 @@ fn the_shaders_panel_shows_the_error_and_forces_a_reload() {
     h.run();
     // Only lighting.wgsl had changed: after the forced reload every other shader has reloaded.
     frames_until(&mut h.state_mut().0, "the forced reload", |ed| {
-        ed.renderer.shaders().statuses().iter().all(|s| s.name == "lighting.wgsl" || s.reloads > 0)
+        ed.renderer()
+            .expect("a renderer")
+            .shaders()
+            .statuses()
+            .iter()
+            .all(|s| s.name == "lighting.wgsl" || s.reloads > 0)
     });
     h.run();
-    let ok_shaders = h.state().0.renderer.shaders().statuses().len() - 1;
+    let ok_shaders = h.state().0.renderer().expect("a renderer").shaders().statuses().len() - 1;
     assert_eq!(
         h.get_all_by_label_contains("reloaded at ").count(),
         ok_shaders,

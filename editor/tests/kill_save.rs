@@ -156,7 +156,7 @@ fn kill_9_during_saves_leaves_the_previous_files_readable() {
     let Some(mut ed) = editor() else { return };
     let root = std::env::temp_dir().join(format!("editor-kill-save-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
-    ed.execute(EditorCommand::NewProject { path: root.clone() }).expect("project");
+    ed.execute(EditorCommand::NewProject { path: root.clone(), overwrite: false }).expect("project");
     ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("cube");
     for _ in 0..DOUBLINGS {
         let ids = ed.world.roots().into_iter().filter_map(|e| ed.world.id_of(e)).collect();

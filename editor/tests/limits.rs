@@ -42,7 +42,7 @@ fn an_object_past_the_instance_limit_is_reported_in_the_console_and_a_toast() {
     ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: Some([6.0, 0.0, 0.0]) })
         .expect("the command succeeds; the renderer refuses the object");
     ed.frame((64, 64)).expect("the frame still renders");
-    assert_eq!(ed.renderer.scene.instance_count(), 6, "the six others keep drawing");
+    assert_eq!(ed.renderer().expect("a renderer").scene.instance_count(), 6, "the six others keep drawing");
     assert_eq!(ed.last_sync.errors.len(), 1, "{:?}", ed.last_sync.errors);
     let message = &ed.last_sync.errors[0];
     for part in ["Cube", "refused", "the instance table", "max_storage_buffer_binding_size = 768 bytes"] {
@@ -55,5 +55,5 @@ fn an_object_past_the_instance_limit_is_reported_in_the_console_and_a_toast() {
     let mut toasts = Toasts::default();
     toasts.scan_log(&mut ConsoleState::default());
     assert!(toasts.texts().contains(&message.as_str()), "toasts: {:?}", toasts.texts());
-    assert_eq!(ed.renderer.gpu.error_count(), 0, "no wgpu error");
+    assert_eq!(ed.renderer().expect("a renderer").gpu.error_count(), 0, "no wgpu error");
 }

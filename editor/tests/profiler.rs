@@ -32,14 +32,14 @@ fn rendered(frames: usize) -> Option<Editor> {
     ed.sync_now();
     ed.frame_all();
     // As in the viewport: the grid overlay on, and a click (GPU pick) in one frame.
-    ed.renderer.settings.grid = true;
+    ed.renderer_mut().expect("a renderer").settings.grid = true;
     for i in 0..frames {
         if i == 1 {
-            ed.renderer.request_pick([80, 60]);
+            ed.renderer_mut().expect("a renderer").request_pick([80, 60]);
         }
         ed.frame((160, 120)).expect("frame");
     }
-    ed.renderer.wait_idle();
+    ed.renderer_mut().expect("a renderer").wait_idle();
     Some(ed)
 }
 
@@ -67,16 +67,17 @@ fn check_trace(trace: &serde_json::Value) -> HashMap<(String, u64, u64), usize> 
 #[test]
 fn every_pass_reports_cpu_and_gpu_times() {
     let Some(ed) = rendered(12) else { return };
-    let frames = ed.renderer.pass_timings();
+    let frames = ed.renderer().expect("a renderer").pass_timings();
     assert!(frames.len() >= 8, "{} frames of timings", frames.len());
-    let enabled: Vec<&str> = ed.renderer.passes().into_iter().filter(|p| p.1).map(|p| p.0).collect();
+    let enabled: Vec<&str> =
+        ed.renderer().expect("a renderer").passes().into_iter().filter(|p| p.1).map(|p| p.0).collect();
     for frame in frames {
         let names: Vec<&str> = frame.iter().map(|t| t.name).collect();
         let order: Vec<&str> = enabled.iter().copied().filter(|n| names.contains(n)).collect();
         assert_eq!(names, order, "passes that ran, in graph order");
         for t in frame {
             assert!(t.cpu_ms > 0.0, "{} has no CPU time", t.name);
-            if ed.renderer.caps().timestamps {
+            if ed.renderer().expect("a renderer").caps().timestamps {
                 assert!(t.gpu_ms.is_some_and(|g| g > 0.0), "{} has no GPU time: {:?}", t.name, t.gpu_ms);
             }
         }
@@ -93,7 +94,7 @@ fn every_pass_reports_cpu_and_gpu_times() {
 #[test]
 fn the_trace_has_one_event_per_pass_per_frame_per_lane() {
     let Some(ed) = rendered(10) else { return };
-    let frames: Vec<Vec<PassTiming>> = ed.renderer.pass_timings().iter().cloned().collect();
+    let frames: Vec<Vec<PassTiming>> = ed.renderer().expect("a renderer").pass_timings().iter().cloned().collect();
     let text = serde_json::to_string(&editor::profile_trace::chrome_trace(&frames)).expect("serialize");
     let trace: serde_json::Value = serde_json::from_str(&text).expect("the trace parses as JSON");
     let counts = check_trace(&trace);
@@ -111,7 +112,7 @@ fn the_trace_has_one_event_per_pass_per_frame_per_lane() {
 
 fn make_project(dir: &Path) {
     let Some(mut ed) = editor() else { return };
-    ed.execute(EditorCommand::NewProject { path: dir.to_path_buf() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: dir.to_path_buf(), overwrite: false }).expect("new project");
     for kind in [CreateKind::Cube, CreateKind::Sphere, CreateKind::PointLight] {
         ed.execute(EditorCommand::Create { kind, parent: None, position: None }).expect("create");
     }

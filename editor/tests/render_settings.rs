@@ -18,16 +18,16 @@ fn preset_applies_undoes_saves_and_reloads() {
     let Some(mut ed) = editor() else { return };
     let dir = std::env::temp_dir().join(format!("editor-render-settings-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: dir.clone(), overwrite: false }).expect("new project");
     ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("cube");
     ed.frame((32, 32)).expect("frame");
-    let lights_before = ed.renderer.scene.light_count();
+    let lights_before = ed.renderer().expect("a renderer").scene.light_count();
 
     ed.apply_preset("reference").expect("preset");
     ed.frame((32, 32)).expect("frame");
-    assert_eq!(ed.renderer.settings, Preset::Reference.settings());
+    assert_eq!(ed.renderer().expect("a renderer").settings, Preset::Reference.settings());
     // The default sun gave way to the preset's one light.
-    assert_eq!(ed.renderer.scene.light_count(), 1);
+    assert_eq!(ed.renderer().expect("a renderer").scene.light_count(), 1);
     assert!(ed.apply_preset("nope").expect_err("unknown").to_string().contains("reference"));
 
     let mut def = ed.world.render_settings.clone().expect("settings");
@@ -35,24 +35,24 @@ fn preset_applies_undoes_saves_and_reloads() {
     let settings = Some(Box::new(def));
     ed.execute(EditorCommand::SetRenderSettings { settings, merge: None }).expect("edit");
     ed.frame((32, 32)).expect("frame");
-    assert_eq!(ed.renderer.settings.display.tonemapper, Tonemapper::Agx);
+    assert_eq!(ed.renderer().expect("a renderer").settings.display.tonemapper, Tonemapper::Agx);
     ed.save().expect("save");
     let text = std::fs::read_to_string(ed.scene_path().expect("path")).expect("scene file");
     assert!(text.contains("render_settings") && text.contains("Agx"), "{text}");
 
     ed.execute(EditorCommand::Undo).expect("undo");
     ed.frame((32, 32)).expect("frame");
-    assert_eq!(ed.renderer.settings.display.tonemapper, Tonemapper::None);
+    assert_eq!(ed.renderer().expect("a renderer").settings.display.tonemapper, Tonemapper::None);
     ed.execute(EditorCommand::Undo).expect("undo");
     ed.frame((32, 32)).expect("frame");
     assert_eq!(ed.world.render_settings, None);
-    assert_eq!(ed.renderer.settings.display.encoding, OutputEncoding::Srgb);
-    assert_eq!(ed.renderer.scene.light_count(), lights_before, "the preset light is gone again");
+    assert_eq!(ed.renderer().expect("a renderer").settings.display.encoding, OutputEncoding::Srgb);
+    assert_eq!(ed.renderer().expect("a renderer").scene.light_count(), lights_before, "the preset light is gone again");
 
     ed.execute(EditorCommand::OpenProject { path: dir.clone(), scene: None }).expect("reopen");
     ed.frame((32, 32)).expect("frame");
-    assert_eq!(ed.renderer.settings.display.tonemapper, Tonemapper::Agx, "saved with the scene");
-    assert_eq!(ed.renderer.settings.display.encoding, OutputEncoding::Gamma22);
+    assert_eq!(ed.renderer().expect("a renderer").settings.display.tonemapper, Tonemapper::Agx, "saved with the scene");
+    assert_eq!(ed.renderer().expect("a renderer").settings.display.encoding, OutputEncoding::Gamma22);
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -101,13 +101,13 @@ fn the_panel_applies_a_preset_and_edits_a_setting() {
     h.get_by_label("reference").click();
     h.run();
     h.state_mut().frame((16, 16)).expect("frame");
-    assert_eq!(h.state().renderer.settings, Preset::Reference.settings());
+    assert_eq!(h.state().renderer().expect("a renderer").settings, Preset::Reference.settings());
     // The grid shows the scene's settings now; switching anti-aliasing on is one more edit.
     h.get_by_role_and_label(egui::accesskit::Role::CheckBox, "Anti-aliasing").click();
     h.run();
     h.state_mut().frame((16, 16)).expect("frame");
-    assert!(h.state().renderer.settings.display.antialiasing);
+    assert!(h.state().renderer().expect("a renderer").settings.display.antialiasing);
     h.state_mut().execute(EditorCommand::Undo).expect("undo");
     h.state_mut().frame((16, 16)).expect("frame");
-    assert!(!h.state().renderer.settings.display.antialiasing);
+    assert!(!h.state().renderer().expect("a renderer").settings.display.antialiasing);
 }

@@ -65,7 +65,7 @@ fn save_as_copies_every_scene_and_model_and_makes_the_current_scene_the_default(
     let base = temp_dir("copy");
     let source = base.join("source");
     let target = base.join("copy");
-    ed.execute(EditorCommand::NewProject { path: source.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: source.clone(), overwrite: false }).expect("new project");
     ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("cube");
     ed.execute(EditorCommand::Save).expect("save main");
 
@@ -112,7 +112,7 @@ fn save_as_into_the_project_or_a_non_empty_folder_is_refused_and_writes_nothing(
     let Some(mut ed) = editor() else { return };
     let base = temp_dir("refuse");
     let source = base.join("source");
-    ed.execute(EditorCommand::NewProject { path: source.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: source.clone(), overwrite: false }).expect("new project");
     ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("cube");
     ed.execute(EditorCommand::Save).expect("save");
     write_model(&source.join("assets").join("tri"));

@@ -97,3 +97,54 @@ fn cli_exit_codes_follow_the_outcome() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("cannot read the script"));
 }
+
+#[test]
+fn a_script_that_creates_its_project_runs_twice() {
+    if editor().is_none() {
+        return;
+    }
+    // A private copy (its project lands beside it, not in the shared target/scripts).
+    let root = std::env::temp_dir().join(format!("editor-script-twice-{}", std::process::id()));
+    let private = root.join("tests/scripts");
+    std::fs::create_dir_all(&private).expect("temp dir");
+    for name in ["edit_session.ron", "edit_session.reference.scene.ron"] {
+        std::fs::copy(scripts_dir().join(name), private.join(name)).expect("copy script");
+    }
+    for run in 1..=2 {
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_editor"))
+            .arg("script")
+            .arg(private.join("edit_session.ron"))
+            .env("RENDERER_ADAPTER", "cpu")
+            .env("RUST_LOG", "error")
+            .output()
+            .expect("run editor");
+        assert!(output.status.success(), "run {run}: {}", String::from_utf8_lossy(&output.stderr));
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn overwrite_deletes_only_a_project_or_an_empty_folder() {
+    let root = std::env::temp_dir().join(format!("editor-script-overwrite-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let not_a_project = root.join("photos");
+    std::fs::create_dir_all(&not_a_project).expect("dir");
+    std::fs::write(not_a_project.join("holiday.jpg"), "precious").expect("file");
+    let mut ed = Editor::new_headless();
+    let err = ed
+        .execute(editor::core::EditorCommand::NewProject { path: not_a_project.clone(), overwrite: true })
+        .expect_err("a folder that is not a project is refused");
+    assert!(format!("{err:#}").contains("not a project"), "{err:#}");
+    assert!(not_a_project.join("holiday.jpg").exists(), "and left alone");
+
+    let project = root.join("p");
+    ed.execute(editor::core::EditorCommand::NewProject { path: project.clone(), overwrite: false }).expect("new");
+    std::fs::write(project.join("assets/old.txt"), "old").expect("file");
+    let again = ed.execute(editor::core::EditorCommand::NewProject { path: project.clone(), overwrite: false });
+    assert!(format!("{:#}", again.expect_err("exists")).contains("already exists"));
+    ed.execute(editor::core::EditorCommand::NewStarterProject { path: project.clone(), overwrite: true })
+        .expect("overwrite a project");
+    assert!(!project.join("assets/old.txt").exists(), "the old project is gone");
+    assert!(project.join(ecs_bridge::project::PROJECT_FILE).exists(), "a fresh one is there");
+    let _ = std::fs::remove_dir_all(&root);
+}

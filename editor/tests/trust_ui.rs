@@ -18,7 +18,7 @@ fn editor() -> Option<Editor> {
 /// A deliberately invalid wgpu call outside any error scope: a buffer both mapped for reading
 /// and for writing, which WebGPU forbids. wgpu reports it to the uncaptured-error handler.
 fn provoke_uncaptured_error(ed: &Editor, label: &str) {
-    let _ = ed.renderer.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+    let _ = ed.renderer().expect("a renderer").gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: 16,
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::MAP_WRITE,
@@ -41,7 +41,10 @@ fn an_uncaptured_gpu_error_every_frame_shows_once_in_the_console_and_one_toast()
         provoke_uncaptured_error(&h.state().0, LABEL);
         h.run_steps(1);
     }
-    assert!(h.state().0.renderer.gpu.error_count() >= FRAMES as usize, "wgpu reported the invalid calls");
+    assert!(
+        h.state().0.renderer().expect("a renderer").gpu.error_count() >= FRAMES as usize,
+        "wgpu reported the invalid calls"
+    );
 
     let lines: Vec<console::LogLine> = console::entries().into_iter().filter(|l| l.message.contains(LABEL)).collect();
     assert_eq!(lines.len(), 1, "one console line for the repeated error: {lines:?}");
@@ -74,11 +77,11 @@ fn toasts_for_one_error_are_rate_limited_but_other_errors_still_toast() {
     let mut gui = GuiState::new(None);
     for _ in 0..3 {
         provoke_uncaptured_error(&ed, "trust-ui first error");
-        console::report_gpu_errors(&ed.renderer.gpu.uncaptured_errors);
+        console::report_gpu_errors(&ed.renderer().expect("a renderer").gpu.uncaptured_errors);
         gui.panels.toasts.scan_log(&mut gui.panels.console);
     }
     provoke_uncaptured_error(&ed, "trust-ui second error");
-    console::report_gpu_errors(&ed.renderer.gpu.uncaptured_errors);
+    console::report_gpu_errors(&ed.renderer().expect("a renderer").gpu.uncaptured_errors);
     gui.panels.toasts.scan_log(&mut gui.panels.console);
     let texts = gui.panels.toasts.texts();
     assert_eq!(texts.iter().filter(|t| t.contains("trust-ui first error")).count(), 1, "{texts:?}");

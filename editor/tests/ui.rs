@@ -83,7 +83,7 @@ fn file_save_writes_the_scene() {
     let Some(mut ed) = editor() else { return };
     let dir = std::env::temp_dir().join(format!("editor-ui-save-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: dir.clone(), overwrite: false }).expect("new project");
     create(&mut ed, CreateKind::Sphere);
     assert!(ed.dirty);
     let gui = GuiState::new(None);
@@ -111,7 +111,7 @@ fn recorded_setup(name: &str) -> Option<(Editor, std::path::PathBuf)> {
     let mut ed = editor()?;
     let dir = std::env::temp_dir().join(format!("editor-record-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("project");
+    ed.execute(EditorCommand::NewProject { path: dir.clone(), overwrite: false }).expect("project");
     create(&mut ed, CreateKind::Cube);
     create(&mut ed, CreateKind::Sphere);
     ed.execute(EditorCommand::Select { ids: vec![], mode: SelectMode::Replace }).expect("clear");
@@ -163,7 +163,7 @@ fn a_dropped_model_imports_on_a_worker_thread_under_the_cursor() {
     let model = editor::core::builtin::asset("models/BoxTextured/BoxTextured.glb");
     let dir = std::env::temp_dir().join(format!("editor-ui-drop-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: dir.clone(), overwrite: false }).expect("new project");
     let mut gui = GuiState::new(None);
     // As the viewport does for a drop: the file and the ground point under the cursor.
     gui.panels.viewport.dropped.push((model.clone(), Some([2.0, 0.0, -1.0])));

@@ -88,14 +88,19 @@ impl CreateKind {
 /// Everything a user (or a script) can ask the editor to do.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum EditorCommand {
-    /// Create a project folder and open it with an empty scene.
+    /// Create a project folder and open it with an empty scene. With `overwrite`, a project
+    /// already in the folder is deleted first (a folder that is not a project is refused).
     NewProject {
         path: PathBuf,
+        #[serde(default)]
+        overwrite: bool,
     },
     /// Create a project folder whose first scene is the built-in default environment (ground,
     /// sun, sky: `assets/environments/default.scene.ron`) and open it: File > New.
     NewStarterProject {
         path: PathBuf,
+        #[serde(default)]
+        overwrite: bool,
     },
     OpenProject {
         path: PathBuf,

@@ -4,6 +4,7 @@
 
 pub mod builtin;
 pub mod commands;
+mod gpu;
 mod render_settings;
 pub mod undo;
 pub mod view;
@@ -19,15 +20,19 @@ use glam::Vec3;
 use renderer::{FrameStats, Renderer};
 
 pub use commands::{CreateKind, EditorCommand, SelectMode};
+pub use gpu::{RendererFactory, headless_renderer};
 use undo::{Change, UndoEntry, UndoStack};
 pub use view::OrbitCamera;
 
 /// Material every world has; primitives start with it.
 pub const DEFAULT_MATERIAL: &str = "default";
 
-/// The editor without a window.
+/// The editor without a window. Its renderer may come later: see [`Editor::new_headless`].
 pub struct Editor {
-    pub renderer: Renderer,
+    /// `None` until a step renders, when the editor was made without one.
+    renderer: Option<Renderer>,
+    /// Makes the renderer on first need (editors made without one).
+    make_renderer: Option<RendererFactory>,
     pub world: TrackedWorld,
     pub assets: AssetLibrary,
     pub sync: SyncSystem,
@@ -61,10 +66,15 @@ fn fresh_world() -> TrackedWorld {
 }
 
 impl Editor {
-    /// An editor with an empty, untitled scene.
+    /// An editor with an empty, untitled scene, drawing with `renderer` (the window shell).
     pub fn new(renderer: Renderer) -> Self {
+        Self::with_renderer(Some(renderer), None)
+    }
+
+    fn with_renderer(renderer: Option<Renderer>, make_renderer: Option<RendererFactory>) -> Self {
         Self {
             renderer,
+            make_renderer,
             world: fresh_world(),
             assets: AssetLibrary::new(std::env::temp_dir()),
             sync: SyncSystem::new(),
@@ -91,7 +101,9 @@ impl Editor {
 
     /// Empties the renderer's scene so the current world syncs into it afresh (after a load).
     fn reset_renderer_scene(&mut self) -> Result<()> {
-        self.renderer.clear_scene()?;
+        if let Some(renderer) = &mut self.renderer {
+            renderer.clear_scene()?;
+        }
         self.default_light = None;
         self.applied_render = render_settings::AppliedRenderSettings::default();
         self.sync = SyncSystem::new();
@@ -146,8 +158,11 @@ impl Editor {
     }
 
     /// Creates a project in `path` and opens it: an empty scene, or the built-in default
-    /// environment when `starter`.
-    fn new_project(&mut self, path: &Path, starter: bool) -> Result<()> {
+    /// environment when `starter`; `overwrite` first deletes a project already there.
+    fn new_project(&mut self, path: &Path, starter: bool, overwrite: bool) -> Result<()> {
+        if overwrite {
+            Project::clear_for_new(path)?;
+        }
         let name = path.file_name().map_or_else(|| "project".into(), |n| n.to_string_lossy().into_owned());
         let project = Project::create(path, &name)?;
         if starter {
@@ -173,20 +188,27 @@ impl Editor {
         self.project.as_ref().and_then(|p| p.scene_path(&self.scene_name).ok())
     }
 
-    /// Applies pending world changes to the renderer.
+    /// Applies pending world changes to the renderer. Without a renderer (yet) it does
+    /// nothing: the journal keeps the changes for the renderer's first sync.
     pub fn sync_now(&mut self) -> &SyncReport {
-        self.last_sync = self.sync.sync(&mut self.world, &mut self.renderer.scene, &mut self.assets);
+        let Some(renderer) = self.renderer.as_mut() else {
+            return &self.last_sync;
+        };
+        self.last_sync = self.sync.sync(&mut self.world, &mut renderer.scene, &mut self.assets);
         self.apply_render_settings();
+        let Some(renderer) = self.renderer.as_mut() else {
+            return &self.last_sync;
+        };
         // Keep a scene without lights readable: a default sun, removed once the scene has one.
-        let own_lights = self.renderer.scene.light_count() - u32::from(self.default_light.is_some());
+        let own_lights = renderer.scene.light_count() - u32::from(self.default_light.is_some());
         match (own_lights, self.default_light) {
             (0, None) => {
                 let sun =
                     renderer::LightDesc::directional(Vec3::new(-0.4, -1.0, -0.6), Vec3::new(1.0, 0.97, 0.92), 4.0);
-                self.default_light = Some(self.renderer.scene.insert_light(sun, renderer::Movability::Static));
+                self.default_light = Some(renderer.scene.insert_light(sun, renderer::Movability::Static));
             }
             (n, Some(id)) if n > 0 => {
-                let _ = self.renderer.scene.remove_light(id);
+                let _ = renderer.scene.remove_light(id);
                 self.default_light = None;
             }
             _ => {}
@@ -196,9 +218,10 @@ impl Editor {
 
     /// Syncs and renders one frame of the viewport camera at `size`.
     pub fn frame(&mut self, size: (u32, u32)) -> Result<FrameStats> {
+        self.ensure_renderer()?;
         self.sync_now();
         let camera = self.camera.camera();
-        Ok(self.renderer.render(&camera, size)?)
+        Ok(self.ensure_renderer()?.render(&camera, size)?)
     }
 
     /// The entity whose renderer object is `object` (a scan, done once per click).
@@ -212,9 +235,10 @@ impl Editor {
     /// GPU pick: the entity drawn at `pixel` (top-left origin) of a `size` viewport frame,
     /// rendered now and read back (tests and scripts; the GUI polls asynchronously).
     pub fn pick_object_at(&mut self, size: (u32, u32), pixel: [u32; 2]) -> Result<Option<u64>> {
+        self.ensure_renderer()?;
         self.sync_now();
         let camera = self.camera.camera();
-        let object = self.renderer.pick_now(&camera, size, pixel)?;
+        let object = self.ensure_renderer()?.pick_now(&camera, size, pixel)?;
         Ok(object.and_then(|o| self.entity_of_object(o)))
     }
 
@@ -224,18 +248,20 @@ impl Editor {
         if !dir.is_dir() {
             bail!("shader folder {} does not exist", dir.display());
         }
-        self.renderer.set_shader_source(renderer::shader::ShaderSource::folder(dir))?;
+        let renderer = self.ensure_renderer()?;
+        renderer.set_shader_source(renderer::shader::ShaderSource::folder(dir))?;
         if watch {
-            self.renderer.shaders_mut().enable_hot_reload(None).map_err(|e| anyhow!(e))?;
+            renderer.shaders_mut().enable_hot_reload(None).map_err(|e| anyhow!(e))?;
         }
         Ok(())
     }
 
     /// Renders and reads back one frame.
     pub fn screenshot(&mut self, size: (u32, u32)) -> Result<image::RgbaImage> {
+        self.ensure_renderer()?;
         self.sync_now();
         let camera = self.camera.camera();
-        Ok(self.renderer.render_to_image(&camera, size)?)
+        Ok(self.ensure_renderer()?.render_to_image(&camera, size)?)
     }
 
     /// World-space bounds of `ids` and their subtrees, or of everything (bounding spheres).
@@ -374,16 +400,21 @@ impl Editor {
     }
 
     /// Runs one command. Errors are returned (the GUI shows them as toasts), never panics.
+    /// While recording, a command that succeeded becomes the steps that replay it, in the
+    /// order the commands ran (entity paths as they were before it ran).
     pub fn execute(&mut self, command: EditorCommand) -> Result<()> {
-        if self.recording.is_some() {
-            let steps = crate::script::step_from_command(self, &command);
-            if let Some(rec) = &mut self.recording {
-                rec.extend(steps);
-            }
+        let steps = self.recording.is_some().then(|| crate::script::step_from_command(self, &command));
+        self.run_command(command)?;
+        if let (Some(rec), Some(steps)) = (&mut self.recording, steps) {
+            rec.extend(steps);
         }
+        Ok(())
+    }
+
+    fn run_command(&mut self, command: EditorCommand) -> Result<()> {
         match command {
-            EditorCommand::NewProject { path } => self.new_project(&path, false)?,
-            EditorCommand::NewStarterProject { path } => self.new_project(&path, true)?,
+            EditorCommand::NewProject { path, overwrite } => self.new_project(&path, false, overwrite)?,
+            EditorCommand::NewStarterProject { path, overwrite } => self.new_project(&path, true, overwrite)?,
             EditorCommand::OpenProject { path, scene } => {
                 self.open_project(&path, scene.as_deref())?;
             }

@@ -23,25 +23,28 @@ impl Editor {
     /// Called by every sync: cheap when nothing changed (one comparison).
     pub(super) fn apply_render_settings(&mut self) {
         let wanted = self.world.render_settings.clone();
+        let Some(renderer) = self.renderer.as_mut() else {
+            return;
+        };
         if wanted == self.applied_render.settings {
             return;
         }
         match &wanted {
-            Some(def) => def.apply(&mut self.renderer.settings),
+            Some(def) => def.apply(&mut renderer.settings),
             // Cleared: back to the defaults for the covered fields.
             None if self.applied_render.settings.is_some() => {
-                ecs_bridge::RenderSettingsDef::default().apply(&mut self.renderer.settings);
+                ecs_bridge::RenderSettingsDef::default().apply(&mut renderer.settings);
             }
             None => {}
         }
         let want_light = wanted.as_ref().is_some_and(|d| d.reference_light);
         if want_light && self.applied_render.lights.is_empty() {
             for light in Preset::Reference.lights() {
-                self.applied_render.lights.push(self.renderer.scene.insert_light(light, Movability::Static));
+                self.applied_render.lights.push(renderer.scene.insert_light(light, Movability::Static));
             }
         } else if !want_light {
             for id in self.applied_render.lights.drain(..) {
-                let _ = self.renderer.scene.remove_light(id);
+                let _ = renderer.scene.remove_light(id);
             }
         }
         self.applied_render.settings = wanted;

@@ -55,6 +55,10 @@ struct Shell {
     config: wgpu::SurfaceConfiguration,
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
+    /// The window's device and queue (the editor's renderer shares them; egui paints with them).
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    uncaptured_errors: Arc<renderer::gpu_errors::UncapturedErrors>,
     editor: Editor,
     gui: GuiState,
     /// The renderer output registered with egui, and the texture it views.
@@ -187,9 +191,11 @@ impl Shell {
             None,
             Some(max_side),
         );
+        let (device, queue, uncaptured_errors) = (gpu.device.clone(), gpu.queue.clone(), gpu.uncaptured_errors.clone());
         let mut editor = Editor::new(Renderer::new(gpu)?);
         start_shader_hot_reload(&mut editor, shaders, proxy.clone());
         let mut gui = GuiState::new(super::files::user_config_dir());
+        gui.panels.files.native_dialogs = super::files::native_dialog_available();
         open_or_create(&mut editor, &mut gui, project);
         Ok(Self {
             window,
@@ -197,6 +203,9 @@ impl Shell {
             config,
             egui_state,
             egui_renderer,
+            device,
+            queue,
+            uncaptured_errors,
             editor,
             gui,
             viewport_texture: None,
@@ -215,7 +224,7 @@ impl Shell {
         }
         self.config.width = width;
         self.config.height = height;
-        self.surface.configure(&self.editor.renderer.gpu.device, &self.config);
+        self.surface.configure(&self.device, &self.config);
     }
 
     /// Renders the 3D view when the camera, the size, the world or the hidden groups changed,
@@ -227,19 +236,25 @@ impl Shell {
             return;
         }
         let size = vp.pixel_size;
-        let grid_changed = self.editor.renderer.settings.grid != vp.show_grid;
-        self.editor.renderer.settings.grid = vp.show_grid;
+        let hidden_groups = self.editor.world.hidden_groups();
+        let settings_pending = self.editor.render_settings_pending();
+        let (camera, journal_empty) = (self.editor.camera, self.editor.world.journal().is_empty());
+        let Some(renderer) = self.editor.renderer_mut() else {
+            return;
+        };
+        let grid_changed = renderer.settings.grid != vp.show_grid;
+        renderer.settings.grid = vp.show_grid;
         let changed = std::mem::take(&mut self.shaders_changed)
             || grid_changed
-            || self.editor.renderer.pick_pending()
-            || vp.rendered_camera != Some(self.editor.camera)
+            || renderer.pick_pending()
+            || vp.rendered_camera != Some(camera)
             || size != self.rendered_size
-            || !self.editor.world.journal().is_empty()
-            || self.editor.renderer.scene.hidden_groups() != self.editor.world.hidden_groups()
-            || self.editor.render_settings_pending();
+            || !journal_empty
+            || renderer.scene.hidden_groups() != hidden_groups
+            || settings_pending;
         if changed {
             // Temporal ambient occlusion settles over its accumulation window.
-            let ao = self.editor.renderer.settings.ao;
+            let ao = renderer.settings.ao;
             let accumulate = u8::try_from(renderer::ao::MAX_ACCUMULATED_FRAMES).unwrap_or(u8::MAX);
             self.settle_frames = if ao.enabled && ao.temporal { accumulate } else { 3 };
         } else if live || self.settle_frames > 0 {
@@ -259,13 +274,13 @@ impl Shell {
             }
             return;
         }
-        let Some(texture) = self.editor.renderer.output_texture() else {
+        let Some(texture) = self.editor.renderer().and_then(Renderer::output_texture) else {
             return;
         };
         if self.viewport_texture.as_ref().is_some_and(|(_, t)| t == texture) {
             return;
         }
-        let device = &self.editor.renderer.gpu.device;
+        let device = &self.device;
         // The output is Rgba8UnormSrgb; egui-wgpu expects sRGB-encoded values, so view it as
         // plain Rgba8Unorm (the texture was created with that view format).
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
@@ -288,7 +303,7 @@ impl Shell {
 
     fn redraw(&mut self) {
         // Take reloaded shaders in before the panels draw their states.
-        self.shaders_changed |= self.editor.renderer.shaders_mut().poll();
+        self.shaders_changed |= self.editor.renderer_mut().is_some_and(|r| r.shaders_mut().poll());
         let raw_input = self.egui_state.take_egui_input(&self.window);
         let ctx = self.egui_state.egui_ctx().clone();
         self.gui.panels.viewport.rect = None;
@@ -309,8 +324,7 @@ impl Shell {
             self.next_repaint = Some(self.next_repaint.map_or(at, |n| n.min(at)));
         }
 
-        let device = &self.editor.renderer.gpu.device;
-        let queue = &self.editor.renderer.gpu.queue;
+        let (device, queue) = (&self.device, &self.queue);
         let mut textures_delta = full_output.textures_delta;
         for (id, deltas) in textures_delta.set.drain() {
             for delta in deltas {
@@ -365,7 +379,7 @@ impl Shell {
             self.egui_renderer.free_texture(&id);
         }
         // A new uncaptured wgpu error of this frame reaches the console and a toast in the next.
-        if self.editor.renderer.gpu.uncaptured_errors.has_fresh() {
+        if self.uncaptured_errors.has_fresh() {
             self.next_repaint = Some(Instant::now());
         }
     }
@@ -379,7 +393,7 @@ fn start_shader_hot_reload(editor: &mut Editor, shaders: Option<&Path>, proxy: E
     {
         console::report(log::Level::Error, &format!("{e:#}; using the default shaders"));
     }
-    if editor.renderer.shaders().folder().is_none() {
+    if editor.renderer().is_none_or(|r| r.shaders().folder().is_none()) {
         log::info!("shaders: built-in copies (no shader folder to watch)");
         return;
     }
@@ -389,7 +403,7 @@ fn start_shader_hot_reload(editor: &mut Editor, shaders: Option<&Path>, proxy: E
             let _ = proxy.send_event(());
         }
     });
-    if let Err(e) = editor.renderer.shaders_mut().enable_hot_reload(Some(waker)) {
+    if let Some(Err(e)) = editor.renderer_mut().map(|r| r.shaders_mut().enable_hot_reload(Some(waker))) {
         console::report(log::Level::Warn, &e);
     }
 }
@@ -399,7 +413,7 @@ fn open_or_create(editor: &mut Editor, gui: &mut GuiState, project: &Path) {
     let is_project = project.join(ecs_bridge::project::PROJECT_FILE).exists();
     let empty = std::fs::read_dir(project).map_or(true, |mut d| d.next().is_none());
     if !is_project && empty {
-        match editor.execute(EditorCommand::NewStarterProject { path: project.to_path_buf() }) {
+        match editor.execute(EditorCommand::NewStarterProject { path: project.to_path_buf(), overwrite: false }) {
             Ok(()) => super::after_open(editor, gui),
             Err(e) => console::report(log::Level::Error, &format!("{e:#}")),
         }

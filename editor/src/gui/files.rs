@@ -1,12 +1,16 @@
 //! Projects and files: the recent-projects list (in the user's config folder), the path dialog
-//! used when the native one is unavailable, queued imports, autosave to a recovery file every
-//! minute and the offer to restore it, and the unsaved-changes question on close.
+//! (with the in-app browser where no native dialog is available), queued imports, autosave to
+//! a recovery file every minute and the offer to restore it, and the unsaved-changes question.
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
 
+use super::file_browser::FileBrowser;
 use crate::core::Editor;
+
+/// Model files File > Import takes.
+pub const MODEL_EXTENSIONS: [&str; 3] = ["gltf", "glb", "obj"];
 
 /// How often unsaved changes go to the recovery file.
 pub const AUTOSAVE_EVERY: Duration = Duration::from_secs(60);
@@ -19,6 +23,8 @@ pub enum PathAction {
     OpenProject,
     SaveAs,
     Import,
+    /// Where the recorded script goes (Tools > Stop recording).
+    SaveScript,
 }
 
 impl PathAction {
@@ -28,6 +34,25 @@ impl PathAction {
             Self::OpenProject => "Open project (a folder with project.ron)",
             Self::SaveAs => "Save project as (an empty folder)",
             Self::Import => "Import a model (.gltf, .glb, .obj)",
+            Self::SaveScript => "Save the recorded script (.ron)",
+        }
+    }
+
+    /// The path box's placeholder: a file where the action wants one.
+    pub fn hint(self) -> &'static str {
+        match self {
+            Self::Import => "/path/to/model.glb",
+            Self::SaveScript => "/path/to/session.script.ron",
+            Self::NewProject | Self::OpenProject | Self::SaveAs => "/path/to/folder",
+        }
+    }
+
+    /// The in-app browser for this action, starting in `dir`.
+    pub fn browser(self, dir: &Path) -> FileBrowser {
+        match self {
+            Self::Import => FileBrowser::open_file(dir, &MODEL_EXTENSIONS, "Import"),
+            Self::SaveScript => FileBrowser::save_file(dir, "session.script.ron", "ron", "Save"),
+            Self::NewProject | Self::OpenProject | Self::SaveAs => FileBrowser::folder(dir, "Choose folder"),
         }
     }
 }
@@ -37,6 +62,14 @@ impl PathAction {
 pub struct PathDialog {
     pub action: PathAction,
     pub text: String,
+    /// The in-app browser, while it is open.
+    pub browser: Option<FileBrowser>,
+}
+
+impl PathDialog {
+    pub fn new(action: PathAction, text: String) -> Self {
+        Self { action, text, browser: None }
+    }
 }
 
 /// What the close question answered.
@@ -62,6 +95,11 @@ pub struct FilesState {
     /// A recovery file newer than the scene, offered for restore.
     pub recovery_offer: Option<PathBuf>,
     pub close: CloseState,
+    /// Whether Browse… may open the system's dialog (the window shell checks at start-up;
+    /// otherwise, and in tests, the in-app browser opens).
+    pub native_dialogs: bool,
+    /// A stopped recording waiting for the path it is saved to.
+    pub pending_script: Option<crate::script::Script>,
 }
 
 impl Default for FilesState {
@@ -75,6 +113,8 @@ impl Default for FilesState {
             last_autosave: Instant::now(),
             recovery_offer: None,
             close: CloseState::Open,
+            native_dialogs: false,
+            pending_script: None,
         }
     }
 }
@@ -197,11 +237,58 @@ pub fn restore_recovery(editor: &mut Editor) -> anyhow::Result<()> {
     editor.restore_scene_from(&recovery)
 }
 
-/// Opens the native folder / file picker for a dialog; `None` when cancelled or unavailable.
+/// Opens the native folder / file picker for a dialog; `None` when cancelled.
 pub fn browse(action: PathAction) -> Option<PathBuf> {
     let dialog = rfd::FileDialog::new();
     match action {
-        PathAction::Import => dialog.add_filter("Models", &["gltf", "glb", "obj"]).pick_file(),
-        _ => dialog.pick_folder(),
+        PathAction::Import => dialog.add_filter("Models", &MODEL_EXTENSIONS).pick_file(),
+        PathAction::SaveScript => {
+            dialog.add_filter("Scripts", &["ron"]).set_file_name("session.script.ron").save_file()
+        }
+        PathAction::NewProject | PathAction::OpenProject | PathAction::SaveAs => dialog.pick_folder(),
     }
+}
+
+/// Whether a native file dialog can answer: on Linux the desktop portal (a session bus and
+/// the portal's D-Bus service) or zenity on the `PATH`; elsewhere the system always has one.
+pub fn native_dialog_available() -> bool {
+    if !cfg!(all(unix, not(target_os = "macos"))) {
+        return true;
+    }
+    let on_path = |name: &str| {
+        std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(name).is_file()))
+    };
+    let session_bus = std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some();
+    let data_dirs = std::env::var("XDG_DATA_DIRS").unwrap_or_else(|_| "/usr/local/share:/usr/share".into());
+    let portal = data_dirs
+        .split(':')
+        .any(|d| Path::new(d).join("dbus-1/services/org.freedesktop.portal.Desktop.service").is_file());
+    (session_bus && portal) || on_path("zenity")
+}
+
+/// Where a browser starts: the project's folder, else the working folder.
+pub fn browse_start(editor: &Editor) -> PathBuf {
+    editor
+        .project
+        .as_ref()
+        .map(|p| p.root.clone())
+        .or_else(|| std::env::current_dir().ok())
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+/// The default path of a recorded script: `<project>/.editor/recorded-<unix time>.script.ron`.
+pub fn default_script_path(editor: &Editor) -> PathBuf {
+    let dir = editor.project.as_ref().map_or_else(std::env::temp_dir, |p| p.root.join(".editor"));
+    let stamp = SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    dir.join(format!("recorded-{stamp}.script.ron"))
+}
+
+/// Writes a recorded script to `path` (making its folder).
+pub fn write_script(script: &crate::script::Script, path: &Path) -> anyhow::Result<()> {
+    let text = ron::ser::to_string_pretty(script, ron::ser::PrettyConfig::new())?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(path, text)?;
+    Ok(())
 }

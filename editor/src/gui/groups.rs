@@ -174,8 +174,13 @@ fn icon_button(ui: &mut egui::Ui, icon: &str, on: bool, label: &str) -> bool {
     response.clicked()
 }
 
+/// The renderer's frame counter (0 before anything rendered).
+fn rendered_frame(editor: &Editor) -> u64 {
+    editor.renderer().map_or(0, |r| r.stats().frame)
+}
+
 fn stats_ui(ui: &mut egui::Ui, editor: &Editor, state: &mut GroupsState) {
-    let stats = editor.renderer.stats();
+    let stats = editor.renderer().map(renderer::Renderer::stats).unwrap_or_default();
     if let Some(after) = state.toggled_after_frame
         && stats.frame > after
     {
@@ -292,7 +297,7 @@ pub fn groups_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState
         }
         if ui.add_enabled(hidden != 0, egui::Button::new("Show all")).clicked() {
             run(editor, |ed| ed.execute(EditorCommand::SetHiddenGroups { mask: 0 }));
-            state.toggled_after_frame = Some(editor.renderer.stats().frame);
+            state.toggled_after_frame = Some(rendered_frame(editor));
         }
     });
     stats_ui(ui, editor, state);
@@ -311,6 +316,6 @@ pub fn groups_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState
     });
     if new_mask != hidden {
         run(editor, |ed| ed.execute(EditorCommand::SetHiddenGroups { mask: new_mask }));
-        state.toggled_after_frame = Some(editor.renderer.stats().frame);
+        state.toggled_after_frame = Some(rendered_frame(editor));
     }
 }

@@ -192,7 +192,7 @@ fn light_ui(ui: &mut egui::Ui, t: &mut Tracker, light: &mut LightRecord, is_sun:
 /// Whether the entity's renderer light is the one the renderer chose as the sun.
 fn is_sun(editor: &Editor, id: u64) -> bool {
     let light = editor.world.entity(id).and_then(|e| editor.world.get::<RenderLink>(e)).and_then(|l| l.light);
-    light.is_some() && light == editor.renderer.scene.sun_light_id()
+    light.is_some() && light == editor.renderer().and_then(|r| r.scene.sun_light_id())
 }
 
 /// A component's title with a remove button; true when removal was asked for.

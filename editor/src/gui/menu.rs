@@ -1,10 +1,12 @@
-//! The menu bar (File, Edit, Tools, Window), the global shortcuts (undo, redo, save), and the modal
-//! dialogs: path entry, importing, the unsaved-changes question and the recovery offer.
+//! The menu bar (File, Edit, Tools, Window, and the recording indicator), the global shortcuts
+//! (undo, redo, save), and the modal dialogs: path entry with the in-app browser, importing,
+//! the unsaved-changes question and the recovery offer.
 
 use egui::{Key, KeyboardShortcut, Modifiers};
 
 use super::GuiState;
 use super::console::report;
+use super::file_browser::BrowseOutcome;
 use super::files::{self, CloseState, PathAction, PathDialog};
 use crate::core::{Editor, EditorCommand};
 
@@ -42,8 +44,14 @@ pub fn shortcuts(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
     }
 }
 
-fn open_dialog(gui: &mut GuiState, action: PathAction) {
-    gui.panels.files.dialog = Some(PathDialog { action, text: String::new() });
+/// Opens the path dialog for `action`; an import opens straight into the in-app browser when
+/// no native dialog is available.
+pub fn open_dialog(editor: &Editor, gui: &mut GuiState, action: PathAction, text: String) {
+    let mut dialog = PathDialog::new(action, text);
+    if action == PathAction::Import && !gui.panels.files.native_dialogs {
+        dialog.browser = Some(action.browser(&files::browse_start(editor)));
+    }
+    gui.panels.files.dialog = Some(dialog);
 }
 
 /// Brings a panel's tab to the front (adding it to the focused leaf if the layout lacks it).
@@ -62,10 +70,10 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
     egui::MenuBar::new().ui(ui, |ui| {
         ui.menu_button("File", |ui| {
             if ui.button("New project…").clicked() {
-                open_dialog(gui, PathAction::NewProject);
+                open_dialog(editor, gui, PathAction::NewProject, String::new());
             }
             if ui.button("Open project…").clicked() {
-                open_dialog(gui, PathAction::OpenProject);
+                open_dialog(editor, gui, PathAction::OpenProject, String::new());
             }
             ui.menu_button("Open recent", |ui| {
                 if gui.panels.files.recent.is_empty() {
@@ -82,11 +90,11 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
                 super::save(editor, gui);
             }
             if ui.button("Save As…").clicked() {
-                open_dialog(gui, PathAction::SaveAs);
+                open_dialog(editor, gui, PathAction::SaveAs, String::new());
             }
             ui.separator();
             if ui.button("Import…").clicked() {
-                open_dialog(gui, PathAction::Import);
+                open_dialog(editor, gui, PathAction::Import, String::new());
             }
             ui.separator();
             if ui.button("Quit").clicked() {
@@ -114,7 +122,7 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
                 editor.frame_all();
             }
         });
-        ui.menu_button("Tools", |ui| tools_menu_ui(ui, editor));
+        ui.menu_button("Tools", |ui| tools_menu_ui(ui, editor, gui));
         ui.menu_button("Window", |ui| {
             for tab in super::dock::Tab::ALL {
                 if ui.button(tab.title()).clicked() {
@@ -128,13 +136,26 @@ pub fn menu_bar_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
         });
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
             ui.weak(editor.title().replace('●', "*"));
+            recording_indicator_ui(ui, editor);
         });
     });
 }
 
-/// Tools > Record script: records every command as script steps; stopping writes the script
-/// to `<project>/.editor/recorded-<unix time>.script.ron` (see docs/scripting.md).
-pub fn tools_menu_ui(ui: &mut egui::Ui, editor: &mut Editor) {
+/// The red dot and "REC" shown in the menu bar while commands are being recorded.
+fn recording_indicator_ui(ui: &mut egui::Ui, editor: &Editor) {
+    let Some(steps) = editor.recording.as_ref().map(Vec::len) else { return };
+    let red = egui::Color32::from_rgb(230, 40, 40);
+    ui.separator();
+    let hover = format!("Recording commands as a script ({steps} steps); Tools > Stop recording");
+    ui.label(egui::RichText::new("REC").strong().color(red)).on_hover_text(hover);
+    // A painted dot: the default fonts have no "●".
+    let (dot, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
+    ui.painter().circle_filled(dot.center(), 5.0, red);
+}
+
+/// Tools > Record script: records every command as script steps; stopping asks where to save
+/// the script (default `<project>/.editor/recorded-<unix time>.script.ron`; docs/scripting.md).
+pub fn tools_menu_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
     if editor.recording.is_none() {
         if ui.button("Record script").clicked() {
             editor.start_recording();
@@ -143,20 +164,10 @@ pub fn tools_menu_ui(ui: &mut egui::Ui, editor: &mut Editor) {
         return;
     }
     let steps = editor.recording.as_ref().map_or(0, Vec::len);
-    if ui.button(format!("Stop recording and save ({steps} steps)")).clicked() {
-        let script = editor.stop_recording();
-        let dir = editor.project.as_ref().map_or_else(std::env::temp_dir, |p| p.root.join(".editor"));
-        let stamp = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
-        let path = dir.join(format!("recorded-{stamp}.script.ron"));
-        let written = ron::ser::to_string_pretty(&script, ron::ser::PrettyConfig::new())
-            .map_err(|e| e.to_string())
-            .and_then(|text| {
-                std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(&path, text)).map_err(|e| e.to_string())
-            });
-        match written {
-            Ok(()) => report(log::Level::Info, &format!("recorded script written to {}", path.display())),
-            Err(e) => report(log::Level::Error, &format!("cannot write {}: {e}", path.display())),
-        }
+    if ui.button(format!("Stop recording… ({steps} steps)")).clicked() {
+        gui.panels.files.pending_script = Some(editor.stop_recording());
+        let path = files::default_script_path(editor).display().to_string();
+        open_dialog(editor, gui, PathAction::SaveScript, path);
     }
 }
 
@@ -169,17 +180,34 @@ fn path_dialog_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) 
     egui::Modal::new(egui::Id::unique("path-dialog")).show(ctx, |ui| {
         ui.heading(dialog.action.title());
         ui.horizontal(|ui| {
-            let r =
-                ui.add(egui::TextEdit::singleline(&mut dialog.text).desired_width(420.0).hint_text("/path/to/folder"));
-            r.request_focus();
-            submit |= ui.input(|i| i.key_pressed(Key::Enter));
+            let r = ui
+                .add(egui::TextEdit::singleline(&mut dialog.text).desired_width(420.0).hint_text(dialog.action.hint()));
+            if dialog.browser.is_none() {
+                r.request_focus();
+                submit |= ui.input(|i| i.key_pressed(Key::Enter));
+            }
             if ui.button("Browse…").clicked() {
-                match files::browse(dialog.action) {
-                    Some(p) => dialog.text = p.display().to_string(),
-                    None => report(log::Level::Info, "no native file dialog answered; type the path"),
+                if gui.panels.files.native_dialogs {
+                    if let Some(p) = files::browse(dialog.action) {
+                        dialog.text = p.display().to_string();
+                    }
+                } else {
+                    dialog.browser = Some(dialog.action.browser(&files::browse_start(editor)));
                 }
             }
         });
+        if let Some(browser) = &mut dialog.browser {
+            match browser.ui(ui) {
+                BrowseOutcome::Browsing => {}
+                BrowseOutcome::Picked(path) => {
+                    dialog.text = path.display().to_string();
+                    dialog.browser = None;
+                    submit = true;
+                }
+                BrowseOutcome::Cancelled => dialog.browser = None,
+            }
+            ui.separator();
+        }
         ui.horizontal(|ui| {
             submit |= ui.button("OK").clicked();
             close |= ui.button("Cancel").clicked() || ui.input(|i| i.key_pressed(Key::Escape));
@@ -188,6 +216,9 @@ fn path_dialog_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) 
     gui.panels.files.dialog = Some(dialog.clone());
     if close {
         gui.panels.files.dialog = None;
+        if dialog.action == PathAction::SaveScript && gui.panels.files.pending_script.take().is_some() {
+            report(log::Level::Info, "the recorded script was discarded");
+        }
     } else if submit && !dialog.text.trim().is_empty() {
         gui.panels.files.dialog = None;
         let path = std::path::PathBuf::from(dialog.text.trim());
@@ -195,7 +226,7 @@ fn path_dialog_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) 
             PathAction::OpenProject => super::open_project(editor, gui, &path),
             PathAction::NewProject => {
                 super::save_layout(editor, gui);
-                if run(editor, EditorCommand::NewStarterProject { path: path.clone() }) {
+                if run(editor, EditorCommand::NewStarterProject { path: path.clone(), overwrite: false }) {
                     super::after_open(editor, gui);
                 }
             }
@@ -207,6 +238,19 @@ fn path_dialog_ui(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) 
                 }
             }
             PathAction::Import => gui.panels.files.request_import(path, None),
+            PathAction::SaveScript => {
+                if let Some(script) = gui.panels.files.pending_script.take() {
+                    match files::write_script(&script, &path) {
+                        Ok(()) => report(log::Level::Info, &format!("recorded script written to {}", path.display())),
+                        Err(e) => {
+                            report(log::Level::Error, &format!("cannot write {}: {e:#}", path.display()));
+                            // Keep it: the dialog asks again.
+                            gui.panels.files.pending_script = Some(script);
+                            gui.panels.files.dialog = Some(dialog);
+                        }
+                    }
+                }
+            }
         }
     }
 }

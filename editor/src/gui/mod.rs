@@ -6,6 +6,7 @@ pub mod app;
 pub mod assets_panel;
 pub mod console;
 pub mod dock;
+pub mod file_browser;
 pub mod files;
 pub mod gizmo;
 pub mod groups;
@@ -70,7 +71,7 @@ impl GuiState {
 /// Saves the scene (or asks for a folder when there is no project); true when it was saved.
 pub fn save(editor: &mut Editor, gui: &mut GuiState) -> bool {
     if editor.project.is_none() {
-        gui.panels.files.dialog = Some(files::PathDialog { action: files::PathAction::SaveAs, text: String::new() });
+        gui.panels.files.dialog = Some(files::PathDialog::new(files::PathAction::SaveAs, String::new()));
         return false;
     }
     match editor.execute(EditorCommand::Save) {
@@ -176,6 +177,7 @@ fn imports_tick(ctx: &egui::Context, editor: &mut Editor, gui: &mut GuiState) {
 pub fn shell_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
     let ctx = ui.ctx().clone();
     let selection_before = editor.selection.clone();
+    let changes_before = editor.world.journal().total();
     imports_tick(&ctx, editor, gui);
     menu::shortcuts(&ctx, editor, gui);
     egui::Panel::top("menu-bar").show(ui, |ui| menu::menu_bar_ui(ui, editor, gui));
@@ -199,12 +201,14 @@ pub fn shell_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
     }
     menu::modals_ui(&ctx, editor, gui);
     gui.panels.files.autosave_tick(editor);
-    console::report_gpu_errors(&editor.renderer.gpu.uncaptured_errors);
+    if let Some(renderer) = editor.renderer() {
+        console::report_gpu_errors(&renderer.gpu.uncaptured_errors);
+    }
     gui.panels.toasts.scan_log(&mut gui.panels.console);
     gui.panels.toasts.toasts_ui(&ctx);
     // A command run late in the frame (a drop on an outliner row, a pick) changed what panels
     // drawn earlier show: draw once more rather than wait for the next input event.
-    if !editor.world.journal().is_empty() || editor.selection != selection_before {
+    if editor.world.journal().total() != changes_before || editor.selection != selection_before {
         ctx.request_repaint();
     }
 }

@@ -47,9 +47,8 @@ struct Palette(Vec<(&'static str, Color32)>);
 
 impl Palette {
     fn of(editor: &Editor) -> Self {
-        let colors = editor
-            .renderer
-            .passes()
+        let passes = editor.renderer().map(renderer::Renderer::passes).unwrap_or_default();
+        let colors = passes
             .iter()
             .enumerate()
             .map(|(i, (name, _, _))| {
@@ -236,12 +235,15 @@ fn table_ui(
 ) -> bool {
     let summary = profile_trace::summarize(frames);
     let mut toggled = false;
+    let Some(renderer) = editor.renderer_mut() else {
+        return false;
+    };
     egui::Grid::new("profiler-table").striped(true).num_columns(10).spacing([10.0, 3.0]).show(ui, |ui| {
         for h in ["pass", "on", "CPU mean", "min", "max", "p95", "GPU mean", "min", "max", "p95"] {
             ui.strong(h);
         }
         ui.end_row();
-        for (name, enabled, optional) in editor.renderer.passes() {
+        for (name, enabled, optional) in renderer.passes() {
             ui.horizontal(|ui| {
                 let (r, _) = ui.allocate_exact_size(vec2(10.0, 10.0), Sense::hover());
                 ui.painter().rect_filled(r, 2.0, palette.color(name));
@@ -252,7 +254,7 @@ fn table_ui(
                 let r = ui.checkbox(&mut on, "").on_hover_text(format!("Enable {name}"));
                 r.widget_info(|| egui::WidgetInfo::selected(egui::Role::CheckBox, true, on, format!("Enable {name}")));
                 if r.changed() {
-                    match editor.renderer.set_pass_enabled(name, on) {
+                    match renderer.set_pass_enabled(name, on) {
                         Ok(()) => {
                             state.message = None;
                             toggled = true;
@@ -273,7 +275,9 @@ fn table_ui(
 }
 
 fn totals_ui(ui: &mut egui::Ui, editor: &Editor, latest: Option<&Vec<PassTiming>>) {
-    let stats = editor.renderer.stats();
+    let Some(stats) = editor.renderer().map(renderer::Renderer::stats) else {
+        return;
+    };
     let gpu = latest.and_then(|f| profile_trace::frame_gpu_ms(f));
     ui.horizontal_wrapped(|ui| {
         ui.label(format!("CPU frame {:.3} ms", stats.cpu_frame_ms()));
@@ -309,12 +313,16 @@ fn export_ui(ui: &mut egui::Ui, editor: &Editor, state: &mut ProfilerState, fram
 /// The Profiler panel; returns true when the viewport must render again (a pass was toggled).
 pub fn profiler_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ProfilerState) -> bool {
     state.shown = true;
-    let timestamps = editor.renderer.caps().timestamps;
-    let palette = Palette::of(editor);
+    let Some(renderer) = editor.renderer() else {
+        ui.weak("Nothing has rendered yet.");
+        return false;
+    };
+    let timestamps = renderer.caps().timestamps;
     let frames: Vec<Vec<PassTiming>> = match &state.frozen {
         Some(f) if state.paused => f.clone(),
-        _ => editor.renderer.pass_timings().iter().cloned().collect(),
+        _ => renderer.pass_timings().iter().cloned().collect(),
     };
+    let palette = Palette::of(editor);
     ui.horizontal(|ui| {
         let label = if state.paused { "▶ Resume" } else { "⏸ Pause" };
         if ui.button(label).clicked() {

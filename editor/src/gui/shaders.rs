@@ -64,7 +64,10 @@ fn error_ui(ui: &mut egui::Ui, diagnostic: &renderer::shader_watch::ShaderDiagno
 
 /// The Shaders panel.
 pub fn shaders_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ShadersState) {
-    let library = editor.renderer.shaders();
+    let Some(library) = editor.renderer().map(renderer::Renderer::shaders) else {
+        ui.weak("Nothing has rendered yet.");
+        return;
+    };
     let folder = library.folder().map(Path::to_path_buf);
     let mut force = false;
     ui.horizontal(|ui| {
@@ -107,8 +110,8 @@ pub fn shaders_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ShadersSta
             }
         });
     });
-    if force {
-        editor.renderer.shaders_mut().force_reload();
+    if force && let Some(renderer) = editor.renderer_mut() {
+        renderer.shaders_mut().force_reload();
     }
     if let Some(path) = open {
         if let Err(e) = open_in_system_editor(&path) {

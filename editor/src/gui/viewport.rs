@@ -175,13 +175,16 @@ fn shortcuts(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
 
 /// The render quality preset combo; "Custom" when the settings match none.
 fn quality_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
-    let current = renderer::QualityPreset::detect(&editor.renderer.settings);
+    let Some(renderer) = editor.renderer_mut() else {
+        return;
+    };
+    let current = renderer::QualityPreset::detect(&renderer.settings);
     egui::ComboBox::from_id_salt("render quality")
         .selected_text(current.map_or("Custom", renderer::QualityPreset::name))
         .show_ui(ui, |ui| {
             for preset in renderer::QualityPreset::ALL {
                 if ui.selectable_label(current == Some(preset), preset.name()).clicked() {
-                    preset.apply(&mut editor.renderer.settings);
+                    preset.apply(&mut renderer.settings);
                     state.rendered_camera = None;
                 }
             }
@@ -204,7 +207,7 @@ fn toolbar_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState)
         ui.separator();
         quality_ui(ui, editor, state);
         ui.separator();
-        let stats = editor.renderer.stats();
+        let stats = editor.renderer().map(renderer::Renderer::stats).unwrap_or_default();
         ui.weak(format!(
             "{} objects · {} visible · {} draws",
             stats.instances, stats.visible_instances, stats.draw_calls
@@ -216,7 +219,7 @@ fn toolbar_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState)
 /// the cursor, else a light whose bounds the ray hits; locked groups are never selected.
 fn finish_pick(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
     let Some(pending) = state.pending_pick else { return };
-    let Some(result) = editor.renderer.poll_pick() else {
+    let Some(result) = editor.renderer_mut().and_then(renderer::Renderer::poll_pick) else {
         // The window loop renders while a pick is pending; keep polling.
         ui.ctx().request_repaint();
         return;
@@ -270,7 +273,9 @@ pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportS
         };
         let ppp = ui.ctx().pixels_per_point();
         let local = (p - rect.min) * ppp;
-        editor.renderer.request_pick([local.x.max(0.0) as u32, local.y.max(0.0) as u32]);
+        if let Some(renderer) = editor.renderer_mut() {
+            renderer.request_pick([local.x.max(0.0) as u32, local.y.max(0.0) as u32]);
+        }
         state.pending_pick = Some(PendingPick { mode, ray: vp.ray(p) });
     }
     finish_pick(ui, editor, state);

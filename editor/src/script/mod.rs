@@ -28,9 +28,19 @@ pub enum Component {
 /// One step of a script.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Step {
-    NewProject(String),
+    /// Creates a project folder and opens it. A folder that holds a project already is an
+    /// error, unless `overwrite` (then it is deleted first; a non-project folder never is).
+    NewProject {
+        path: String,
+        #[serde(default)]
+        overwrite: bool,
+    },
     /// A new project that starts from the default environment (File > New).
-    NewStarterProject(String),
+    NewStarterProject {
+        path: String,
+        #[serde(default)]
+        overwrite: bool,
+    },
     OpenProject(String),
     OpenScene(String),
     Save,
@@ -184,11 +194,19 @@ impl LoadedScript {
     }
 
     pub fn parse(path: &Path, text: &str) -> Result<Self, ScriptError> {
-        let script: Script = ron::from_str(text).map_err(|e| ScriptError {
-            file: path.display().to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: format!("{}; expected a script like `(steps: [OpenProject(\"dir\"), Frames(1)])`", e.code),
+        let script: Script = ron::from_str(text).map_err(|e| {
+            let line = text.lines().nth(e.span.start.line.saturating_sub(1)).unwrap_or_default();
+            let hint = if line.contains("NewProject(\"") || line.contains("NewStarterProject(\"") {
+                "; NewProject and NewStarterProject take named fields: `NewProject(path: \"dir\", overwrite: true)`"
+            } else {
+                "; expected a script like `(steps: [OpenProject(\"dir\"), Frames(1)])`"
+            };
+            ScriptError {
+                file: path.display().to_string(),
+                line: e.span.start.line,
+                column: e.span.start.col,
+                message: format!("{}{hint}", e.code),
+            }
         })?;
         let step_positions = step_positions(text);
         Ok(Self { path: path.to_owned(), script, step_positions })

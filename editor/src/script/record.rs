@@ -19,8 +19,10 @@ fn text(p: &std::path::Path) -> String {
 /// The steps that replay `command` on the editor's current state.
 pub fn step_from_command(editor: &Editor, command: &EditorCommand) -> Vec<Step> {
     let step = match command {
-        EditorCommand::NewProject { path } => Step::NewProject(text(path)),
-        EditorCommand::NewStarterProject { path } => Step::NewStarterProject(text(path)),
+        EditorCommand::NewProject { path, overwrite } => Step::NewProject { path: text(path), overwrite: *overwrite },
+        EditorCommand::NewStarterProject { path, overwrite } => {
+            Step::NewStarterProject { path: text(path), overwrite: *overwrite }
+        }
         EditorCommand::OpenProject { path, scene: None } => Step::OpenProject(text(path)),
         EditorCommand::OpenProject { path, scene: Some(scene) } => {
             return vec![Step::OpenProject(text(path)), Step::OpenScene(scene.clone())];

@@ -89,8 +89,12 @@ fn run_step(editor: &mut Editor, script: &LoadedScript, step: &Step) -> Result<(
     let size = script.script.size;
     let path = |p: &str| script.resolve(p);
     match step {
-        Step::NewProject(p) => editor.execute(EditorCommand::NewProject { path: path(p) })?,
-        Step::NewStarterProject(p) => editor.execute(EditorCommand::NewStarterProject { path: path(p) })?,
+        Step::NewProject { path: p, overwrite } => {
+            editor.execute(EditorCommand::NewProject { path: path(p), overwrite: *overwrite })?;
+        }
+        Step::NewStarterProject { path: p, overwrite } => {
+            editor.execute(EditorCommand::NewStarterProject { path: path(p), overwrite: *overwrite })?;
+        }
         Step::OpenProject(p) => editor.execute(EditorCommand::OpenProject { path: path(p), scene: None })?,
         Step::OpenScene(name) => {
             let root = editor.project.as_ref().map(|p| p.root.clone()).ok_or_else(|| anyhow!("no project is open"))?;
@@ -169,7 +173,7 @@ fn run_step(editor: &mut Editor, script: &LoadedScript, step: &Step) -> Result<(
             for _ in 0..*n {
                 editor.frame(size)?;
             }
-            editor.renderer.wait_idle();
+            editor.ensure_renderer()?.wait_idle();
         }
         Step::Screenshot(p) => {
             let image = editor.screenshot(size)?;
@@ -214,8 +218,10 @@ fn run_step(editor: &mut Editor, script: &LoadedScript, step: &Step) -> Result<(
             check_image(&image, &path(golden), *max_differing, *max_mean_delta_e)?;
         }
         Step::AssertStats { visible_min, visible_max, bytes_uploaded_max } => {
-            editor.renderer.wait_idle();
-            let stats = editor.renderer.stats();
+            // Statistics are the renderer's: a script that asserts them needs one.
+            let renderer = editor.ensure_renderer()?;
+            renderer.wait_idle();
+            let stats = renderer.stats();
             let v = stats.visible_instances;
             if visible_min.is_some_and(|m| v < m) || visible_max.is_some_and(|m| v > m) {
                 return Err(StepError::Failed(format!(
