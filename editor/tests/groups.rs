@@ -58,8 +58,8 @@ fn hiding_a_group_is_one_uniform_write_and_removes_exactly_its_objects() {
     let size = (320, 240);
     ed.frame(size).expect("frame");
     ed.frame(size).expect("steady frame");
-    ed.renderer.wait_idle();
-    let before = ed.renderer.stats().visible_instances;
+    ed.renderer_mut().expect("a renderer").wait_idle();
+    let before = ed.renderer().expect("a renderer").stats().visible_instances;
     assert_eq!(before, 3000, "the framed camera sees every cube");
 
     ed.execute(EditorCommand::SetHiddenGroups { mask: 1 << 1 }).expect("hide");
@@ -67,20 +67,20 @@ fn hiding_a_group_is_one_uniform_write_and_removes_exactly_its_objects() {
     assert_eq!(stats.upload_writes, 1, "only the frame uniform is written: {stats:?}");
     assert!(stats.bytes_uploaded < 1024, "{} bytes uploaded", stats.bytes_uploaded);
     assert_eq!(ed.last_sync.changed_entities, 0, "no per-entity sync work");
-    ed.renderer.wait_idle();
-    assert_eq!(ed.renderer.stats().visible_instances, before - props.len() as u32);
+    ed.renderer_mut().expect("a renderer").wait_idle();
+    assert_eq!(ed.renderer().expect("a renderer").stats().visible_instances, before - props.len() as u32);
 
     ed.execute(EditorCommand::SetHiddenGroups { mask: 0 }).expect("show");
     let stats = ed.frame(size).expect("frame after showing");
     assert_eq!(stats.upload_writes, 1);
-    ed.renderer.wait_idle();
-    assert_eq!(ed.renderer.stats().visible_instances, before);
+    ed.renderer_mut().expect("a renderer").wait_idle();
+    assert_eq!(ed.renderer().expect("a renderer").stats().visible_instances, before);
 }
 
 fn visible_after_frame(ed: &mut Editor) -> u32 {
     ed.frame((128, 128)).expect("frame");
-    ed.renderer.wait_idle();
-    ed.renderer.stats().visible_instances
+    ed.renderer_mut().expect("a renderer").wait_idle();
+    ed.renderer().expect("a renderer").stats().visible_instances
 }
 
 #[test]
@@ -124,7 +124,7 @@ fn new_entities_and_imports_are_in_no_group_and_old_files_keep_their_masks() {
     let Some(mut ed) = editor() else { return };
     let dir = std::env::temp_dir().join(format!("craft-groups-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    ed.execute(EditorCommand::NewProject { path: dir.join("project") }).expect("project");
+    ed.execute(EditorCommand::NewProject { path: dir.join("project"), overwrite: false }).expect("project");
     let cube = create_at(&mut ed, CreateKind::Cube, [0.0, 0.0, 0.0]);
     assert_eq!(mask_of(&ed, cube), 0, "a created entity is in no group");
     ed.execute(EditorCommand::Import {

@@ -59,6 +59,10 @@ struct Shell {
     config: wgpu::SurfaceConfiguration,
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
+    /// The window's device and queue (the editor's renderer shares them; egui paints with them).
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    uncaptured_errors: Arc<renderer::gpu_errors::UncapturedErrors>,
     editor: Editor,
     gui: GuiState,
     /// The renderer output registered with egui, and the texture it views.
@@ -135,9 +139,10 @@ impl ApplicationHandler for App {
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
         let Some(shell) = &mut self.shell else { return };
         let waiting = shell.last_submit.elapsed() < RESULTS_GIVE_UP;
-        let pending = shell.gpu_busy() || (waiting && shell.editor.renderer.results_pending());
+        let results_pending = waiting && shell.editor.renderer().is_some_and(Renderer::results_pending);
+        let pending = shell.gpu_busy() || results_pending;
         // A non-blocking poll: completion callbacks run, stats and GPU times come in.
-        if pending && shell.editor.renderer.poll_results() {
+        if pending && shell.editor.renderer_mut().is_some_and(Renderer::poll_results) {
             // The toolbar and the profiler show them.
             shell.next_repaint = Some(Instant::now());
         }
@@ -147,7 +152,7 @@ impl ApplicationHandler for App {
             egui_repaint_at: shell.next_repaint,
             viewport_wants_frame: shell.draw_when_free,
             gpu_busy: shell.gpu_busy(),
-            results_pending: waiting && shell.editor.renderer.results_pending(),
+            results_pending,
             autosave_at: shell
                 .editor
                 .dirty
@@ -216,9 +221,11 @@ impl Shell {
             None,
             Some(max_side),
         );
+        let (device, queue, uncaptured_errors) = (gpu.device.clone(), gpu.queue.clone(), gpu.uncaptured_errors.clone());
         let mut editor = Editor::new(Renderer::new(gpu)?);
         start_shader_hot_reload(&mut editor, shaders, proxy.clone());
         let mut gui = GuiState::new(super::files::user_config_dir());
+        gui.panels.files.native_dialogs = super::files::native_dialog_available();
         open_or_create(&mut editor, &mut gui, project);
         Ok(Self {
             window,
@@ -226,6 +233,9 @@ impl Shell {
             config,
             egui_state,
             egui_renderer,
+            device,
+            queue,
+            uncaptured_errors,
             editor,
             gui,
             viewport_texture: None,
@@ -252,7 +262,7 @@ impl Shell {
         }
         self.config.width = width;
         self.config.height = height;
-        self.surface.configure(&self.editor.renderer.gpu.device, &self.config);
+        self.surface.configure(&self.device, &self.config);
     }
 
     /// Renders the 3D view when the camera, the size, the world or the hidden groups changed,
@@ -266,20 +276,26 @@ impl Shell {
         }
         let size = vp.pixel_size;
         let reloaded = std::mem::take(&mut self.shaders_changed);
+        let groups_pending = self.editor.group_visibility_pending();
+        let settings_pending = self.editor.render_settings_pending();
+        let (camera, journal_empty) = (self.editor.camera, self.editor.world.journal().is_empty());
+        let Some(renderer) = self.editor.renderer() else {
+            return;
+        };
         let reasons = [
             ("shaders", reloaded),
-            ("grid", self.editor.renderer.settings.grid != vp.show_grid),
-            ("camera", vp.rendered_camera != Some(self.editor.camera)),
+            ("grid", renderer.settings.grid != vp.show_grid),
+            ("camera", vp.rendered_camera != Some(camera)),
             ("size", size != self.rendered_size),
-            ("journal", !self.editor.world.journal().is_empty()),
-            ("groups", self.editor.group_visibility_pending()),
-            ("render settings", self.editor.render_settings_pending()),
+            ("journal", !journal_empty),
+            ("groups", groups_pending),
+            ("render settings", settings_pending),
         ];
         let changed = reasons.iter().any(|(_, r)| *r);
         let needs = ViewportNeeds {
             changed,
-            pick_pending: self.editor.renderer.pick_pending(),
-            accumulating: self.editor.renderer.needs_more_frames(),
+            pick_pending: renderer.pick_pending(),
+            accumulating: renderer.needs_more_frames(),
             live_profiler: live,
             gpu_busy: self.viewport_work.in_flight() > 0,
         };
@@ -293,11 +309,13 @@ impl Shell {
             let what: Vec<&str> = reasons.iter().filter(|(_, r)| *r).map(|(name, _)| *name).collect();
             log::debug!("viewport frame: changed {what:?}, {needs:?}");
         }
-        self.editor.renderer.settings.grid = vp.show_grid;
+        if let Some(renderer) = self.editor.renderer_mut() {
+            renderer.settings.grid = vp.show_grid;
+        }
         vp.rendered_camera = Some(self.editor.camera);
         self.rendered_size = size;
         let result = self.editor.frame(size);
-        self.viewport_work.submitted(&self.editor.renderer.gpu.queue);
+        self.viewport_work.submitted(&self.queue);
         self.last_submit = Instant::now();
         // The new frame shows once it has finished.
         self.draw_when_free = true;
@@ -308,13 +326,13 @@ impl Shell {
             }
             return;
         }
-        let Some(texture) = self.editor.renderer.output_texture() else {
+        let Some(texture) = self.editor.renderer().and_then(Renderer::output_texture) else {
             return;
         };
         if self.viewport_texture.as_ref().is_some_and(|(_, t)| t == texture) {
             return;
         }
-        let device = &self.editor.renderer.gpu.device;
+        let device = &self.device;
         // The output is Rgba8UnormSrgb; egui-wgpu expects sRGB-encoded values, so view it as
         // plain Rgba8Unorm (the texture was created with that view format).
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
@@ -335,9 +353,9 @@ impl Shell {
 
     fn redraw(&mut self) {
         // Take reloaded shaders in before the panels draw their states.
-        self.shaders_changed |= self.editor.renderer.shaders_mut().poll();
+        self.shaders_changed |= self.editor.renderer_mut().is_some_and(|r| r.shaders_mut().poll());
         // Runs the completion callbacks of finished work; never blocks.
-        let _ = self.editor.renderer.gpu.device.poll(wgpu::PollType::Poll);
+        let _ = self.device.poll(wgpu::PollType::Poll);
         let raw_input = self.egui_state.take_egui_input(&self.window);
         let ctx = self.egui_state.egui_ctx().clone();
         self.gui.panels.viewport.rect = None;
@@ -357,8 +375,7 @@ impl Shell {
             self.next_repaint = Some(self.next_repaint.map_or(at, |n| n.min(at)));
         }
 
-        let device = &self.editor.renderer.gpu.device;
-        let queue = &self.editor.renderer.gpu.queue;
+        let (device, queue) = (&self.device, &self.queue);
         let mut textures_delta = full_output.textures_delta;
         for (id, deltas) in textures_delta.set.drain() {
             for delta in deltas {
@@ -379,15 +396,14 @@ impl Shell {
         }
         self.render_viewport();
         // A new uncaptured wgpu error of this frame reaches the console and a toast in the next.
-        if self.editor.renderer.gpu.uncaptured_errors.has_fresh() {
+        if self.uncaptured_errors.has_fresh() {
             self.next_repaint = Some(Instant::now());
         }
     }
 
     /// Draws egui's triangles into the window and presents them.
     fn paint(&mut self, jobs: &[egui::ClippedPrimitive], pixels_per_point: f32) {
-        let device = &self.editor.renderer.gpu.device;
-        let queue = &self.editor.renderer.gpu.queue;
+        let (device, queue) = (&self.device, &self.queue);
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
@@ -437,7 +453,7 @@ fn start_shader_hot_reload(editor: &mut Editor, shaders: Option<&Path>, proxy: E
     {
         console::report(log::Level::Error, &format!("{e:#}; using the default shaders"));
     }
-    if editor.renderer.shaders().folder().is_none() {
+    if editor.renderer().is_none_or(|r| r.shaders().folder().is_none()) {
         log::info!("shaders: built-in copies (no shader folder to watch)");
         return;
     }
@@ -447,7 +463,7 @@ fn start_shader_hot_reload(editor: &mut Editor, shaders: Option<&Path>, proxy: E
             let _ = proxy.send_event(());
         }
     });
-    if let Err(e) = editor.renderer.shaders_mut().enable_hot_reload(Some(waker)) {
+    if let Some(Err(e)) = editor.renderer_mut().map(|r| r.shaders_mut().enable_hot_reload(Some(waker))) {
         console::report(log::Level::Warn, &e);
     }
 }
@@ -457,7 +473,7 @@ fn open_or_create(editor: &mut Editor, gui: &mut GuiState, project: &Path) {
     let is_project = project.join(ecs_bridge::project::PROJECT_FILE).exists();
     let empty = std::fs::read_dir(project).map_or(true, |mut d| d.next().is_none());
     if !is_project && empty {
-        match editor.execute(EditorCommand::NewStarterProject { path: project.to_path_buf() }) {
+        match editor.execute(EditorCommand::NewStarterProject { path: project.to_path_buf(), overwrite: false }) {
             Ok(()) => super::after_open(editor, gui),
             Err(e) => console::report(log::Level::Error, &format!("{e:#}")),
         }

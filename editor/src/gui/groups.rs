@@ -192,8 +192,13 @@ fn icon_button(ui: &mut egui::Ui, icon: &str, on: bool, label: &str) -> bool {
     response.clicked()
 }
 
+/// The renderer's frame counter (0 before anything rendered).
+fn rendered_frame(editor: &Editor) -> u64 {
+    editor.renderer().map_or(0, |r| r.stats().frame)
+}
+
 fn stats_ui(ui: &mut egui::Ui, editor: &Editor, state: &mut GroupsState) {
-    let stats = editor.renderer.stats();
+    let stats = editor.renderer().map(renderer::Renderer::stats).unwrap_or_default();
     if let Some(after) = state.toggled_after_frame
         && stats.frame > after
     {
@@ -351,7 +356,7 @@ pub fn groups_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState
         }
         if ui.add_enabled(hidden != 0, egui::Button::new("Show all")).clicked() {
             run(editor, |ed| ed.execute(EditorCommand::SetHiddenGroups { mask: 0 }));
-            state.toggled_after_frame = Some(editor.renderer.stats().frame);
+            state.toggled_after_frame = Some(rendered_frame(editor));
         }
         let solo = editor.world.solo_groups();
         if ui.add_enabled(solo != 0, egui::Button::new("End solo")).clicked() {
@@ -373,6 +378,6 @@ pub fn groups_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState
     });
     if new_mask != hidden {
         run(editor, |ed| ed.execute(EditorCommand::SetHiddenGroups { mask: new_mask }));
-        state.toggled_after_frame = Some(editor.renderer.stats().frame);
+        state.toggled_after_frame = Some(rendered_frame(editor));
     }
 }

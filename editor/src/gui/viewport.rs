@@ -197,7 +197,9 @@ fn shortcuts(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
 /// has its own (as in the Render Settings panel), else the renderer's setting for the session.
 fn choose_quality(editor: &mut Editor, preset: renderer::QualityPreset) {
     let Some(mut def) = editor.world.render_settings.clone() else {
-        preset.apply(&mut editor.renderer.settings);
+        if let Some(renderer) = editor.renderer_mut() {
+            preset.apply(&mut renderer.settings);
+        }
         return;
     };
     def.quality = Some(ecs_bridge::render_settings::QualityDef::of(preset));
@@ -209,7 +211,10 @@ fn choose_quality(editor: &mut Editor, preset: renderer::QualityPreset) {
 
 /// The render quality preset combo; "Custom" when the settings match none.
 fn quality_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
-    let current = renderer::QualityPreset::detect(&editor.renderer.settings);
+    let Some(renderer) = editor.renderer() else {
+        return;
+    };
+    let current = renderer::QualityPreset::detect(&renderer.settings);
     egui::ComboBox::from_id_salt("render quality")
         .selected_text(current.map_or("Custom", renderer::QualityPreset::name))
         .show_ui(ui, |ui| {
@@ -238,7 +243,7 @@ fn toolbar_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState)
         ui.separator();
         quality_ui(ui, editor, state);
         ui.separator();
-        let stats = editor.renderer.stats();
+        let stats = editor.renderer().map(renderer::Renderer::stats).unwrap_or_default();
         ui.weak(format!(
             "{} objects · {} visible · {} draws",
             stats.instances, stats.visible_instances, stats.draw_calls
@@ -250,7 +255,7 @@ fn toolbar_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState)
 /// the cursor, else a light whose bounds the ray hits; locked groups are never selected.
 fn finish_pick(ui: &egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
     let Some(pending) = state.pending_pick else { return };
-    let Some(result) = editor.renderer.poll_pick() else {
+    let Some(result) = editor.renderer_mut().and_then(renderer::Renderer::poll_pick) else {
         // The window loop renders while a pick is pending; keep polling.
         ui.ctx().request_repaint();
         return;
@@ -305,7 +310,9 @@ pub fn viewport_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportS
         };
         let ppp = ui.ctx().pixels_per_point();
         let local = (p - rect.min) * ppp;
-        editor.renderer.request_pick([local.x.max(0.0) as u32, local.y.max(0.0) as u32]);
+        if let Some(renderer) = editor.renderer_mut() {
+            renderer.request_pick([local.x.max(0.0) as u32, local.y.max(0.0) as u32]);
+        }
         state.pending_pick = Some(PendingPick { mode, ray: vp.ray(p) });
     }
     finish_pick(ui, editor, state);
