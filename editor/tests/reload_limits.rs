@@ -13,12 +13,12 @@ fn an_undo_reads_the_model_again_with_the_editors_limits() {
     let model = editor::core::builtin::assets_dir().join("models/BoxTextured/BoxTextured.glb");
     let dir = std::env::temp_dir().join(format!("editor-reload-limits-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: dir.clone(), overwrite: false }).expect("new project");
     ed.execute(EditorCommand::Import { file: model, parent: None, position: None }).expect("import");
     let root = ed.selection[0];
     ed.frame(SIZE).expect("frame");
     assert!(ed.last_sync.errors.is_empty(), "{:?}", ed.last_sync.errors);
-    let loaded = ed.renderer.scene_memory();
+    let loaded = ed.renderer().expect("a renderer").scene_memory();
 
     ed.execute(EditorCommand::Delete { ids: vec![root] }).expect("delete");
     ed.frame(SIZE).expect("frame");
@@ -34,6 +34,6 @@ fn an_undo_reads_the_model_again_with_the_editors_limits() {
     ed.execute(EditorCommand::Undo).expect("undo it again");
     ed.frame(SIZE).expect("frame");
     assert!(ed.last_sync.errors.is_empty(), "{:?}", ed.last_sync.errors);
-    assert_eq!(ed.renderer.scene_memory(), loaded, "everything is back");
+    assert_eq!(ed.renderer().expect("a renderer").scene_memory(), loaded, "everything is back");
     let _ = std::fs::remove_dir_all(&dir);
 }

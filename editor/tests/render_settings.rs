@@ -120,7 +120,7 @@ fn the_panel_sets_the_quality_preset_and_ambient_occlusion_undoably() {
     let Some(mut ed) = editor() else { return };
     ed.apply_preset("default").expect("own settings");
     ed.frame((16, 16)).expect("frame");
-    let before = ed.renderer.settings;
+    let before = ed.renderer().expect("a renderer").settings;
     let mut h = Harness::new_ui_state(
         |ui, ed: &mut Editor| {
             editor::gui::render_settings::render_settings_ui(ui, ed);
@@ -133,19 +133,22 @@ fn the_panel_sets_the_quality_preset_and_ambient_occlusion_undoably() {
     h.get_by_label("Low").click();
     h.run();
     h.state_mut().frame((16, 16)).expect("frame");
-    assert_eq!(QualityPreset::detect(&h.state().renderer.settings), Some(QualityPreset::Low));
-    assert!(!h.state().renderer.settings.ao.enabled, "Low has no ambient occlusion");
+    assert_eq!(QualityPreset::detect(&h.state().renderer().expect("a renderer").settings), Some(QualityPreset::Low));
+    assert!(!h.state().renderer().expect("a renderer").settings.ao.enabled, "Low has no ambient occlusion");
     assert_eq!(h.state().undo.undo_label(), Some("Render settings"));
 
     // Ambient occlusion on top of the preset, as `--quality low --ao on` does.
     h.get_by_role_and_label(egui::accesskit::Role::CheckBox, "Ambient occlusion").click();
     h.run();
     h.state_mut().frame((16, 16)).expect("frame");
-    assert!(h.state().renderer.settings.ao.enabled);
-    assert_eq!(h.state().renderer.settings.shadows.quality, renderer::shadow::ShadowQuality::Low);
+    assert!(h.state().renderer().expect("a renderer").settings.ao.enabled);
+    assert_eq!(
+        h.state().renderer().expect("a renderer").settings.shadows.quality,
+        renderer::shadow::ShadowQuality::Low
+    );
 
     // Edits in the grid merge into one undo step (as slider drags do).
     h.state_mut().execute(EditorCommand::Undo).expect("undo");
     h.state_mut().frame((16, 16)).expect("frame");
-    assert_eq!(h.state().renderer.settings, before, "undo: the renderer's own quality again");
+    assert_eq!(h.state().renderer().expect("a renderer").settings, before, "undo: the renderer's own quality again");
 }

@@ -17,7 +17,7 @@ fn editor() -> Option<Editor> {
 fn temp_project(ed: &mut Editor, name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("editor-undo-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    ed.execute(EditorCommand::NewProject { path: dir.clone() }).expect("new project");
+    ed.execute(EditorCommand::NewProject { path: dir.clone(), overwrite: false }).expect("new project");
     dir
 }
 

@@ -361,7 +361,9 @@ impl Editor {
     /// Whether the hidden or solo group mask changed since the renderer last got them (the
     /// window loop renders a frame then; neither touches the journal).
     pub fn group_visibility_pending(&self) -> bool {
-        let scene = &self.renderer.scene;
+        let Some(scene) = self.renderer.as_ref().map(|r| &r.scene) else {
+            return false;
+        };
         scene.hidden_groups() != self.world.hidden_groups() || scene.solo_groups() != self.world.solo_groups()
     }
 

@@ -37,7 +37,7 @@ impl Editor {
         if wanted == self.applied_render.settings {
             return;
         }
-        let settings = &mut self.renderer.settings;
+        let settings = &mut renderer.settings;
         match (chooses_quality(wanted.as_ref()), self.applied_render.quality_baseline) {
             (true, None) => self.applied_render.quality_baseline = Some((settings.shadows, settings.ao)),
             (false, Some((shadows, ao))) => {

@@ -246,7 +246,7 @@ fn row_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState, row: 
     if toggle_button(ui, "S", row.soloed, &format!("Solo {}", row.name), solo_hover) {
         let mask = solo_mask(editor, row.bit);
         run(editor, |ed| ed.execute(EditorCommand::SetSoloGroups { mask }));
-        state.toggled_after_frame = Some(editor.renderer.stats().frame);
+        state.toggled_after_frame = editor.renderer().map(|r| r.stats().frame);
     }
     let lock_hover = if row.locked {
         "Locked: cannot be picked in the viewport; click to unlock"
@@ -361,7 +361,7 @@ pub fn groups_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut GroupsState
         let solo = editor.world.solo_groups();
         if ui.add_enabled(solo != 0, egui::Button::new("End solo")).clicked() {
             run(editor, |ed| ed.execute(EditorCommand::SetSoloGroups { mask: 0 }));
-            state.toggled_after_frame = Some(editor.renderer.stats().frame);
+            state.toggled_after_frame = editor.renderer().map(|r| r.stats().frame);
         }
     });
     stats_ui(ui, editor, state);

@@ -406,7 +406,9 @@ pub fn profiler_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ProfilerS
     let timestamps = renderer.caps().timestamps;
     let (frames, spans) = match &state.frozen {
         Some(f) if state.paused => f.clone(),
-        _ => (renderer.pass_timings().iter().cloned().collect(), renderer.pass_timing_spans().iter().copied().collect()),
+        _ => {
+            (renderer.pass_timings().iter().cloned().collect(), renderer.pass_timing_spans().iter().copied().collect())
+        }
     };
     let palette = Palette::of(editor);
     let shown = Shown::new(frames, spans.clone());

@@ -151,7 +151,7 @@ pub fn render_settings_ui(ui: &mut egui::Ui, editor: &mut Editor) -> bool {
     }
     if let Some(mut def) = current {
         ui.separator();
-        if settings_grid_ui(ui, &mut def, editor.renderer.settings.ao.enabled) {
+        if settings_grid_ui(ui, &mut def, editor.renderer().is_some_and(|r| r.settings.ao.enabled)) {
             command = Some(EditorCommand::SetRenderSettings {
                 settings: Some(Box::new(def)),
                 merge: Some(MERGE_KEY.to_owned()),
