@@ -369,6 +369,19 @@ impl Renderer {
 
     /// Renders one frame into the output target at `size`.
     pub fn render(&mut self, camera: &Camera, size: (u32, u32)) -> Result<FrameStats, RenderError> {
+        self.render_then(camera, size, |_, _| {})
+    }
+
+    /// Like [`Self::render`], with `after` recording more commands into the frame's own
+    /// encoder once every pass has run (given the output texture): a copy of the image that
+    /// runs in the same submission, never queued behind it (on lavapipe a second submission
+    /// waits in `vkQueueSubmit` for the first to finish).
+    pub fn render_then(
+        &mut self,
+        camera: &Camera,
+        size: (u32, u32),
+        after: impl FnOnce(&mut wgpu::CommandEncoder, &wgpu::Texture),
+    ) -> Result<FrameStats, RenderError> {
         let max = self.gpu.device.limits().max_texture_dimension_2d;
         if size.0 == 0 || size.1 == 0 || size.0 > max || size.1 > max {
             return Err(RenderError::Size(size.0, size.1));
@@ -468,6 +481,7 @@ impl Renderer {
             self.scene.pick_slot_owners.begin();
         }
         self.profiler.resolve_queries(&mut encoder);
+        after(&mut encoder, &self.graph.targets.get("output").texture);
         queue.submit([encoder.finish()]);
         self.frame.after_submit(readback);
         self.pick.after_submit();

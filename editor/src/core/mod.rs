@@ -233,10 +233,20 @@ impl Editor {
 
     /// Syncs and renders one frame of the viewport camera at `size`.
     pub fn frame(&mut self, size: (u32, u32)) -> Result<FrameStats> {
+        self.frame_then(size, |_, _| {})
+    }
+
+    /// Like [`Self::frame`], with `after` recording into the frame's encoder once it is drawn
+    /// (see [`renderer::Renderer::render_then`]).
+    pub fn frame_then(
+        &mut self,
+        size: (u32, u32),
+        after: impl FnOnce(&mut wgpu::CommandEncoder, &wgpu::Texture),
+    ) -> Result<FrameStats> {
         self.ensure_renderer()?;
         self.sync_now();
         let camera = self.camera.camera();
-        Ok(self.ensure_renderer()?.render(&camera, size)?)
+        Ok(self.ensure_renderer()?.render_then(&camera, size, after)?)
     }
 
     /// The entity whose renderer object is `object` (a scan, done once per click).

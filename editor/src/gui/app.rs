@@ -2,8 +2,10 @@
 //! `GpuContext` takes over, egui-winit input, egui-wgpu painting, and the viewport texture.
 //! The loop waits for events (idle costs nothing) and renders the 3D view only when it changed
 //! or its temporal effects are still converging ([`super::redraw`] decides). It never waits for
-//! the GPU: the window paints before the viewport frame is submitted, paints are skipped while
-//! submitted work is running (input is still handled), and the loop polls until it finishes.
+//! the GPU: the window paints before the viewport frame is submitted, and the loop polls until
+//! submitted work finishes. On CPU adapters the window draws with a GPU device of its own, so
+//! panels keep drawing while a slow viewport frame runs ([`super::viewport_mirror`]); where the
+//! two share a device, paints are skipped while its work runs (input is still handled).
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -18,6 +20,7 @@ use winit::window::{Window, WindowId};
 
 use super::files::CloseState;
 use super::redraw::{LoopState, SubmittedWork, ViewportNeeds, Wake, next_wake};
+use super::viewport_mirror::{DeviceSharing, ViewportMirror};
 use super::{GuiState, console};
 use crate::core::{Editor, EditorCommand};
 
@@ -59,9 +62,14 @@ struct Shell {
     config: wgpu::SurfaceConfiguration,
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
-    /// The window's device and queue (the editor's renderer shares them; egui paints with them).
+    /// The window's device and queue, egui paints with them: the renderer's own, or a second
+    /// device on the same adapter (see `mirror`).
     device: wgpu::Device,
     queue: wgpu::Queue,
+    /// The queue viewport frames run on (the renderer's).
+    render_queue: wgpu::Queue,
+    /// Set when the window has a device of its own: finished frames are copied across.
+    mirror: Option<ViewportMirror>,
     uncaptured_errors: Arc<renderer::gpu_errors::UncapturedErrors>,
     editor: Editor,
     gui: GuiState,
@@ -81,6 +89,8 @@ struct Shell {
     draw_when_free: bool,
     /// When the last viewport frame was submitted (results stop being waited for after a while).
     last_submit: Instant,
+    /// When the window last presented (a debug log line tells the interval; see BENCHMARKS.md).
+    last_paint: Instant,
 }
 
 /// Results that have not come back this long after the last frame are given up on.
@@ -140,7 +150,11 @@ impl ApplicationHandler for App {
         let Some(shell) = &mut self.shell else { return };
         let waiting = shell.last_submit.elapsed() < RESULTS_GIVE_UP;
         let results_pending = waiting && shell.editor.renderer().is_some_and(Renderer::results_pending);
-        let pending = shell.gpu_busy() || results_pending;
+        let pending = shell.paint_waits() || shell.viewport_busy() || results_pending;
+        if pending && shell.mirror.is_some() {
+            // The window's own device: its paints' completions (the renderer's poll runs the rest).
+            let _ = shell.device.poll(wgpu::PollType::Poll);
+        }
         // A non-blocking poll: completion callbacks run, stats and GPU times come in.
         if pending && shell.editor.renderer_mut().is_some_and(Renderer::poll_results) {
             // The toolbar and the profiler show them.
@@ -151,7 +165,8 @@ impl ApplicationHandler for App {
             now,
             egui_repaint_at: shell.next_repaint,
             viewport_wants_frame: shell.draw_when_free,
-            gpu_busy: shell.gpu_busy(),
+            paint_waits: shell.paint_waits(),
+            viewport_busy: shell.viewport_busy(),
             results_pending,
             autosave_at: shell
                 .editor
@@ -192,8 +207,23 @@ impl Shell {
             apply_limit_buckets: false,
         }))
         .map_err(|e| anyhow!("no GPU adapter can draw to this window: {e}"))?;
+        let sharing =
+            DeviceSharing::choose(adapter.get_info().device_type, std::env::var("EDITOR_UI_DEVICE").ok().as_deref());
+        let window_gpu = match sharing {
+            DeviceSharing::Shared => None,
+            DeviceSharing::Separate => window_device(&instance, &surface),
+        };
         let gpu = GpuContext::from_adapter(instance, adapter, false)?;
         log::info!("{}", gpu.describe());
+        let (device, queue) = window_gpu.clone().unwrap_or_else(|| (gpu.device.clone(), gpu.queue.clone()));
+        log::info!(
+            "window: {}",
+            if window_gpu.is_some() {
+                "a GPU device of its own (viewport frames copied across)"
+            } else {
+                "the renderer's GPU device"
+            }
+        );
         let caps = surface.get_capabilities(&gpu.adapter);
         let format = egui_wgpu::preferred_framebuffer_format(&caps.formats)
             .map_err(|e| anyhow!("the window surface offers no usable format: {e:?}"))?;
@@ -209,9 +239,9 @@ impl Shell {
             alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
             view_formats: vec![],
         };
-        surface.configure(&gpu.device, &config);
-        let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
-        let max_side = gpu.device.limits().max_texture_dimension_2d as usize;
+        surface.configure(&device, &config);
+        let egui_renderer = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
+        let max_side = device.limits().max_texture_dimension_2d as usize;
         let ctx = egui::Context::default();
         let egui_state = egui_winit::State::new(
             ctx,
@@ -221,7 +251,7 @@ impl Shell {
             None,
             Some(max_side),
         );
-        let (device, queue, uncaptured_errors) = (gpu.device.clone(), gpu.queue.clone(), gpu.uncaptured_errors.clone());
+        let (render_queue, uncaptured_errors) = (gpu.queue.clone(), gpu.uncaptured_errors.clone());
         let mut editor = Editor::new(Renderer::new(gpu)?);
         start_shader_hot_reload(&mut editor, shaders, proxy.clone());
         let mut gui = GuiState::new(super::files::user_config_dir());
@@ -235,6 +265,8 @@ impl Shell {
             egui_renderer,
             device,
             queue,
+            render_queue,
+            mirror: window_gpu.is_some().then(ViewportMirror::default),
             uncaptured_errors,
             editor,
             gui,
@@ -248,12 +280,19 @@ impl Shell {
             window_work: SubmittedWork::default(),
             draw_when_free: false,
             last_submit: Instant::now(),
+            last_paint: Instant::now(),
         })
     }
 
-    /// Whether submitted viewport or window work is still running on the GPU.
-    fn gpu_busy(&self) -> bool {
-        self.viewport_work.in_flight() > 0 || self.window_work.in_flight() > 0
+    /// Whether acquiring and presenting a window frame now would wait for the GPU: window work
+    /// is running, or viewport work on the same queue.
+    fn paint_waits(&self) -> bool {
+        self.window_work.in_flight() > 0 || (self.mirror.is_none() && self.viewport_work.in_flight() > 0)
+    }
+
+    /// Whether the last viewport frame (and its copy to the window's device) is still running.
+    fn viewport_busy(&self) -> bool {
+        self.viewport_work.in_flight() > 0 || self.mirror.as_ref().is_some_and(ViewportMirror::copying)
     }
 
     fn resize(&mut self, width: u32, height: u32) {
@@ -270,6 +309,7 @@ impl Shell {
     /// is live; never while the previous viewport frame is still running on the GPU.
     fn render_viewport(&mut self) {
         let live = self.gui.panels.profiler.wants_live_frames();
+        let viewport_busy = self.viewport_busy();
         let vp = &mut self.gui.panels.viewport;
         if vp.rect.is_none() {
             return;
@@ -297,7 +337,7 @@ impl Shell {
             pick_pending: renderer.pick_pending(),
             accumulating: renderer.needs_more_frames(),
             live_profiler: live,
-            gpu_busy: self.viewport_work.in_flight() > 0,
+            gpu_busy: viewport_busy,
         };
         self.draw_when_free |= needs.wants_frame();
         if !needs.render_now() {
@@ -314,8 +354,19 @@ impl Shell {
         }
         vp.rendered_camera = Some(self.editor.camera);
         self.rendered_size = size;
-        let result = self.editor.frame(size);
-        self.viewport_work.submitted(&self.queue);
+        let started = Instant::now();
+        let render_device = self.editor.renderer().map(|r| r.gpu.device.clone());
+        let mirror = &mut self.mirror;
+        let result = self.editor.frame_then(size, |encoder, output| {
+            if let (Some(mirror), Some(device)) = (mirror.as_mut(), &render_device) {
+                mirror.record_copy(device, encoder, output);
+            }
+        });
+        if let Some(mirror) = &mut self.mirror {
+            mirror.start_map();
+        }
+        log::debug!("viewport frame recorded and submitted in {:.1} ms", started.elapsed().as_secs_f64() * 1e3);
+        self.viewport_work.submitted(&self.render_queue);
         self.last_submit = Instant::now();
         // The new frame shows once it has finished.
         self.draw_when_free = true;
@@ -326,10 +377,18 @@ impl Shell {
             }
             return;
         }
+        if self.mirror.is_some() {
+            return;
+        }
         let Some(texture) = self.editor.renderer().and_then(Renderer::output_texture) else {
             return;
         };
-        if self.viewport_texture.as_ref().is_some_and(|(_, t)| t == texture) {
+        self.show_viewport_texture(texture.clone());
+    }
+
+    /// Hands `texture` (on the window's device) to egui as the viewport image, once per texture.
+    fn show_viewport_texture(&mut self, texture: wgpu::Texture) {
+        if self.viewport_texture.as_ref().is_some_and(|(_, t)| *t == texture) {
             return;
         }
         let device = &self.device;
@@ -347,7 +406,7 @@ impl Shell {
             }
             None => self.egui_renderer.register_native_texture(device, &view, wgpu::FilterMode::Linear),
         };
-        self.viewport_texture = Some((id, texture.clone()));
+        self.viewport_texture = Some((id, texture));
         self.gui.panels.viewport.texture = Some(id);
     }
 
@@ -356,6 +415,15 @@ impl Shell {
         self.shaders_changed |= self.editor.renderer_mut().is_some_and(|r| r.shaders_mut().poll());
         // Runs the completion callbacks of finished work; never blocks.
         let _ = self.device.poll(wgpu::PollType::Poll);
+        if let Some(mirror) = &mut self.mirror {
+            if let Some(renderer) = self.editor.renderer() {
+                let _ = renderer.gpu.device.poll(wgpu::PollType::Poll);
+            }
+            // The last finished viewport frame, for this window frame.
+            if let Some(texture) = mirror.take_frame(&self.device, &self.queue).cloned() {
+                self.show_viewport_texture(texture);
+            }
+        }
         let raw_input = self.egui_state.take_egui_input(&self.window);
         let ctx = self.egui_state.egui_ctx().clone();
         self.gui.panels.viewport.rect = None;
@@ -386,7 +454,7 @@ impl Shell {
         // this frame is handled, its paint is skipped, and the loop draws again once it is done.
         // The window paints before the viewport frame is submitted, so it shows the last
         // finished viewport frame and never waits behind a new one.
-        self.draw_when_free = self.gpu_busy();
+        self.draw_when_free = self.paint_waits();
         if !self.draw_when_free {
             let jobs = ctx.tessellate(full_output.shapes, full_output.pixels_per_point);
             self.paint(&jobs, full_output.pixels_per_point);
@@ -403,6 +471,7 @@ impl Shell {
 
     /// Draws egui's triangles into the window and presents them.
     fn paint(&mut self, jobs: &[egui::ClippedPrimitive], pixels_per_point: f32) {
+        let paint_started = Instant::now();
         let (device, queue) = (&self.device, &self.queue);
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
@@ -440,6 +509,14 @@ impl Shell {
         commands.push(encoder.finish());
         queue.submit(commands);
         self.window_work.submitted(queue);
+        let now = Instant::now();
+        log::debug!(
+            "window paint: {:.1} ms since the last, {:.1} ms to paint, viewport busy: {}",
+            (now - self.last_paint).as_secs_f64() * 1e3,
+            (now - paint_started).as_secs_f64() * 1e3,
+            self.viewport_busy()
+        );
+        self.last_paint = now;
         self.window.pre_present_notify();
         queue.present(frame);
     }
@@ -479,5 +556,35 @@ fn open_or_create(editor: &mut Editor, gui: &mut GuiState, project: &Path) {
         }
     } else {
         super::open_project(editor, gui, project);
+    }
+}
+
+/// A second device for the window on an adapter like the renderer's (WebGPU asks for one
+/// adapter per device); `None`, logged, when there is none (the window shares the renderer's).
+fn window_device(instance: &wgpu::Instance, surface: &wgpu::Surface<'_>) -> Option<(wgpu::Device, wgpu::Queue)> {
+    let made = pollster::block_on(async {
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                compatible_surface: Some(surface),
+                force_fallback_adapter: false,
+                apply_limit_buckets: false,
+            })
+            .await
+            .map_err(|e| e.to_string())?;
+        adapter
+            .request_device(&wgpu::DeviceDescriptor { label: Some("window"), ..Default::default() })
+            .await
+            .map_err(|e| e.to_string())
+    });
+    match made {
+        Ok((device, queue)) => {
+            device.on_uncaptured_error(Arc::new(|error: wgpu::Error| log::error!("window GPU device: {error}")));
+            Some((device, queue))
+        }
+        Err(e) => {
+            log::warn!("no second GPU device for the window ({e}); it shares the renderer's");
+            None
+        }
     }
 }

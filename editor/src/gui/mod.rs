@@ -21,6 +21,7 @@ pub mod redraw;
 pub mod render_settings;
 pub mod shaders;
 pub mod viewport;
+pub mod viewport_mirror;
 
 use std::path::{Path, PathBuf};
 

@@ -56,8 +56,11 @@ pub struct LoopState {
     pub egui_repaint_at: Option<Instant>,
     /// The viewport wants another frame (see [`ViewportNeeds::wants_frame`]).
     pub viewport_wants_frame: bool,
-    /// Submitted viewport or window work has not finished on the GPU.
-    pub gpu_busy: bool,
+    /// A window paint now would wait for submitted work (window work, or viewport work on a
+    /// shared queue): it is skipped.
+    pub paint_waits: bool,
+    /// The last viewport frame (with its copy to the window's device) has not finished.
+    pub viewport_busy: bool,
     /// Results of finished frames (culling stats, GPU times, a pick) are still on their way.
     pub results_pending: bool,
     /// When unsaved changes go to the recovery file.
@@ -82,17 +85,17 @@ pub enum Wake {
 pub fn next_wake(s: &LoopState) -> Wake {
     let earliest = |a: Option<Instant>, b: Instant| Some(a.map_or(b, |a| a.min(b)));
     let mut redraw = s.egui_repaint_at;
-    if s.viewport_wants_frame && !s.gpu_busy {
+    if s.viewport_wants_frame && !s.viewport_busy && !s.paint_waits {
         redraw = earliest(redraw, s.now);
     }
     if let Some(at) = s.autosave_at {
         redraw = earliest(redraw, at);
     }
-    if s.gpu_busy {
+    if s.paint_waits {
         // Its paint would be skipped: one UI frame (input, timers) per poll at most.
         redraw = redraw.map(|r| r.max(s.now + POLL_EVERY));
     }
-    let poll = (s.gpu_busy || s.results_pending).then(|| s.now + POLL_EVERY);
+    let poll = (s.paint_waits || s.viewport_busy || s.results_pending).then(|| s.now + POLL_EVERY);
     match (redraw, poll) {
         (Some(r), Some(p)) if p < r => Wake::PollAt(p),
         (Some(r), _) => Wake::RedrawAt(r),
@@ -135,7 +138,8 @@ mod tests {
             now,
             egui_repaint_at: None,
             viewport_wants_frame: false,
-            gpu_busy: false,
+            paint_waits: false,
+            viewport_busy: false,
             results_pending: false,
             autosave_at: None,
         }
@@ -187,12 +191,24 @@ mod tests {
     #[test]
     fn a_busy_gpu_is_polled_not_waited_for() {
         let now = Instant::now();
-        let busy = LoopState { viewport_wants_frame: true, gpu_busy: true, ..idle(now) };
+        let busy = LoopState { viewport_wants_frame: true, paint_waits: true, viewport_busy: true, ..idle(now) };
         assert_eq!(next_wake(&busy), Wake::PollAt(now + POLL_EVERY));
         // egui's own repaints (animations, timers) still run while the GPU is busy, paced by
         // the poll rather than spinning.
         let animating = LoopState { egui_repaint_at: Some(now), ..busy };
         assert_eq!(next_wake(&animating), Wake::RedrawAt(now + POLL_EVERY));
+    }
+
+    #[test]
+    fn a_slow_viewport_frame_on_its_own_device_does_not_hold_back_the_window() {
+        let now = Instant::now();
+        // The window has a device of its own: its paints do not wait for the viewport.
+        let rendering = LoopState { viewport_busy: true, egui_repaint_at: Some(now), ..idle(now) };
+        assert_eq!(next_wake(&rendering), Wake::RedrawAt(now), "panels draw at once");
+        let input = LoopState { viewport_wants_frame: true, ..rendering };
+        assert_eq!(next_wake(&input), Wake::RedrawAt(now), "and the viewport's next frame waits its turn");
+        // Nothing to draw: polled, so the frame and its copy to the window arrive.
+        assert_eq!(next_wake(&LoopState { viewport_busy: true, ..idle(now) }), Wake::PollAt(now + POLL_EVERY));
     }
 
     #[test]
