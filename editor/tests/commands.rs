@@ -184,3 +184,113 @@ fn a_new_starter_project_opens_on_the_built_in_default_environment() {
     assert!(mean > 30, "the default environment is lit (mean {mean})");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A GLB of one triangle drawn by `EXT_mesh_gpu_instancing` at `translations` (rotated about
+/// Y by `yaw_rad` and scaled by `scale` each), under a node at `node_translation` scaled 2x.
+fn instanced_glb(translations: &[[f32; 3]], yaw_rad: f32, scale: f32, node_translation: [f32; 3]) -> Vec<u8> {
+    let count = translations.len();
+    let mut bin: Vec<u8> =
+        [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|f| f.to_le_bytes()).collect();
+    let (s, c) = (yaw_rad * 0.5).sin_cos();
+    let t_offset = bin.len();
+    bin.extend(translations.iter().flatten().flat_map(|f| f.to_le_bytes()));
+    let r_offset = bin.len();
+    bin.extend((0..count).flat_map(|_| [0.0f32, s, 0.0, c]).flat_map(f32::to_le_bytes));
+    let s_offset = bin.len();
+    bin.extend((0..count).flat_map(|_| [scale; 3]).flat_map(f32::to_le_bytes));
+    let [nx, ny, nz] = node_translation;
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["EXT_mesh_gpu_instancing"],
+        "extensionsRequired": ["EXT_mesh_gpu_instancing"], "scene": 0, "scenes": [{{"nodes": [0]}}],
+        "nodes": [{{"name": "Forest", "mesh": 0, "translation": [{nx}, {ny}, {nz}], "scale": [2, 2, 2],
+            "extensions": {{"EXT_mesh_gpu_instancing": {{"attributes":
+                {{"TRANSLATION": 1, "ROTATION": 2, "SCALE": 3, "_ID": 1}}}}}}}}],
+        "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
+        "buffers": [{{"byteLength": {len}}}],
+        "bufferViews": [{{"buffer": 0, "byteLength": 36}},
+                        {{"buffer": 0, "byteOffset": {t_offset}, "byteLength": {tl}}},
+                        {{"buffer": 0, "byteOffset": {r_offset}, "byteLength": {rl}}},
+                        {{"buffer": 0, "byteOffset": {s_offset}, "byteLength": {tl}}}],
+        "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                        "min": [0, 0, 0], "max": [1, 1, 0]}},
+                      {{"bufferView": 1, "componentType": 5126, "count": {count}, "type": "VEC3"}},
+                      {{"bufferView": 2, "componentType": 5126, "count": {count}, "type": "VEC4"}},
+                      {{"bufferView": 3, "componentType": 5126, "count": {count}, "type": "VEC3"}}]}}"#,
+        len = bin.len(),
+        tl = count * 12,
+        rl = count * 16,
+    );
+    let mut json = json.into_bytes();
+    json.resize(json.len().next_multiple_of(4), b' ');
+    bin.resize(bin.len().next_multiple_of(4), 0);
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend(u32::try_from(28 + json.len() + bin.len()).expect("size").to_le_bytes());
+    out.extend(u32::try_from(json.len()).expect("size").to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&json);
+    out.extend(u32::try_from(bin.len()).expect("size").to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(&bin);
+    out
+}
+
+#[test]
+fn gpu_instances_become_entities_placed_by_the_instance_then_the_node() {
+    let Some(mut ed) = editor() else { return };
+    let dir = temp_project("instancing");
+    std::fs::create_dir_all(&dir).expect("dir");
+    ed.execute(EditorCommand::NewProject { path: dir.join("project"), overwrite: false }).expect("project");
+    let file = dir.join("forest.glb");
+    let translations = [[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [0.0, 0.0, -5.0]];
+    let yaw = std::f32::consts::FRAC_PI_2;
+    std::fs::write(&file, instanced_glb(&translations, yaw, 0.5, [10.0, 0.0, 0.0])).expect("write");
+    ed.execute(EditorCommand::Import { file, parent: None, position: None }).expect("import");
+    ed.sync_now();
+    let world = &ed.world;
+    let root = world.entity(ed.selection[0]).expect("imported root");
+    let meshes: Vec<_> =
+        world.subtree(root).into_iter().filter(|e| world.get::<ecs_bridge::MeshRef>(*e).is_some()).collect();
+    assert_eq!(meshes.len(), 3, "one entity with the mesh per instance");
+    let forest = world.subtree(root).into_iter().find(|e| world.name(*e) == "Forest").expect("the node");
+    assert!(world.get::<ecs_bridge::MeshRef>(forest).is_none(), "the instanced node itself draws nothing");
+    let mut got: Vec<Vec3> =
+        meshes.iter().map(|e| world.global_transform(*e).transform_point3(Vec3::new(1.0, 0.0, 0.0))).collect();
+    got.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.z.total_cmp(&b.z)));
+    // The triangle's (1, 0, 0) corner: instance scale 0.5 and a quarter turn about Y give
+    // (0, 0, -0.5), plus the instance translation, then the node's scale 2 and translation.
+    let mut want: Vec<Vec3> = translations
+        .iter()
+        .map(|t| (Vec3::from_array(*t) + Vec3::new(0.0, 0.0, -0.5)) * 2.0 + Vec3::X * 10.0)
+        .collect();
+    want.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.z.total_cmp(&b.z)));
+    for (g, w) in got.iter().zip(&want) {
+        assert!(g.abs_diff_eq(*w, 1e-4), "instance corner at {g}, expected {w}");
+    }
+    assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), 3, "three GPU-scene objects");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_forest_of_100k_gpu_instances_imports_and_draws_in_seconds() {
+    let Some(mut ed) = editor() else { return };
+    let dir = temp_project("forest");
+    std::fs::create_dir_all(&dir).expect("dir");
+    ed.execute(EditorCommand::NewProject { path: dir.join("project"), overwrite: false }).expect("project");
+    let file = dir.join("forest.glb");
+    let side = 316usize;
+    let translations: Vec<[f32; 3]> =
+        (0..side * side).map(|i| [(i % side) as f32 * 2.0, 0.0, (i / side) as f32 * 2.0]).collect();
+    std::fs::write(&file, instanced_glb(&translations, 0.3, 1.0, [0.0; 3])).expect("write");
+    let started = std::time::Instant::now();
+    ed.execute(EditorCommand::Import { file, parent: None, position: None }).expect("import");
+    let imported = started.elapsed();
+    ed.frame((64, 64)).expect("frame");
+    let total = started.elapsed();
+    eprintln!("100k instances: import {imported:.2?}, import + sync + first frame {total:.2?}");
+    assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), side * side);
+    // Debug build on two shared cores; a release build is several times faster.
+    assert!(total.as_secs_f64() < 60.0, "took {total:.1?}");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -17,8 +17,13 @@ use super::geometry::{self, RawPrimitive, Repairs};
 use super::{Ctx, ImportError, ImportStats, ImportedScene, glb, gltf_material, gltf_scene, uri};
 
 /// Extensions this importer implements (or, for quantization, reads without special handling).
-const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_mesh_quantization"];
+const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_texture_transform",
+    "KHR_mesh_quantization",
+    super::gltf_instancing::EXTENSION,
+];
 
 /// A parsed document with its buffers loaded.
 pub(super) struct Doc<'a> {
@@ -165,6 +170,9 @@ fn used_buffers(root: &json::Root) -> Vec<bool> {
             }
         }
     }
+    let instancing =
+        root.nodes.iter().flat_map(|n| super::gltf_instancing::attribute_accessors(n).filter_map(|(_, a)| a));
+    views.extend(instancing.filter_map(|a| root.accessors.get(a)).filter_map(|a| a.buffer_view.map(|v| v.value())));
     views.extend(root.images.iter().filter_map(|i| i.buffer_view.map(|v| v.value())));
     let mut used = vec![false; root.buffers.len()];
     for view in views.into_iter().filter_map(|v| root.buffer_views.get(v)) {

@@ -1,5 +1,5 @@
-//! glTF node hierarchy: scene choice, TRS (matrices decomposed), KHR_lights_punctual lights
-//! and cameras. Nodes come out breadth-first, so parents precede children; cycles and nodes
+//! glTF node hierarchy: scene choice, TRS (matrices decomposed), KHR_lights_punctual lights,
+//! cameras and EXT_mesh_gpu_instancing instances (one child node each). Nodes come out breadth-first, so parents precede children; cycles and nodes
 //! with two parents are cut with a warning instead of looping.
 
 use std::collections::VecDeque;
@@ -12,6 +12,7 @@ use json::validation::Checked;
 use renderer::LightKind;
 
 use super::gltf::{Doc, MeshMap};
+use super::gltf_instancing;
 use super::{ImportError, ImportedCamera, ImportedLight, ImportedNode};
 
 /// Illuminance (lux) below which a light without a range no longer matters: a point or spot
@@ -59,7 +60,12 @@ pub(super) fn import_nodes(doc: &Doc, mesh_map: &MeshMap) -> Result<Vec<Imported
         *slot = Some(out_index);
         let mut imported_node = import_node(doc, index, node, mesh_map)?;
         imported_node.parent = parent;
+        let instances = match gltf_instancing::read_instances(doc, index, node)? {
+            Some(instances) => gltf_instancing::instance_nodes(&mut imported_node, out_index, &instances),
+            None => Vec::new(),
+        };
         out.push(imported_node);
+        out.extend(instances);
         for child in node.children.iter().flatten() {
             if parent_of.get(child.value()).copied().flatten() == Some(index) {
                 queue.push_back((child.value(), Some(out_index)));

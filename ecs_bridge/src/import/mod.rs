@@ -12,6 +12,7 @@ mod geometry;
 mod glb;
 mod gltf;
 mod gltf_accessor;
+mod gltf_instancing;
 mod gltf_material;
 mod gltf_scene;
 mod images;
