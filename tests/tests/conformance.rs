@@ -127,6 +127,10 @@ fn asset_generator_models_import_and_render_recognisably() {
     let _ = std::fs::write(artefact_dir("conformance").join("loose.md"), &table);
     assert!(failures.is_empty(), "unexpected import failures:\n{}", failures.join("\n"));
     assert_eq!(r.gpu.error_count(), 0, "wgpu validation errors");
+    // KHR_materials_pbrSpecularGlossiness is converted on import; before, its fallback
+    // texture (an "X") was drawn and 5 of 14 resembled their sample.
+    let spec_gloss = rows.get("Material_SpecularGlossiness").map_or(0, |r| r.passed);
+    assert!(spec_gloss >= 12, "only {spec_gloss} of 14 specular-glossiness models resemble their sample");
     let rate = passed as f32 / imported.max(1) as f32;
     assert!(rate >= 0.75, "only {passed} of {imported} renders resemble their sample image");
 }

@@ -23,6 +23,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_texture_transform",
     "KHR_mesh_quantization",
     super::gltf_instancing::EXTENSION,
+    super::gltf_specgloss::EXTENSION,
 ];
 
 /// A parsed document with its buffers loaded.

@@ -13,6 +13,7 @@ use json::validation::Checked;
 use renderer::{AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, UvTransform, WrapMode};
 
 use super::gltf::Doc;
+use super::gltf_specgloss;
 use super::images::{self, Encoded, EncodedBytes};
 use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, uri};
 
@@ -29,18 +30,49 @@ pub(super) fn import_materials(
 ) -> Result<(Vec<ImportedMaterial>, Vec<TextureData>), ImportError> {
     let mut uses = TextureUses::default();
     let mut materials = Vec::with_capacity(doc.root.materials.len());
+    let mut bakes = Vec::new();
     for (index, material) in doc.root.materials.iter().enumerate() {
-        materials.push(import_material(doc, index, material, &mut uses)?);
+        let (imported, bake) = import_material(doc, index, material, &mut uses)?;
+        bakes.extend(bake.map(|b| (index, b)));
+        materials.push(imported);
     }
-    let (textures, texture_of_use) = load_textures(doc, &uses, stats)?;
+    let (mut textures, texture_of_use) = load_textures(doc, &uses, stats)?;
+    let resolve =
+        |r: ImportedTextureRef| Some(ImportedTextureRef { texture: *texture_of_use.get(r.texture)?.as_ref()?, ..r });
     for material in &mut materials {
         for slot in material.texture_slots_mut() {
-            *slot = slot
-                .take()
-                .and_then(|r| Some(ImportedTextureRef { texture: *texture_of_use.get(r.texture)?.as_ref()?, ..r }));
+            *slot = slot.take().and_then(resolve);
         }
     }
+    for (index, bake) in bakes {
+        let (diffuse, spec_gloss) = (bake.diffuse.and_then(resolve), bake.spec_gloss.and_then(resolve));
+        let Some(uv) = diffuse.or(spec_gloss) else { continue };
+        let input = |r: Option<ImportedTextureRef>| r.and_then(|r| textures.get(r.texture));
+        let (width, height) = [input(diffuse), input(spec_gloss)]
+            .into_iter()
+            .flatten()
+            .fold((1u32, 1u32), |(w, h), t| (w.max(t.width), h.max(t.height)));
+        doc.ctx.reserve(u64::from(width) * u64::from(height) * 8, || {
+            format!("material {index}: baked specular-glossiness textures")
+        })?;
+        let Some(material) = materials.get_mut(index) else { continue };
+        let (base, metal_rough) =
+            gltf_specgloss::bake(&material.desc.label, &bake.factors, input(diffuse), input(spec_gloss));
+        // The factors are in the texels now.
+        (material.desc.base_color, material.desc.metallic, material.desc.roughness) = (Vec4::ONE, 1.0, 1.0);
+        material.base_color_texture = Some(ImportedTextureRef { texture: textures.len(), ..uv });
+        material.metallic_roughness_texture = Some(ImportedTextureRef { texture: textures.len() + 1, ..uv });
+        textures.extend([base, metal_rough]);
+    }
     Ok((materials, textures))
+}
+
+/// Specular-glossiness textures of one material to bake once the images are decoded (their
+/// `texture` fields are texture-use indices until then).
+struct SpecGlossBake {
+    factors: gltf_specgloss::SpecGloss,
+    diffuse: Option<ImportedTextureRef>,
+    spec_gloss: Option<ImportedTextureRef>,
 }
 
 fn import_material(
@@ -48,7 +80,7 @@ fn import_material(
     index: usize,
     m: &json::Material,
     uses: &mut TextureUses,
-) -> Result<ImportedMaterial, ImportError> {
+) -> Result<(ImportedMaterial, Option<SpecGlossBake>), ImportError> {
     let ctx = doc.ctx;
     let pbr = &m.pbr_metallic_roughness;
     let alpha_mode = match m.alpha_mode {
@@ -80,6 +112,19 @@ fn import_material(
         double_sided: m.double_sided,
         ..MaterialDesc::default()
     };
+    let spec_gloss = gltf_specgloss::read(m);
+    let desc = match &spec_gloss {
+        Some(sg) => {
+            let converted = gltf_specgloss::convert(sg.diffuse, sg.specular, sg.glossiness);
+            MaterialDesc {
+                base_color: converted.base_color,
+                metallic: converted.metallic,
+                roughness: converted.roughness,
+                ..desc
+            }
+        }
+        None => desc,
+    };
     let mut out = ImportedMaterial::from_desc(desc);
     let info = |info: &json::texture::Info, space, uses: &mut TextureUses| {
         let transform = info.extensions.as_ref().and_then(|e| e.texture_transform.as_ref()).map(|t| {
@@ -94,11 +139,23 @@ fn import_material(
         });
         texture_ref(doc, uses, info.index.value(), info.tex_coord, transform, space)
     };
-    if let Some(t) = &pbr.base_color_texture {
-        out.base_color_texture = info(t, ColorSpace::Srgb, uses)?;
-    }
-    if let Some(t) = &pbr.metallic_roughness_texture {
-        out.metallic_roughness_texture = info(t, ColorSpace::Linear, uses)?;
+    let mut bake = None;
+    if let Some(sg) = spec_gloss {
+        // The extension replaces pbrMetallicRoughness (there only as a fallback).
+        let sg_texture = |t: Option<gltf_specgloss::TextureInfo>, uses: &mut TextureUses| match t {
+            Some(t) => texture_ref(doc, uses, t.index, t.tex_coord, None, ColorSpace::Srgb),
+            None => Ok(None),
+        };
+        let diffuse = sg_texture(sg.diffuse_texture, uses)?;
+        let spec_gloss = sg_texture(sg.specular_glossiness_texture, uses)?;
+        bake = Some(SpecGlossBake { factors: sg, diffuse, spec_gloss });
+    } else {
+        if let Some(t) = &pbr.base_color_texture {
+            out.base_color_texture = info(t, ColorSpace::Srgb, uses)?;
+        }
+        if let Some(t) = &pbr.metallic_roughness_texture {
+            out.metallic_roughness_texture = info(t, ColorSpace::Linear, uses)?;
+        }
     }
     if let Some(t) = &m.emissive_texture {
         out.emissive_texture = info(t, ColorSpace::Srgb, uses)?;
@@ -111,7 +168,7 @@ fn import_material(
         let transform = t.extensions.as_ref().and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
         out.occlusion_texture = texture_ref(doc, uses, t.index.value(), t.tex_coord, transform, ColorSpace::Linear)?;
     }
-    Ok(out)
+    Ok((out, bake))
 }
 
 /// KHR_texture_transform read from raw JSON (normal and occlusion texture infos).

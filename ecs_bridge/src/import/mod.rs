@@ -15,6 +15,7 @@ mod gltf_accessor;
 mod gltf_instancing;
 mod gltf_material;
 mod gltf_scene;
+mod gltf_specgloss;
 mod images;
 mod obj;
 #[cfg(test)]
