@@ -10,6 +10,8 @@ use std::time::{Duration, Instant};
 
 use ecs_bridge::import::{ImportError, ImportLimits, ImportedScene, import_file};
 
+mod compressed;
+
 const PER_FILE_TIME: Duration = Duration::from_secs(5);
 
 fn testdata() -> Option<PathBuf> {

@@ -14,17 +14,26 @@ use json::validation::Checked;
 use rayon::prelude::*;
 
 use super::geometry::{self, RawPrimitive, Repairs};
+use super::gltf_meshopt::{self, DecodedView};
 use super::{Ctx, ImportError, ImportStats, ImportedScene, glb, gltf_material, gltf_scene, uri};
 
 /// Extensions this importer implements (or, for quantization, reads without special handling).
-const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_mesh_quantization"];
+const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_texture_transform",
+    "KHR_mesh_quantization",
+    gltf_meshopt::EXTENSION,
+    gltf_material::WEBP_EXTENSION,
+];
 
-/// A parsed document with its buffers loaded.
+/// A parsed document with its buffers loaded and its compressed buffer views decoded.
 pub(super) struct Doc<'a> {
     pub ctx: &'a Ctx<'a>,
     pub root: &'a json::Root,
     pub buffers: Vec<Buffer<'a>>,
+    /// Per buffer view, its decoded bytes where it is EXT_meshopt_compression-compressed.
+    pub decoded_views: Vec<Option<DecodedView>>,
 }
 
 /// One glTF buffer's bytes, cut to its declared `byteLength`.
@@ -54,10 +63,13 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
     ctx.check_time("parsing")?;
     let mut stats = ImportStats::default();
     let started = Instant::now();
-    let buffers = load_buffers(ctx, &root, blob)?;
-    stats.buffer_load_time = started.elapsed();
-    let doc = Doc { ctx, root: &root, buffers };
+    let views = used_views(&root);
+    let buffers = load_buffers(ctx, &root, &views, blob)?;
     ctx.check_time("loading buffers")?;
+    let decoded_views = gltf_meshopt::decode_views(ctx, &root, &views, &buffers)?;
+    stats.buffer_load_time = started.elapsed();
+    let doc = Doc { ctx, root: &root, buffers, decoded_views };
+    ctx.check_time("decoding compressed buffer views")?;
 
     let started = Instant::now();
     let (meshes, mesh_map) = import_meshes(&doc)?;
@@ -152,9 +164,9 @@ fn check_version_and_extensions(ctx: &Ctx, root: &json::Root) -> Result<(), Impo
     Ok(())
 }
 
-/// Which buffers hold data this importer reads: mesh accessors (sparse ones included) and
-/// images. Others (animation, skin data) are never loaded.
-fn used_buffers(root: &json::Root) -> Vec<bool> {
+/// The buffer views this importer reads: those of mesh accessors (sparse ones included) and
+/// images. Others (animation, skin data) are never loaded or decoded.
+fn used_views(root: &json::Root) -> Vec<usize> {
     let mut views = Vec::new();
     for prim in root.meshes.iter().flat_map(|m| &m.primitives) {
         let accessors = prim.attributes.values().chain(&prim.indices);
@@ -166,17 +178,31 @@ fn used_buffers(root: &json::Root) -> Vec<bool> {
         }
     }
     views.extend(root.images.iter().filter_map(|i| i.buffer_view.map(|v| v.value())));
+    views.sort_unstable();
+    views.dedup();
+    views
+}
+
+/// Which buffers hold the data of `views`. A view compressed with EXT_meshopt_compression
+/// reads the extension's buffer; its own `buffer` is a fallback that need not exist.
+fn used_buffers(root: &json::Root, views: &[usize]) -> Vec<bool> {
     let mut used = vec![false; root.buffers.len()];
-    for view in views.into_iter().filter_map(|v| root.buffer_views.get(v)) {
-        if let Some(slot) = used.get_mut(view.buffer.value()) {
+    for view in views.iter().filter_map(|&v| root.buffer_views.get(v)) {
+        let buffer = gltf_meshopt::source_buffer(view).unwrap_or(Some(view.buffer.value()));
+        if let Some(slot) = buffer.and_then(|b| used.get_mut(b)) {
             *slot = true;
         }
     }
     used
 }
 
-fn load_buffers<'a>(ctx: &Ctx, root: &json::Root, blob: Option<&'a [u8]>) -> Result<Vec<Buffer<'a>>, ImportError> {
-    let used = used_buffers(root);
+fn load_buffers<'a>(
+    ctx: &Ctx,
+    root: &json::Root,
+    views: &[usize],
+    blob: Option<&'a [u8]>,
+) -> Result<Vec<Buffer<'a>>, ImportError> {
+    let used = used_buffers(root, views);
     let mut buffers = Vec::with_capacity(root.buffers.len());
     for (index, buffer) in root.buffers.iter().enumerate() {
         if !used.get(index).copied().unwrap_or(false) {

@@ -11,9 +11,13 @@ use super::ImportError;
 use super::gltf::Doc;
 
 impl Doc<'_> {
-    /// The bytes of buffer view `index` and its declared stride.
+    /// The bytes of buffer view `index` and its declared stride; for a view compressed with
+    /// EXT_meshopt_compression, its decoded bytes.
     pub(super) fn view_bytes(&self, index: usize) -> Result<(&[u8], Option<usize>), ImportError> {
         let ctx = self.ctx;
+        if let Some(Some(decoded)) = self.decoded_views.get(index) {
+            return Ok((&decoded.bytes, decoded.byte_stride));
+        }
         let view = self
             .root
             .buffer_views

@@ -1,5 +1,5 @@
-//! glTF materials, textures, samplers and images (KHR_texture_transform and
-//! KHR_materials_emissive_strength included); images are decoded in parallel.
+//! glTF materials, textures, samplers and images (KHR_texture_transform,
+//! KHR_materials_emissive_strength and EXT_texture_webp included); images are decoded in parallel.
 //!
 //! A glTF texture used both as colour and as data becomes two textures (sRGB and linear).
 //! An image that is missing or cannot be decoded is left out with a warning: the material
@@ -15,6 +15,9 @@ use renderer::{AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, Uv
 use super::gltf::Doc;
 use super::images::{self, Encoded, EncodedBytes};
 use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, uri};
+
+/// The extension that gives a texture a WebP image.
+pub(super) const WEBP_EXTENSION: &str = "EXT_texture_webp";
 
 /// glTF textures in use, keyed by (texture index, colour space), in first-use order.
 #[derive(Default)]
@@ -147,12 +150,11 @@ fn texture_ref(
         .textures
         .get(texture)
         .ok_or_else(|| ctx.malformed(format!("a material uses texture {texture}, which does not exist")))?;
-    let image = json_texture.source.value();
-    if image == u32::MAX as usize {
-        // `source` may be absent when an extension (KTX2, WebP...) provides the image.
-        ctx.warn(format!("texture {texture} has no PNG/JPEG source; materials do without it"));
+    let Some(image) = texture_source(json_texture) else {
+        // `source` may be absent when an extension this importer lacks (KTX2...) provides the image.
+        ctx.warn(format!("texture {texture} has no PNG, JPEG or WebP source; materials do without it"));
         return Ok(None);
-    }
+    };
     if image >= doc.root.images.len() {
         return Err(ctx.malformed(format!("texture {texture} uses image {image}, which does not exist")));
     }
@@ -176,6 +178,15 @@ fn texture_ref(
     Ok(Some(ImportedTextureRef { texture: index, tex_coord, transform }))
 }
 
+/// The image a texture reads: its EXT_texture_webp source where it has one (WebP decodes
+/// here, and the plain `source` is then the fallback for viewers that cannot), else `source`.
+fn texture_source(texture: &json::Texture) -> Option<usize> {
+    let webp = texture.extensions.as_ref().and_then(|e| e.others.get(WEBP_EXTENSION));
+    let webp = webp.and_then(|w| w.get("source")).and_then(json::Value::as_u64).and_then(|s| usize::try_from(s).ok());
+    let source = texture.source.value();
+    webp.or((source != u32::MAX as usize).then_some(source))
+}
+
 /// Reads, decodes and makes the textures of `uses`. Returns them and, for each use, its
 /// index among them: `None` where the image is missing or cannot be decoded (a warning).
 fn load_textures(
@@ -190,7 +201,7 @@ fn load_textures(
     // Per use, its image's index in `encoded`; `None` when it could not be read.
     let mut use_image: Vec<Option<usize>> = Vec::with_capacity(uses.keys.len());
     for &(texture, _) in &uses.keys {
-        let image_index = doc.root.textures.get(texture).map_or(0, |t| t.source.value());
+        let image_index = doc.root.textures.get(texture).and_then(texture_source).unwrap_or(0);
         if let Some(&slot) = image_slot.get(&image_index) {
             use_image.push(slot);
             continue;

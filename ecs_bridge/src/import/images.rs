@@ -1,4 +1,4 @@
-//! Parallel, bounded decoding of PNG/JPEG images to RGBA8 for both importers.
+//! Parallel, bounded decoding of PNG, JPEG and WebP images to RGBA8 for both importers.
 //!
 //! The header is read first: the decoded size is reserved from the import's memory budget
 //! and an image over `max_image_pixels` is refused before its pixels are allocated; the
@@ -93,10 +93,10 @@ fn decode(ctx: &Ctx, image: &Encoded) -> Result<Decoded, ImportError> {
         .with_guessed_format()
         .map_err(|e| fail(format!("cannot read: {e}")))?;
     let Some(format) = reader.format() else {
-        return Err(fail("unknown image format (PNG and JPEG are supported)".into()));
+        return Err(fail("unknown image format (PNG, JPEG and WebP are supported)".into()));
     };
-    if !matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg) {
-        return Err(fail(format!("{format:?} images are not supported (PNG and JPEG are)")));
+    if !matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg | image::ImageFormat::WebP) {
+        return Err(fail(format!("{format:?} images are not supported (PNG, JPEG and WebP are)")));
     }
     let decoder = header(ctx, reader).map_err(|e| fail(format!("invalid {format:?} header: {e}")))?;
     let (width, height) = decoder.dimensions();

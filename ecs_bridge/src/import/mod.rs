@@ -13,8 +13,10 @@ mod glb;
 mod gltf;
 mod gltf_accessor;
 mod gltf_material;
+mod gltf_meshopt;
 mod gltf_scene;
 mod images;
+mod meshopt_filters;
 mod obj;
 #[cfg(test)]
 mod tests;
@@ -77,7 +79,8 @@ pub struct ImportStats {
     pub images_decoded: usize,
     /// Wall-clock time of the (parallel) image decoding step.
     pub image_decode_time: Duration,
-    /// Wall-clock time of loading buffers (reading external `.bin` files, decoding `data:` URIs).
+    /// Wall-clock time of loading buffers (reading external `.bin` files, decoding `data:` URIs,
+    /// decoding EXT_meshopt_compression buffer views).
     pub buffer_load_time: Duration,
     /// Wall-clock time of turning accessors into meshes (parallel across meshes): decoding,
     /// index conversion, missing normals and tangents, merging primitives.
