@@ -1,11 +1,11 @@
-//! Fuzzing on stable Rust: every glTF, GLB and OBJ file of `../shared/testdata` (with the
-//! `.bin`, image and `.mtl` files beside it) and every scene file (`*.scene.ron` under
-//! `projects/`, `tests/` and the test data) is mutated by a seeded mutator (bit flips, byte
-//! values, truncation, splices from other corpus files, deletions, repeats, huge numbers)
-//! and fed to the importers or the scene reader. Each case runs on a worker thread and must
-//! come back within a time limit, without a panic, with `Ok` content that validates or an
-//! `Err` that names the file, and with its peak allocation (a counting global allocator,
-//! rayon's threads included) under the import's memory budget plus a margin.
+//! Fuzzing on stable Rust: every glTF, GLB and OBJ file of `../shared/testdata` and
+//! `ecs_bridge/tests/data` (with the `.bin`, image and `.mtl` files beside it) and every scene
+//! file (`*.scene.ron` under `projects/`, `tests/` and the test data) is mutated by a seeded
+//! mutator (bit flips, byte values, truncation, splices from other corpus files, deletions,
+//! repeats, huge numbers) and fed to the importers or the scene reader. Each case runs on a
+//! worker thread and must come back within a time limit, without a panic, with `Ok` content
+//! that validates or an `Err` that names the file, and with its peak allocation (a counting
+//! global allocator, rayon's threads included) under the import's memory budget plus a margin.
 //!
 //! - Short run, part of `cargo test` (about 40 s of cases):
 //!   `cargo test -p ecs_bridge --test fuzz`
@@ -230,7 +230,8 @@ struct Target {
 
 fn corpus(short: bool) -> Vec<Target> {
     let repo = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    let mut roots = vec![repo.join("projects"), repo.join("tests")];
+    // ecs_bridge/tests/data: the compressed (meshopt, WebP) models.
+    let mut roots = vec![repo.join("projects"), repo.join("tests"), repo.join("ecs_bridge/tests/data")];
     match support::testdata() {
         Some(data) => roots.push(data),
         None => println!("fuzzing the repository's scene files only"),
