@@ -188,6 +188,24 @@ fn a_new_starter_project_opens_on_the_built_in_default_environment() {
 /// A GLB of one triangle drawn by `EXT_mesh_gpu_instancing` at `translations` (rotated about
 /// Y by `yaw_rad` and scaled by `scale` each), under a node at `node_translation` scaled 2x.
 fn instanced_glb(translations: &[[f32; 3]], yaw_rad: f32, scale: f32, node_translation: [f32; 3]) -> Vec<u8> {
+    instanced_glb_with(
+        translations,
+        yaw_rad,
+        scale,
+        node_translation,
+        r#"{"TRANSLATION": 1, "ROTATION": 2, "SCALE": 3, "_ID": 1}"#,
+    )
+}
+
+/// Like [`instanced_glb`], naming the instancing `attributes` (accessors 1 to 3 hold the
+/// translations, rotations and scales).
+fn instanced_glb_with(
+    translations: &[[f32; 3]],
+    yaw_rad: f32,
+    scale: f32,
+    node_translation: [f32; 3],
+    attributes: &str,
+) -> Vec<u8> {
     let count = translations.len();
     let mut bin: Vec<u8> =
         [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|f| f.to_le_bytes()).collect();
@@ -203,8 +221,7 @@ fn instanced_glb(translations: &[[f32; 3]], yaw_rad: f32, scale: f32, node_trans
         r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["EXT_mesh_gpu_instancing"],
         "extensionsRequired": ["EXT_mesh_gpu_instancing"], "scene": 0, "scenes": [{{"nodes": [0]}}],
         "nodes": [{{"name": "Forest", "mesh": 0, "translation": [{nx}, {ny}, {nz}], "scale": [2, 2, 2],
-            "extensions": {{"EXT_mesh_gpu_instancing": {{"attributes":
-                {{"TRANSLATION": 1, "ROTATION": 2, "SCALE": 3, "_ID": 1}}}}}}}}],
+            "extensions": {{"EXT_mesh_gpu_instancing": {{"attributes": {attributes}}}}}}}],
         "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
         "buffers": [{{"byteLength": {len}}}],
         "bufferViews": [{{"buffer": 0, "byteLength": 36}},
@@ -292,5 +309,20 @@ fn a_forest_of_100k_gpu_instances_imports_and_draws_in_seconds() {
     assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), side * side);
     // Debug build on two shared cores; a release build is several times faster.
     assert!(total.as_secs_f64() < 60.0, "took {total:.1?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn instances_named_only_by_a_custom_attribute_are_still_drawn() {
+    let Some(mut ed) = editor() else { return };
+    let dir = temp_project("instancing-id");
+    std::fs::create_dir_all(&dir).expect("dir");
+    ed.execute(EditorCommand::NewProject { path: dir.join("project"), overwrite: false }).expect("project");
+    let file = dir.join("ids.glb");
+    let translations = [[0.0; 3]; 5];
+    std::fs::write(&file, instanced_glb_with(&translations, 0.0, 1.0, [0.0; 3], r#"{"_ID": 1}"#)).expect("write");
+    ed.execute(EditorCommand::Import { file, parent: None, position: None }).expect("import");
+    ed.sync_now();
+    assert_eq!(ed.renderer().expect("a renderer").scene.object_count(), 5, "five identity instances");
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -181,7 +181,12 @@ fn used_views(root: &json::Root) -> Vec<usize> {
     }
     let instancing =
         root.nodes.iter().flat_map(|n| super::gltf_instancing::attribute_accessors(n).filter_map(|(_, a)| a));
-    views.extend(instancing.filter_map(|a| root.accessors.get(a)).filter_map(|a| a.buffer_view.map(|v| v.value())));
+    for accessor in instancing.filter_map(|a| root.accessors.get(a)) {
+        views.extend(accessor.buffer_view.map(|v| v.value()));
+        if let Some(sparse) = &accessor.sparse {
+            views.extend([sparse.indices.buffer_view.value(), sparse.values.buffer_view.value()]);
+        }
+    }
     views.extend(root.images.iter().filter_map(|i| i.buffer_view.map(|v| v.value())));
     views.sort_unstable();
     views.dedup();

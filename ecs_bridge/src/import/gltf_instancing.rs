@@ -12,6 +12,9 @@ use super::{ImportError, ImportedNode};
 
 pub(super) const EXTENSION: &str = "EXT_mesh_gpu_instancing";
 
+/// Most instances one node may expand to (each becomes an entity and a GPU-scene object).
+pub(super) const MAX_INSTANCES_PER_NODE: u64 = 4 << 20;
+
 /// The accessor of each instancing attribute a node names (TRANSLATION, ROTATION, SCALE),
 /// or nothing when it has no such extension.
 pub(super) fn attribute_accessors(node: &json::Node) -> impl Iterator<Item = (&str, Option<usize>)> {
@@ -46,13 +49,38 @@ pub(super) fn read_instances(
     let mut translations = None;
     let mut rotations = None;
     let mut scales = None;
-    let mut any = false;
+    let mut count: Option<u64> = None;
+    if node.mesh.is_none() && attribute_accessors(node).next().is_some() {
+        ctx.warn(format!("node {index} has {EXTENSION} but no mesh; the instances are ignored"));
+        return Ok(None);
+    }
     for (name, accessor) in attribute_accessors(node) {
-        any = true;
         let what = format!("node {index} {EXTENSION} {name}");
         let Some(accessor) = accessor else {
             return Err(ctx.malformed(format!("{what} is not an accessor index")));
         };
+        // Every attribute, custom ones included, gives the instance count; they must agree.
+        let n = doc.accessor_count(accessor)?;
+        if count.is_some_and(|c| c != n) {
+            return Err(
+                ctx.malformed(format!("node {index} {EXTENSION}: its attributes disagree on the instance count"))
+            );
+        }
+        if n > MAX_INSTANCES_PER_NODE {
+            return Err(ctx.limit(format!("{what}: {n} instances, the limit is {MAX_INSTANCES_PER_NODE}")));
+        }
+        count = Some(n);
+    }
+    let Some(count) = count else {
+        return Ok(None);
+    };
+    let count = usize::try_from(count).map_err(|_| ctx.limit(format!("node {index}: too many instances")))?;
+    // Each instance becomes a node (its name and material list included) before any is made.
+    let per_instance = std::mem::size_of::<ImportedNode>() + 32 + node_materials(doc, node) * 16;
+    ctx.reserve((count as u64).saturating_mul(per_instance as u64), || format!("node {index}: {count} instances"))?;
+    for (name, accessor) in attribute_accessors(node) {
+        let what = format!("node {index} {EXTENSION} {name}");
+        let Some(accessor) = accessor else { continue };
         match name {
             "TRANSLATION" => translations = Some(doc.read_floats(accessor, &what, &[Type::Vec3])?.1),
             "ROTATION" => rotations = Some(doc.read_floats(accessor, &what, &[Type::Vec4])?.1),
@@ -61,22 +89,6 @@ pub(super) fn read_instances(
             _ => ctx.warn(format!("{what}: custom instance attributes are ignored")),
         }
     }
-    if !any {
-        return Ok(None);
-    }
-    let counts = [
-        translations.as_ref().map(|t| t.len() / 3),
-        rotations.as_ref().map(|r| r.len() / 4),
-        scales.as_ref().map(|s| s.len() / 3),
-    ];
-    let mut known = counts.into_iter().flatten();
-    let count = known.next().unwrap_or(0);
-    if known.any(|c| c != count) {
-        return Err(ctx.malformed(format!(
-            "node {index} {EXTENSION}: its attributes disagree on the instance count ({counts:?})"
-        )));
-    }
-    ctx.reserve_array::<ImportedNode>(count, || format!("node {index}: {count} instances"))?;
     let vec3 = |values: &Option<Vec<f32>>, i: usize, default: Vec3| {
         values.as_ref().map_or(default, |v| Vec3::new(v[i * 3], v[i * 3 + 1], v[i * 3 + 2]))
     };
@@ -100,6 +112,11 @@ pub(super) fn read_instances(
         ctx.warn(format!("node {index} {EXTENSION}: {bad} instances have non-finite transforms; identity is used"));
     }
     Ok(Some(instances))
+}
+
+/// Sections of the node's mesh (each instance keeps one material per section).
+fn node_materials(doc: &Doc, node: &json::Node) -> usize {
+    node.mesh.and_then(|m| doc.root.meshes.get(m.value())).map_or(0, |m| m.primitives.len())
 }
 
 /// The child nodes that carry `parent`'s mesh, one per instance (`parent` is the output index

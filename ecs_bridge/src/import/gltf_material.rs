@@ -145,12 +145,25 @@ fn import_material(
     let mut bake = None;
     if let Some(sg) = spec_gloss {
         // The extension replaces pbrMetallicRoughness (there only as a fallback).
-        let sg_texture = |t: Option<gltf_specgloss::TextureInfo>, uses: &mut TextureUses| match t {
-            Some(t) => texture_ref(doc, uses, t.index, t.tex_coord, None, ColorSpace::Srgb),
+        let sg_texture = |t: &Option<gltf_specgloss::TextureInfo>, uses: &mut TextureUses| match t {
+            Some(t) => {
+                let transform = transform_from_value(t.transform.as_ref());
+                texture_ref(doc, uses, t.index, t.tex_coord, transform, ColorSpace::Srgb)
+            }
             None => Ok(None),
         };
-        let diffuse = sg_texture(sg.diffuse_texture, uses)?;
-        let spec_gloss = sg_texture(sg.specular_glossiness_texture, uses)?;
+        let diffuse = sg_texture(&sg.diffuse_texture, uses)?;
+        let mut spec_gloss = sg_texture(&sg.specular_glossiness_texture, uses)?;
+        // One baked texture is read with one UV set and transform.
+        if let (Some(d), Some(s)) = (&diffuse, &spec_gloss)
+            && (d.tex_coord, d.transform) != (s.tex_coord, s.transform)
+        {
+            ctx.warn(format!(
+                "material {index}: its diffuse and specular-glossiness textures use different UV sets or \
+                 transforms; the specular-glossiness texture is left out (its factors are used)"
+            ));
+            spec_gloss = None;
+        }
         bake = Some(SpecGlossBake { factors: sg, diffuse, spec_gloss });
     } else {
         if let Some(t) = &pbr.base_color_texture {

@@ -15,15 +15,17 @@ pub(super) const EXTENSION: &str = "KHR_materials_pbrSpecularGlossiness";
 const DIELECTRIC_SPECULAR: f32 = 0.04;
 const EPSILON: f32 = 1e-6;
 
-/// A texture reference in the extension: glTF texture index and UV set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A texture reference in the extension: glTF texture index, UV set and its raw
+/// `KHR_texture_transform`, if any.
+#[derive(Clone, Debug, PartialEq)]
 pub(super) struct TextureInfo {
     pub index: usize,
     pub tex_coord: u32,
+    pub transform: Option<json::Value>,
 }
 
 /// The extension's values (defaults as the extension specifies).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub(super) struct SpecGloss {
     pub diffuse: Vec4,
     pub specular: Vec3,
@@ -44,7 +46,8 @@ pub(super) fn read(material: &json::Material) -> Option<SpecGloss> {
         let index = usize::try_from(info.get("index")?.as_u64()?).ok()?;
         let tex_coord =
             info.get("texCoord").and_then(json::Value::as_u64).and_then(|t| u32::try_from(t).ok()).unwrap_or(0);
-        Some(TextureInfo { index, tex_coord })
+        let transform = info.get("extensions").and_then(|e| e.get("KHR_texture_transform")).cloned();
+        Some(TextureInfo { index, tex_coord, transform })
     };
     Some(SpecGloss {
         diffuse: floats("diffuseFactor", 4).map_or(Vec4::ONE, |v| Vec4::from_slice(&v)).clamp(Vec4::ZERO, Vec4::ONE),

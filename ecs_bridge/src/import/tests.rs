@@ -94,3 +94,88 @@ fn deep_and_wide_hierarchies_and_cycles() {
     assert!(scene.nodes.len() <= 3);
     assert!(scene.warnings.iter().any(|w| w.contains("own child")), "{:?}", scene.warnings);
 }
+
+/// A 2x2 PNG of one colour as a data URI.
+fn png_data_uri(rgba: [u8; 4]) -> String {
+    use base64::Engine as _;
+    let image = image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba));
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut bytes, image::ImageFormat::Png).expect("encode png");
+    format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes.into_inner()))
+}
+
+/// One triangle with TEXCOORD_0 and _1 and `material` (a JSON object) over textures 0
+/// (white) and 1 (black, glossiness 0.5).
+fn spec_gloss_document(material: &str) -> String {
+    use base64::Engine as _;
+    let floats: Vec<f32> = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] // positions
+        .into_iter()
+        .chain([0.0, 0.0, 1.0, 0.0, 0.0, 1.0]) // uv0
+        .chain([0.0, 0.0, 1.0, 0.0, 0.0, 1.0]) // uv1
+        .collect();
+    let bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    let data = base64::engine::general_purpose::STANDARD.encode(&bytes);
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["KHR_materials_pbrSpecularGlossiness", "KHR_texture_transform"],
+        "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+        "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1, "TEXCOORD_1": 2}}, "material": 0}}]}}],
+        "materials": [{material}],
+        "textures": [{{"source": 0}}, {{"source": 1}}],
+        "images": [{{"uri": "{white}"}}, {{"uri": "{black}"}}],
+        "buffers": [{{"uri": "data:application/octet-stream;base64,{data}", "byteLength": {len}}}],
+        "bufferViews": [{{"buffer": 0, "byteLength": 36}}, {{"buffer": 0, "byteOffset": 36, "byteLength": 24}},
+                        {{"buffer": 0, "byteOffset": 60, "byteLength": 24}}],
+        "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}},
+                      {{"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}},
+                      {{"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC2"}}]}}"#,
+        white = png_data_uri([255, 255, 255, 255]),
+        black = png_data_uri([0, 0, 0, 128]),
+        len = bytes.len(),
+    )
+}
+
+#[test]
+fn specular_glossiness_converts_factors_and_ignores_the_fallback() {
+    // A dielectric: black specular, half-grey diffuse, glossiness 0.25; the metallic-roughness
+    // block is only a fallback and must not be used.
+    let material = r#"{"pbrMetallicRoughness": {"baseColorTexture": {"index": 1}, "metallicFactor": 1},
+        "extensions": {"KHR_materials_pbrSpecularGlossiness":
+            {"diffuseFactor": [0.5, 0.5, 0.5, 0.8], "specularFactor": [0, 0, 0], "glossinessFactor": 0.25}}}"#;
+    let scene = import_text("sg_factors.gltf", &spec_gloss_document(material));
+    let m = &scene.materials[0];
+    assert_eq!(m.desc.metallic, 0.0);
+    assert!((m.desc.roughness - 0.75).abs() < 1e-6);
+    assert!((m.desc.base_color.x - 0.5 / 0.96).abs() < 1e-5 && (m.desc.base_color.w - 0.8).abs() < 1e-6);
+    assert!(m.base_color_texture.is_none() && m.metallic_roughness_texture.is_none(), "the fallback texture is unused");
+}
+
+#[test]
+fn specular_glossiness_textures_are_baked_with_their_uv_set_and_transform() {
+    let material = r#"{"extensions": {"KHR_materials_pbrSpecularGlossiness": {
+        "diffuseTexture": {"index": 0, "texCoord": 1,
+            "extensions": {"KHR_texture_transform": {"offset": [0.5, 0], "scale": [2, 2]}}},
+        "specularGlossinessTexture": {"index": 1, "texCoord": 1,
+            "extensions": {"KHR_texture_transform": {"offset": [0.5, 0], "scale": [2, 2]}}}}}}"#;
+    let scene = import_text("sg_textures.gltf", &spec_gloss_document(material));
+    let m = &scene.materials[0];
+    let base = m.base_color_texture.as_ref().expect("a baked base colour");
+    let metal_rough = m.metallic_roughness_texture.as_ref().expect("a baked metallic-roughness");
+    for r in [base, metal_rough] {
+        assert_eq!(r.tex_coord, 1, "the textures' own UV set");
+        assert_eq!((r.transform.offset.x, r.transform.scale.x), (0.5, 2.0), "their KHR_texture_transform");
+    }
+    let texel = |i: usize| scene.textures[i].rgba8[..4].to_vec();
+    // White diffuse, black specular: a dielectric of base 1/0.96 (clamped to 1); glossiness 0.5.
+    assert_eq!(texel(base.texture), [255, 255, 255, 255]);
+    assert_eq!(texel(metal_rough.texture), [0, 127, 0, 255]);
+    assert_eq!((m.desc.metallic, m.desc.roughness), (1.0, 1.0), "the factors are in the texels");
+
+    // Different UV sets cannot share one baked texture: the specular-glossiness texture is
+    // left out with a warning, its factors (white specular, gloss 1: a smooth metal) stand in.
+    let mixed = material.replacen(r#""texCoord": 1,"#, r#""texCoord": 0,"#, 1);
+    let scene = import_text("sg_mixed.gltf", &spec_gloss_document(&mixed));
+    assert!(scene.warnings.iter().any(|w| w.contains("different UV sets")), "{:?}", scene.warnings);
+    let m = &scene.materials[0];
+    let metal_rough = m.metallic_roughness_texture.as_ref().expect("baked from the factors");
+    assert_eq!(scene.textures[metal_rough.texture].rgba8[..4], [0, 0, 255, 255]);
+}

@@ -167,6 +167,7 @@ impl ApplicationHandler for App {
             viewport_wants_frame: shell.draw_when_free,
             paint_waits: shell.paint_waits(),
             viewport_busy: shell.viewport_busy(),
+            frame_ready: shell.mirror.as_ref().is_some_and(ViewportMirror::frame_ready),
             results_pending,
             autosave_at: shell
                 .editor
@@ -207,8 +208,7 @@ impl Shell {
             apply_limit_buckets: false,
         }))
         .map_err(|e| anyhow!("no GPU adapter can draw to this window: {e}"))?;
-        let sharing =
-            DeviceSharing::choose(adapter.get_info().device_type, std::env::var("EDITOR_UI_DEVICE").ok().as_deref());
+        let sharing = DeviceSharing::choose(&adapter.get_info(), std::env::var("EDITOR_UI_DEVICE").ok().as_deref());
         let window_gpu = match sharing {
             DeviceSharing::Shared => None,
             DeviceSharing::Separate => window_device(&instance, &surface),
@@ -290,9 +290,10 @@ impl Shell {
         self.window_work.in_flight() > 0 || (self.mirror.is_none() && self.viewport_work.in_flight() > 0)
     }
 
-    /// Whether the last viewport frame (and its copy to the window's device) is still running.
+    /// Whether the last viewport frame is still running, being copied to the window's device,
+    /// or copied and not shown yet (no new frame starts before it is taken).
     fn viewport_busy(&self) -> bool {
-        self.viewport_work.in_flight() > 0 || self.mirror.as_ref().is_some_and(ViewportMirror::copying)
+        self.viewport_work.in_flight() > 0 || self.mirror.as_ref().is_some_and(|m| m.copying() || m.frame_ready())
     }
 
     fn resize(&mut self, width: u32, height: u32) {
@@ -415,14 +416,10 @@ impl Shell {
         self.shaders_changed |= self.editor.renderer_mut().is_some_and(|r| r.shaders_mut().poll());
         // Runs the completion callbacks of finished work; never blocks.
         let _ = self.device.poll(wgpu::PollType::Poll);
-        if let Some(mirror) = &mut self.mirror {
-            if let Some(renderer) = self.editor.renderer() {
-                let _ = renderer.gpu.device.poll(wgpu::PollType::Poll);
-            }
-            // The last finished viewport frame, for this window frame.
-            if let Some(texture) = mirror.take_frame(&self.device, &self.queue).cloned() {
-                self.show_viewport_texture(texture);
-            }
+        if self.mirror.is_some()
+            && let Some(renderer) = self.editor.renderer()
+        {
+            let _ = renderer.gpu.device.poll(wgpu::PollType::Poll);
         }
         let raw_input = self.egui_state.take_egui_input(&self.window);
         let ctx = self.egui_state.egui_ctx().clone();
@@ -443,6 +440,11 @@ impl Shell {
             self.next_repaint = Some(self.next_repaint.map_or(at, |n| n.min(at)));
         }
 
+        // The last finished viewport frame, taken after the panels ran (they poll the renderer's
+        // device too, for picks) and right before the paint that shows it.
+        if let Some(texture) = self.mirror.as_mut().and_then(|m| m.take_frame(&self.device, &self.queue)).cloned() {
+            self.show_viewport_texture(texture);
+        }
         let (device, queue) = (&self.device, &self.queue);
         let mut textures_delta = full_output.textures_delta;
         for (id, deltas) in textures_delta.set.drain() {
@@ -572,8 +574,10 @@ fn window_device(instance: &wgpu::Instance, surface: &wgpu::Surface<'_>) -> Opti
             })
             .await
             .map_err(|e| e.to_string())?;
+        // The adapter's own limits: the viewport texture is as large as the renderer's.
+        let required_limits = adapter.limits();
         adapter
-            .request_device(&wgpu::DeviceDescriptor { label: Some("window"), ..Default::default() })
+            .request_device(&wgpu::DeviceDescriptor { label: Some("window"), required_limits, ..Default::default() })
             .await
             .map_err(|e| e.to_string())
     });

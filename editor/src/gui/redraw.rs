@@ -59,8 +59,10 @@ pub struct LoopState {
     /// A window paint now would wait for submitted work (window work, or viewport work on a
     /// shared queue): it is skipped.
     pub paint_waits: bool,
-    /// The last viewport frame (with its copy to the window's device) has not finished.
+    /// The last viewport frame (with its copy to the window's device) has not been shown.
     pub viewport_busy: bool,
+    /// A finished viewport frame has reached the window's device and waits to be shown.
+    pub frame_ready: bool,
     /// Results of finished frames (culling stats, GPU times, a pick) are still on their way.
     pub results_pending: bool,
     /// When unsaved changes go to the recovery file.
@@ -85,7 +87,7 @@ pub enum Wake {
 pub fn next_wake(s: &LoopState) -> Wake {
     let earliest = |a: Option<Instant>, b: Instant| Some(a.map_or(b, |a| a.min(b)));
     let mut redraw = s.egui_repaint_at;
-    if s.viewport_wants_frame && !s.viewport_busy && !s.paint_waits {
+    if (s.viewport_wants_frame && !s.viewport_busy && !s.paint_waits) || s.frame_ready {
         redraw = earliest(redraw, s.now);
     }
     if let Some(at) = s.autosave_at {
@@ -140,6 +142,7 @@ mod tests {
             viewport_wants_frame: false,
             paint_waits: false,
             viewport_busy: false,
+            frame_ready: false,
             results_pending: false,
             autosave_at: None,
         }
@@ -209,6 +212,9 @@ mod tests {
         assert_eq!(next_wake(&input), Wake::RedrawAt(now), "and the viewport's next frame waits its turn");
         // Nothing to draw: polled, so the frame and its copy to the window arrive.
         assert_eq!(next_wake(&LoopState { viewport_busy: true, ..idle(now) }), Wake::PollAt(now + POLL_EVERY));
+        // The copy arrived with nothing else asking for a paint: draw it now, never sleep on it.
+        let arrived = LoopState { viewport_busy: true, frame_ready: true, ..idle(now) };
+        assert_eq!(next_wake(&arrived), Wake::RedrawAt(now));
     }
 
     #[test]

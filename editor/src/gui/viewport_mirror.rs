@@ -23,16 +23,21 @@ pub enum DeviceSharing {
 }
 
 impl DeviceSharing {
-    /// Separate devices on CPU adapters, one shared device elsewhere; `EDITOR_UI_DEVICE=shared`
-    /// or `separate` overrides (a bad value is reported and ignored).
-    pub fn choose(device_type: wgpu::DeviceType, env: Option<&str>) -> Self {
+    /// Separate devices on Vulkan CPU adapters (lavapipe), one shared device elsewhere (a
+    /// GPU, or GL, whose contexts serialise anyway); `EDITOR_UI_DEVICE=shared` or `separate`
+    /// overrides (a bad value is reported and ignored).
+    pub fn choose(info: &wgpu::AdapterInfo, env: Option<&str>) -> Self {
         match env {
             Some("shared") => return Self::Shared,
             Some("separate") => return Self::Separate,
             Some(other) => log::warn!("EDITOR_UI_DEVICE={other:?} is not 'shared' or 'separate'; ignored"),
             None => {}
         }
-        if device_type == wgpu::DeviceType::Cpu { Self::Separate } else { Self::Shared }
+        if info.device_type == wgpu::DeviceType::Cpu && info.backend == wgpu::Backend::Vulkan {
+            Self::Separate
+        } else {
+            Self::Shared
+        }
     }
 }
 
@@ -56,6 +61,8 @@ pub struct ViewportMirror {
     staging: Option<Staging>,
     /// The window-device texture egui shows, and its size.
     texture: Option<wgpu::Texture>,
+    /// A failed readback was reported (once).
+    warned: bool,
 }
 
 impl std::fmt::Debug for ViewportMirror {
@@ -73,7 +80,8 @@ impl ViewportMirror {
     /// frame on lavapipe); call [`Self::start_map`] once it is submitted. Records nothing while
     /// the previous copy is still on its way (at most one frame is in flight).
     pub fn record_copy(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, output: &wgpu::Texture) {
-        if self.copying() {
+        // A mapped buffer cannot be copied into: the last frame must be taken first.
+        if self.copying() || self.frame_ready() {
             return;
         }
         let size = (output.width(), output.height());
@@ -121,21 +129,36 @@ impl ViewportMirror {
         self.staging.as_ref().is_some_and(|s| matches!(s.state.load(Ordering::Acquire), RECORDED | MAPPING))
     }
 
+    /// Whether a copied frame waits for [`Self::take_frame`] (the window should draw now).
+    pub fn frame_ready(&self) -> bool {
+        self.staging.as_ref().is_some_and(|s| s.state.load(Ordering::Acquire) == MAPPED)
+    }
+
     /// Writes a frame whose copy has arrived into the window-device texture; returns that
     /// texture when it is new (created or resized: egui must be told), else `None`. Call after a
     /// poll of the renderer's device ran the map callback.
     pub fn take_frame(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Option<&wgpu::Texture> {
-        let staging = self.staging.as_ref()?;
-        match staging.state.load(Ordering::Acquire) {
-            MAPPED => {}
-            FAILED => {
+        let state = self.staging.as_ref()?.state.load(Ordering::Acquire);
+        if state == FAILED {
+            // The buffer never mapped: a fresh one takes the next frame.
+            self.staging = None;
+            if !self.warned {
+                self.warned = true;
                 log::warn!("the viewport image could not be read back; showing the previous one");
-                staging.state.store(IDLE, Ordering::Release);
-                return None;
             }
-            _ => return None,
+            return None;
         }
+        if state != MAPPED {
+            return None;
+        }
+        let staging = self.staging.as_ref()?;
         let (width, height) = staging.size;
+        let mapped = staging.buffer.slice(..).get_mapped_range();
+        let Ok(bytes) = mapped else {
+            staging.buffer.unmap();
+            staging.state.store(IDLE, Ordering::Release);
+            return None;
+        };
         let new_texture = self.texture.as_ref().is_none_or(|t| (t.width(), t.height()) != staging.size);
         if new_texture {
             self.texture = Some(device.create_texture(&wgpu::TextureDescriptor {
@@ -154,19 +177,17 @@ impl ViewportMirror {
             }));
         }
         let texture = self.texture.as_ref()?;
-        match staging.buffer.slice(..).get_mapped_range() {
-            Ok(bytes) => queue.write_texture(
-                texture.as_image_copy(),
-                &bytes,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(staging.padded_bytes_per_row),
-                    rows_per_image: Some(height),
-                },
-                wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            ),
-            Err(e) => log::warn!("the viewport image could not be read back ({e}); showing the previous one"),
-        }
+        queue.write_texture(
+            texture.as_image_copy(),
+            &bytes,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(staging.padded_bytes_per_row),
+                rows_per_image: Some(height),
+            },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        );
+        drop(bytes);
         staging.buffer.unmap();
         staging.state.store(IDLE, Ordering::Release);
         new_texture.then_some(texture)
@@ -315,11 +336,54 @@ mod tests {
     }
 
     #[test]
-    fn cpu_adapters_get_a_window_device_of_their_own() {
-        assert_eq!(DeviceSharing::choose(wgpu::DeviceType::Cpu, None), DeviceSharing::Separate);
-        assert_eq!(DeviceSharing::choose(wgpu::DeviceType::DiscreteGpu, None), DeviceSharing::Shared);
-        assert_eq!(DeviceSharing::choose(wgpu::DeviceType::Cpu, Some("shared")), DeviceSharing::Shared);
-        assert_eq!(DeviceSharing::choose(wgpu::DeviceType::IntegratedGpu, Some("separate")), DeviceSharing::Separate);
-        assert_eq!(DeviceSharing::choose(wgpu::DeviceType::Cpu, Some("both")), DeviceSharing::Separate);
+    fn vulkan_cpu_adapters_get_a_window_device_of_their_own() {
+        let adapter = wgpu::AdapterInfo::new;
+        let (lavapipe, gpu) = (
+            adapter(wgpu::DeviceType::Cpu, wgpu::Backend::Vulkan),
+            adapter(wgpu::DeviceType::DiscreteGpu, wgpu::Backend::Vulkan),
+        );
+        assert_eq!(DeviceSharing::choose(&lavapipe, None), DeviceSharing::Separate);
+        assert_eq!(DeviceSharing::choose(&gpu, None), DeviceSharing::Shared);
+        assert_eq!(
+            DeviceSharing::choose(&adapter(wgpu::DeviceType::Cpu, wgpu::Backend::Gl), None),
+            DeviceSharing::Shared
+        );
+        assert_eq!(DeviceSharing::choose(&lavapipe, Some("shared")), DeviceSharing::Shared);
+        assert_eq!(DeviceSharing::choose(&gpu, Some("separate")), DeviceSharing::Separate);
+        assert_eq!(DeviceSharing::choose(&lavapipe, Some("both")), DeviceSharing::Separate);
+    }
+
+    #[test]
+    fn a_ready_frame_is_taken_before_the_next_copy_is_recorded() {
+        let Some(renderer) = renderer::headless::test_renderer(false) else { return };
+        let (device, queue) = window_device(&renderer);
+        let mut ed = Editor::new(renderer);
+        ed.frame((32, 32)).expect("frame");
+        let renderer = ed.renderer_mut().expect("a renderer");
+        let (rd, rq) = (renderer.gpu.device.clone(), renderer.gpu.queue.clone());
+        let output = renderer.output_texture().expect("an output").clone();
+        let mut mirror = ViewportMirror::default();
+        let copy = |mirror: &mut ViewportMirror| {
+            let mut encoder = rd.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+            mirror.record_copy(&rd, &mut encoder, &output);
+            rq.submit([encoder.finish()]);
+            mirror.start_map();
+            let _ = rd.poll(wgpu::PollType::wait_indefinitely());
+        };
+        copy(&mut mirror);
+        assert!(mirror.frame_ready() && !mirror.copying());
+        // A second frame while the first waits mapped: no copy into the mapped buffer (that
+        // failed validation and froze the viewport), and the ready frame is still there.
+        copy(&mut mirror);
+        assert_eq!(rd_errors(&ed), 0, "no validation error");
+        assert!(mirror.frame_ready());
+        assert!(mirror.take_frame(&device, &queue).is_some());
+        assert!(!mirror.frame_ready());
+        copy(&mut mirror);
+        assert!(mirror.frame_ready(), "the next frame copies once the last was taken");
+    }
+
+    fn rd_errors(ed: &Editor) -> usize {
+        ed.renderer().map_or(0, |r| r.gpu.error_count())
     }
 }
