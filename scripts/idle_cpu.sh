@@ -33,30 +33,10 @@ while [ $# -gt 0 ]; do
 done
 [ -x "$bin" ] || { echo "no editor binary at $bin (cargo build --release -p editor)" >&2; exit 2; }
 
-work="$(mktemp -d)"
-xvfb_pid=""
-editor_pid=""
-cleanup() {
-    [ -n "$editor_pid" ] && kill "$editor_pid" 2>/dev/null || true
-    [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null || true
-    rm -rf "$work"
-}
-trap cleanup EXIT
-
-if [ -z "$display" ]; then
-    display=":43"
-    Xvfb "$display" -screen 0 1600x1000x24 >"$work/xvfb.log" 2>&1 &
-    xvfb_pid=$!
-    sleep 2
-fi
-export DISPLAY="$display"
-export XDG_RUNTIME_DIR="$work/xdg"
-mkdir -m 0700 "$XDG_RUNTIME_DIR"
-export LP_NUM_THREADS="${LP_NUM_THREADS:-2}"
-# A copy, so the layout and recovery files the editor writes stay out of the repository; a
-# private config folder, so no recent list or window state of the user's is read.
+source "$root/scripts/xvfb_session.sh"
+xvfb_session_start :43 1600x1000x24
+# A copy, so the layout and recovery files the editor writes stay out of the repository.
 cp -r "$root/projects/demo" "$work/demo"
-export XDG_CONFIG_HOME="$work/config"
 
 "$bin" "$work/demo" >"$work/editor.log" 2>&1 &
 editor_pid=$!

@@ -7,6 +7,7 @@
 # usage: scripts/screenshots.sh [--bin PATH] [--out DIR] [--display :N]
 #   --bin      the editor binary (default target/release/editor)
 #   --out      where the PNGs go (default docs/images)
+#   --display  an X display to use; without one a private Xvfb is started on :46
 # Needs Xvfb, xdotool, ImageMagick's import and python-xlib (for scripts/xdnd_drop.py).
 # The clicks assume the default layout in a 1600x900 screen.
 set -euo pipefail
@@ -14,7 +15,7 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="$root/target/release/editor"
 out="$root/docs/images"
-display=":46"
+display=""
 while [ $# -gt 0 ]; do
     case "$1" in
         --bin) bin="$2"; shift 2 ;;
@@ -29,29 +30,8 @@ for tool in Xvfb xdotool import; do
 done
 mkdir -p "$out"
 
-work="$(mktemp -d)"
-xvfb_pid=""
-editor_pid=""
-stop_editor() {
-    if [ -n "$editor_pid" ]; then
-        kill "$editor_pid" 2>/dev/null || true
-        wait "$editor_pid" 2>/dev/null || true
-        editor_pid=""
-    fi
-}
-cleanup() {
-    stop_editor
-    [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null || true
-    rm -rf "$work"
-}
-trap cleanup EXIT
-
-Xvfb "$display" -screen 0 1600x900x24 >"$work/xvfb.log" 2>&1 &
-xvfb_pid=$!
-sleep 2
-export DISPLAY="$display" XDG_RUNTIME_DIR="$work/xdg" XDG_CONFIG_HOME="$work/config"
-mkdir -m 0700 "$XDG_RUNTIME_DIR"
-export LP_NUM_THREADS="${LP_NUM_THREADS:-2}"
+source "$root/scripts/xvfb_session.sh"
+xvfb_session_start :46 1600x900x24
 
 # Starts the editor on a project (extra arguments follow) and waits until it has rendered and
 # temporal AO has settled.

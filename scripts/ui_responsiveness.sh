@@ -30,26 +30,8 @@ done
 [ -x "$bin" ] || { echo "no editor binary at $bin (cargo build --release -p editor)" >&2; exit 2; }
 command -v xdotool >/dev/null || { echo "needs xdotool (apt-get install xdotool)" >&2; exit 2; }
 
-work="$(mktemp -d)"
-xvfb_pid=""
-editor_pid=""
-cleanup() {
-    [ -n "$editor_pid" ] && kill "$editor_pid" 2>/dev/null || true
-    [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null || true
-    rm -rf "$work"
-}
-trap cleanup EXIT
-
-if [ -z "$display" ]; then
-    display=":45"
-    Xvfb "$display" -screen 0 1600x900x24 >"$work/xvfb.log" 2>&1 &
-    xvfb_pid=$!
-    sleep 2
-fi
-export DISPLAY="$display"
-export XDG_RUNTIME_DIR="$work/xdg" XDG_CONFIG_HOME="$work/config"
-mkdir -m 0700 "$XDG_RUNTIME_DIR"
-export LP_NUM_THREADS="${LP_NUM_THREADS:-2}"
+source "$root/scripts/xvfb_session.sh"
+xvfb_session_start :45 1600x900x24
 [ -n "$ui_device" ] && export EDITOR_UI_DEVICE="$ui_device"
 
 cp -r "$root/projects/demo" "$work/demo"

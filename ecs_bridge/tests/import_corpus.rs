@@ -462,3 +462,29 @@ fn fuzz_findings_import_without_panicking() {
     let scene = import_ok(&obj);
     assert_eq!(scene.materials.len(), 2, "{:?}", scene.warnings);
 }
+
+/// COLOR_0 as float, normalized unsigned byte and normalized unsigned short, RGB and RGBA
+/// (Asset Generator Mesh_PrimitiveVertexColor_00..05, the same colours in six encodings):
+/// every encoding decodes to the float model's colours within one step of its precision, an
+/// RGB colour gets alpha 1.
+#[test]
+fn vertex_colours_decode_alike_in_every_encoding() {
+    let Some(data) = testdata() else { return };
+    let dir = data.join("gltf-asset-generator/Mesh_PrimitiveVertexColor");
+    let colours = |n: u32| {
+        let scene = import_ok(&dir.join(format!("Mesh_PrimitiveVertexColor_{n:02}.gltf")));
+        scene.meshes.iter().flat_map(|m| m.colors.iter().copied()).collect::<Vec<glam::Vec4>>()
+    };
+    let (rgb, rgba) = (colours(0), colours(3));
+    assert!(!rgb.is_empty() && rgb.iter().any(|c| c.truncate() != glam::Vec3::ONE), "the float model has colours");
+    assert!(rgb.iter().all(|c| c.w == 1.0), "RGB colours get alpha 1");
+    for (n, reference, step) in
+        [(1, &rgb, 1.0 / 255.0), (2, &rgb, 1.0 / 65535.0), (4, &rgba, 1.0 / 255.0), (5, &rgba, 1.0 / 65535.0)]
+    {
+        let got = colours(n);
+        assert_eq!(got.len(), reference.len(), "model {n:02}: vertex count");
+        for (g, r) in got.iter().zip(reference.iter()) {
+            assert!(g.abs_diff_eq(*r, step * 1.01), "model {n:02}: {g} against {r}");
+        }
+    }
+}
