@@ -47,6 +47,7 @@ pub(super) fn import_materials(
             *slot = slot.take().and_then(resolve);
         }
     }
+    let mut baked = false;
     for (index, bake) in bakes {
         let (diffuse, spec_gloss) = (bake.diffuse.and_then(resolve), bake.spec_gloss.and_then(resolve));
         let Some(uv) = diffuse.or(spec_gloss) else { continue };
@@ -66,8 +67,39 @@ pub(super) fn import_materials(
         material.base_color_texture = Some(ImportedTextureRef { texture: textures.len(), ..uv });
         material.metallic_roughness_texture = Some(ImportedTextureRef { texture: textures.len() + 1, ..uv });
         textures.extend([base, metal_rough]);
+        baked = true;
+    }
+    if baked {
+        textures = drop_unreferenced(&mut materials, textures);
     }
     Ok((materials, textures))
+}
+
+/// Drops the textures no material refers to (the inputs of specular-glossiness bakes) and
+/// renumbers the references, so the model holds each decoded image once.
+fn drop_unreferenced(materials: &mut [ImportedMaterial], textures: Vec<TextureData>) -> Vec<TextureData> {
+    let mut referenced = vec![false; textures.len()];
+    for material in materials.iter_mut() {
+        for slot in material.texture_slots_mut().into_iter().flatten() {
+            if let Some(r) = referenced.get_mut(slot.texture) {
+                *r = true;
+            }
+        }
+    }
+    let mut new_index = Vec::with_capacity(textures.len());
+    let mut kept = Vec::with_capacity(textures.len());
+    for (texture, keep) in textures.into_iter().zip(&referenced) {
+        new_index.push(keep.then_some(kept.len()));
+        if *keep {
+            kept.push(texture);
+        }
+    }
+    for material in materials.iter_mut() {
+        for slot in material.texture_slots_mut() {
+            *slot = slot.take().and_then(|r| Some(ImportedTextureRef { texture: (*new_index.get(r.texture)?)?, ..r }));
+        }
+    }
+    kept
 }
 
 /// Specular-glossiness textures of one material to bake once the images are decoded (their

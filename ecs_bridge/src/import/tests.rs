@@ -169,6 +169,7 @@ fn specular_glossiness_textures_are_baked_with_their_uv_set_and_transform() {
     assert_eq!(texel(base.texture), [255, 255, 255, 255]);
     assert_eq!(texel(metal_rough.texture), [0, 127, 0, 255]);
     assert_eq!((m.desc.metallic, m.desc.roughness), (1.0, 1.0), "the factors are in the texels");
+    assert_eq!(scene.textures.len(), 2, "the bake's inputs are not kept beside its outputs");
 
     // Different UV sets cannot share one baked texture: the specular-glossiness texture is
     // left out with a warning, its factors (white specular, gloss 1: a smooth metal) stand in.
