@@ -185,6 +185,15 @@ fn a_new_starter_project_opens_on_the_built_in_default_environment() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// A fresh folder holding a new project (`project/`) for `ed`, with room beside it for the
+/// model files a test writes.
+fn project_beside_a_model(ed: &mut Editor, name: &str) -> std::path::PathBuf {
+    let dir = temp_project(name);
+    std::fs::create_dir_all(&dir).expect("dir");
+    ed.execute(EditorCommand::NewProject { path: dir.join("project"), overwrite: false }).expect("project");
+    dir
+}
+
 /// A GLB of one triangle drawn by `EXT_mesh_gpu_instancing` at `translations` (rotated about
 /// Y by `yaw_rad` and scaled by `scale` each), under a node at `node_translation` scaled 2x.
 fn instanced_glb(translations: &[[f32; 3]], yaw_rad: f32, scale: f32, node_translation: [f32; 3]) -> Vec<u8> {
@@ -256,9 +265,7 @@ fn instanced_glb_with(
 #[test]
 fn gpu_instances_become_entities_placed_by_the_instance_then_the_node() {
     let Some(mut ed) = editor() else { return };
-    let dir = temp_project("instancing");
-    std::fs::create_dir_all(&dir).expect("dir");
-    ed.execute(EditorCommand::NewProject { path: dir.join("project"), overwrite: false }).expect("project");
+    let dir = project_beside_a_model(&mut ed, "instancing");
     let file = dir.join("forest.glb");
     let translations = [[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [0.0, 0.0, -5.0]];
     let yaw = std::f32::consts::FRAC_PI_2;
@@ -292,9 +299,7 @@ fn gpu_instances_become_entities_placed_by_the_instance_then_the_node() {
 #[test]
 fn a_forest_of_100k_gpu_instances_imports_and_draws_in_seconds() {
     let Some(mut ed) = editor() else { return };
-    let dir = temp_project("forest");
-    std::fs::create_dir_all(&dir).expect("dir");
-    ed.execute(EditorCommand::NewProject { path: dir.join("project"), overwrite: false }).expect("project");
+    let dir = project_beside_a_model(&mut ed, "forest");
     let file = dir.join("forest.glb");
     let side = 316usize;
     let translations: Vec<[f32; 3]> =
@@ -315,9 +320,7 @@ fn a_forest_of_100k_gpu_instances_imports_and_draws_in_seconds() {
 #[test]
 fn instances_named_only_by_a_custom_attribute_are_still_drawn() {
     let Some(mut ed) = editor() else { return };
-    let dir = temp_project("instancing-id");
-    std::fs::create_dir_all(&dir).expect("dir");
-    ed.execute(EditorCommand::NewProject { path: dir.join("project"), overwrite: false }).expect("project");
+    let dir = project_beside_a_model(&mut ed, "instancing-id");
     let file = dir.join("ids.glb");
     let translations = [[0.0; 3]; 5];
     std::fs::write(&file, instanced_glb_with(&translations, 0.0, 1.0, [0.0; 3], r#"{"_ID": 1}"#)).expect("write");
