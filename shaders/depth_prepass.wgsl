@@ -11,7 +11,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) {
         discard;
     }
     if (mat.alpha.w > 0.5) {
-        let base = material_base_color(mat, in.uv, dpdx(in.uv), dpdy(in.uv), in.color);
+        let base = material_base_color(mat, in.uvs, dpdx(in.uvs), dpdy(in.uvs), in.color);
         if (base.a < mat.alpha.x) {
             discard;
         }

@@ -16,7 +16,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> @locatio
     }
     let masked = mat.alpha.w > 0.5;
     if (masked || mat.alpha.z > 0.5) {
-        let base = material_base_color(mat, in.uv, dpdx(in.uv), dpdy(in.uv), in.color);
+        let base = material_base_color(mat, in.uvs, dpdx(in.uvs), dpdy(in.uvs), in.color);
         if (base.a < select(VISIBLE_ALPHA, mat.alpha.x, masked)) {
             discard;
         }

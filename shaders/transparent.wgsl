@@ -25,19 +25,19 @@ fn window_falloff(distance_sq: f32, range: f32) -> f32 {
 // Encoded display colour and alpha of the fragment.
 fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
     let mat = materials[in.material];
-    let ddx = dpdx(in.uv);
-    let ddy = dpdy(in.uv);
+    let ddx = dpdx(in.uvs);
+    let ddy = dpdy(in.uvs);
     let front = is_front_face(in, front_facing);
     if (mat.alpha.y == 0.0 && !front) {
         discard;
     }
-    let base = material_base_color(mat, in.uv, ddx, ddy, in.color);
-    let normal_sample = sample_material(mat, 2u, in.uv, ddx, ddy, vec4<f32>(0.5, 0.5, 1.0, 1.0));
+    let base = material_base_color(mat, in.uvs, ddx, ddy, in.color);
+    let normal_sample = sample_material(mat, 2u, in.uvs, ddx, ddy, vec4<f32>(0.5, 0.5, 1.0, 1.0));
     let has_normal_map = bitcast<u32>(mat.textures[2].row0.w) != NO_TEXTURE;
     let n = shading_normal(in, front, normal_sample.xyz, mat.params.z, has_normal_map);
-    let mr = sample_material(mat, 1u, in.uv, ddx, ddy, vec4<f32>(1.0));
-    let occlusion = sample_material(mat, 3u, in.uv, ddx, ddy, vec4<f32>(1.0)).r;
-    let emissive = sample_material(mat, 4u, in.uv, ddx, ddy, vec4<f32>(1.0)).rgb * mat.emissive.rgb;
+    let mr = sample_material(mat, 1u, in.uvs, ddx, ddy, vec4<f32>(1.0));
+    let occlusion = sample_material(mat, 3u, in.uvs, ddx, ddy, vec4<f32>(1.0)).r;
+    let emissive = sample_material(mat, 4u, in.uvs, ddx, ddy, vec4<f32>(1.0)).rgb * mat.emissive.rgb;
     let ao = 1.0 + mat.params.w * (occlusion - 1.0);
     let roughness = mat.params.y * mr.g;
     let metallic = mat.params.x * mr.b;

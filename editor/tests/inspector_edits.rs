@@ -192,3 +192,26 @@ fn typing_a_name_records_one_step_that_replays() {
     };
     assert_eq!((entity.as_str(), record.name.as_str()), ("Cube", name.as_str()), "addressed by the name before");
 }
+
+#[test]
+fn a_texture_slots_uv_set_is_one_undoable_click() {
+    let Some(mut ed) = editor() else { return };
+    ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("create");
+    let cube = ed.world.entity(ed.selection[0]).expect("alive");
+    let key = ed.world.get::<ecs_bridge::MaterialRef>(cube).expect("material").0[0].clone();
+    let mut def = ed.world.material(&key).cloned().expect("the cube's material");
+    def.emissive_texture = Some(ecs_bridge::materials::TextureSlot::new(ecs_bridge::AssetRef::new("glow.png", "")));
+    ed.execute(EditorCommand::SetMaterial { key: key.clone(), def: Box::new(def), merge: None }).expect("texture");
+    let steps_before = ed.undo.len();
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_label("Emissive tex UV set 1").click();
+    h.run();
+    let (ed, _) = h.state_mut();
+    let tex_coord =
+        |ed: &Editor| ed.world.material(&key).and_then(|m| m.emissive_texture.as_ref()).map(|t| t.tex_coord);
+    assert_eq!(tex_coord(ed), Some(1), "the click sets the slot's UV set");
+    assert_eq!(ed.undo.len(), steps_before + 1, "one undo step");
+    ed.execute(EditorCommand::Undo).expect("undo");
+    assert_eq!(tex_coord(ed), Some(0), "undo restores set 0");
+}

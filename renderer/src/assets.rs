@@ -17,7 +17,7 @@ pub struct MeshSection {
 /// Triangle-list geometry in the mesh's local space.
 ///
 /// `normals`, `tangents` (xyz direction, w handedness), `uv0` and `colors` have one entry per
-/// position. `sections` split `indices` into runs, one material each; a mesh has at least one.
+/// position; `uv1` has one per position or none. `sections` split `indices` into runs, one material each; a mesh has at least one.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeshData {
     pub label: String,
@@ -25,6 +25,9 @@ pub struct MeshData {
     pub normals: Vec<Vec3>,
     pub tangents: Vec<Vec4>,
     pub uv0: Vec<Vec2>,
+    /// The second UV set (glTF `TEXCOORD_1`); empty when the mesh has one set, and textures
+    /// that name set 1 then read set 0.
+    pub uv1: Vec<Vec2>,
     /// Linear RGBA vertex colours; empty means white.
     pub colors: Vec<Vec4>,
     pub indices: Vec<u32>,
@@ -47,6 +50,9 @@ impl MeshData {
                 self.tangents.len(),
                 self.uv0.len()
             ));
+        }
+        if !self.uv1.is_empty() && self.uv1.len() != n {
+            return Err(format!("mesh '{}': {} positions but {} second-set uvs", self.label, n, self.uv1.len()));
         }
         if !self.colors.is_empty() && self.colors.len() != n {
             return Err(format!("mesh '{}': colour count differs from positions", self.label));
@@ -186,7 +192,8 @@ impl Default for UvTransform {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TextureRef {
     pub texture: TextureId,
-    /// Which UV set to read (only set 0 is stored today; others fall back to it).
+    /// Which UV set to read: 0 or 1 (a mesh without a second set, and any larger set, read
+    /// set 0).
     pub tex_coord: u32,
     pub transform: UvTransform,
 }

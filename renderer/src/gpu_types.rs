@@ -141,7 +141,7 @@ pub struct GpuSection {
     pub instance_offset: u32,
 }
 
-/// Packed vertex in the shared pool: 32 bytes.
+/// Packed vertex in the shared pool: 40 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
 pub struct PackedVertex {
@@ -153,6 +153,8 @@ pub struct PackedVertex {
     pub uv: [f32; 2],
     /// unorm8x4 linear colour.
     pub color: [u8; 4],
+    /// The second UV set (a copy of `uv` where the mesh has one set).
+    pub uv1: [f32; 2],
 }
 
 fn snorm8(v: f32) -> i8 {
@@ -160,7 +162,7 @@ fn snorm8(v: f32) -> i8 {
 }
 
 impl PackedVertex {
-    pub fn pack(position: Vec3, normal: Vec3, tangent: Vec4, uv: glam::Vec2, color: Vec4) -> Self {
+    pub fn pack(position: Vec3, normal: Vec3, tangent: Vec4, uv: [glam::Vec2; 2], color: Vec4) -> Self {
         let n = normal.normalize_or(Vec3::Y);
         let t = tangent.truncate().normalize_or(Vec3::X);
         let c = (color.clamp(Vec4::ZERO, Vec4::ONE) * 255.0).round();
@@ -168,13 +170,15 @@ impl PackedVertex {
             position: position.into(),
             normal: [snorm8(n.x), snorm8(n.y), snorm8(n.z), 0],
             tangent: [snorm8(t.x), snorm8(t.y), snorm8(t.z), if tangent.w < 0.0 { -127 } else { 127 }],
-            uv: uv.into(),
+            uv: uv[0].into(),
             color: [c.x as u8, c.y as u8, c.z as u8, c.w as u8],
+            uv1: uv[1].into(),
         }
     }
 
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
-        0 => Float32x3, 1 => Snorm8x4, 2 => Snorm8x4, 3 => Float32x2, 4 => Unorm8x4
+    /// In field order (offsets follow it), as `common/geometry.inc.wgsl` names them.
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Snorm8x4, 2 => Snorm8x4, 3 => Float32x2, 4 => Unorm8x4, 5 => Float32x2
     ];
 
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
@@ -192,7 +196,8 @@ impl PackedVertex {
 pub struct GpuTextureSlot {
     /// Row 0 of the uv transform (a, b, tx), w = texture reference (bits as u32).
     pub row0: [f32; 4],
-    /// Row 1 (c, d, ty), w = wrap flags (bits as u32).
+    /// Row 1 (c, d, ty), w = wrap flags, filters and UV set (bits as u32, see
+    /// `Scene::insert_texture` and `Scene::pack_material_static`).
     pub row1: [f32; 4],
 }
 
@@ -312,7 +317,7 @@ mod tests {
     #[test]
     fn layouts_match_wgsl() {
         assert_eq!(std::mem::size_of::<GpuInstance>(), 128);
-        assert_eq!(std::mem::size_of::<PackedVertex>(), 32);
+        assert_eq!(std::mem::size_of::<PackedVertex>(), 40);
         assert_eq!(std::mem::size_of::<GpuMaterial>(), 256);
         assert_eq!(std::mem::size_of::<GpuLight>(), 64);
         assert_eq!(std::mem::size_of::<GpuSection>(), 16);

@@ -20,6 +20,7 @@ fn finish(
         normals,
         tangents,
         uv0,
+        uv1: Vec::new(),
         colors: Vec::new(),
         indices,
         sections: vec![MeshSection { first_index: 0, index_count: count }],

@@ -202,8 +202,9 @@ fn instances_past_the_table_are_refused_and_the_rest_draws() {
 
 #[test]
 fn meshes_past_the_vertex_pool_are_refused_and_the_rest_draws() {
-    // 100 packed vertices of 32 B: four 24-vertex cubes fit, a fifth does not.
-    let limits = SceneLimits { buffer_bytes: 3200, ..unlimited() };
+    // 100 packed vertices: four 24-vertex cubes fit, a fifth does not.
+    let vertex = std::mem::size_of::<renderer::gpu_types::PackedVertex>() as u64;
+    let limits = SceneLimits { buffer_bytes: 100 * vertex, ..unlimited() };
     let Some(mut r) = renderer(false, limits) else { return };
     let green = r.scene.insert_material(glowing(Vec3::Y, None)).expect("material");
     let meshes: Vec<Result<MeshId, SceneError>> =
@@ -212,10 +213,10 @@ fn meshes_past_the_vertex_pool_are_refused_and_the_rest_draws() {
     let Err(SceneError::Limit(refused)) = &meshes[4] else {
         panic!("the fifth mesh is refused, got {:?}", meshes[4]);
     };
-    assert_eq!((refused.limit, refused.value, refused.needed), (Limit::BufferSize, 3200, 5 * 24 * 32));
+    assert_eq!((refused.limit, refused.value, refused.needed), (Limit::BufferSize, 100 * vertex, 5 * 24 * vertex));
     assert!(refused.to_string().contains("the vertex pool"), "{refused}");
     let before = r.scene.memory();
-    assert_eq!(before.pool_used_bytes, 4 * (24 * 32 + 36 * 4), "the refused mesh left nothing in the pools");
+    assert_eq!(before.pool_used_bytes, 4 * (24 * vertex + 36 * 4), "the refused mesh left nothing in the pools");
 
     let objects: Vec<ObjectId> = meshes[..4]
         .iter()

@@ -24,15 +24,17 @@ struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec4<f32>,
     @location(2) tangent: vec4<f32>,
-    @location(3) uv: vec2<f32>,
+    @location(3) uv0: vec2<f32>,
     @location(4) color: vec4<f32>,
+    @location(5) uv1: vec2<f32>,
 };
 
 struct VertexOut {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) world_normal: vec3<f32>,
     @location(1) world_tangent: vec4<f32>,
-    @location(2) uv: vec2<f32>,
+    // Both UV sets: xy set 0, zw set 1 (see sample_material).
+    @location(2) uvs: vec4<f32>,
     @location(3) color: vec4<f32>,
     @location(4) @interpolate(flat) material: u32,
     @location(5) @interpolate(flat) instance: u32,
@@ -89,7 +91,7 @@ fn vs_main(vertex: VertexIn, @builtin(instance_index) instance_index: u32) -> Ve
     out.clip_position = frame.clip_from_world * vec4<f32>(world, 1.0);
     out.world_normal = transform_normal(inst, vertex.normal.xyz);
     out.world_tangent = vec4<f32>(transform_direction(inst, vertex.tangent.xyz), vertex.tangent.w);
-    out.uv = vertex.uv;
+    out.uvs = vec4<f32>(vertex.uv0, vertex.uv1);
     out.color = vertex.color;
     out.material = inst.material;
     out.instance = index;

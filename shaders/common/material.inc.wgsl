@@ -73,22 +73,28 @@ fn wrap_coord(x: f32, mode: u32, size: f32, lod: f32) -> f32 {
     }
 }
 
-// Samples slot `slot` of a material, or returns `fallback` when it has no texture.
-fn sample_material(mat: Material, slot: u32, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>, fallback: vec4<f32>) -> vec4<f32> {
+// Samples slot `slot` of a material, or returns `fallback` when it has no texture. `uvs`
+// holds both UV sets (xy set 0, zw set 1) and `ddx_uvs`/`ddy_uvs` their screen derivatives; bit 8
+// of the slot's flags picks the set.
+fn sample_material(mat: Material, slot: u32, uvs: vec4<f32>, ddx_uvs: vec4<f32>, ddy_uvs: vec4<f32>, fallback: vec4<f32>) -> vec4<f32> {
     let s = mat.textures[slot];
     let tex_ref = bitcast<u32>(s.row0.w);
     if (tex_ref == NO_TEXTURE) {
         return fallback;
     }
+    let wrap = bitcast<u32>(s.row1.w);
+    let second_set = (wrap & 256u) != 0u;
+    let uv = select(uvs.xy, uvs.zw, second_set);
+    let ddx = select(ddx_uvs.xy, ddx_uvs.zw, second_set);
+    let ddy = select(ddy_uvs.xy, ddy_uvs.zw, second_set);
     let t_uv = vec2<f32>(dot(s.row0.xy, uv) + s.row0.z, dot(s.row1.xy, uv) + s.row1.z);
     var t_ddx = vec2<f32>(dot(s.row0.xy, ddx), dot(s.row1.xy, ddx));
     var t_ddy = vec2<f32>(dot(s.row0.xy, ddy), dot(s.row1.xy, ddy));
-    let wrap = bitcast<u32>(s.row1.w);
     let modes = vec2<u32>(wrap & 3u, (wrap >> 2u) & 3u);
     let size = texture_size_ref(tex_ref);
     let lod = log2(max(length(t_ddx * size), length(t_ddy * size)));
     var w_uv = vec2<f32>(wrap_coord(t_uv.x, modes.x, size.x, lod), wrap_coord(t_uv.y, modes.y, size.y, lod));
-    let filters = wrap >> 4u;
+    let filters = (wrap >> 4u) & 15u;
     // One sample per call, after both branches: the portable tier fans every sample out to
     // eight arrays, and drivers without uniform branching (Mesa 22's llvmpipe) run every
     // branch, so a second call site doubled the G-buffer's texture work.
@@ -122,6 +128,6 @@ fn sample_material(mat: Material, slot: u32, uv: vec2<f32>, ddx: vec2<f32>, ddy:
 }
 
 // Base colour with alpha, including the factor and the vertex colour.
-fn material_base_color(mat: Material, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>, vertex_color: vec4<f32>) -> vec4<f32> {
-    return mat.base_color * vertex_color * sample_material(mat, 0u, uv, ddx, ddy, vec4<f32>(1.0));
+fn material_base_color(mat: Material, uvs: vec4<f32>, ddx: vec4<f32>, ddy: vec4<f32>, vertex_color: vec4<f32>) -> vec4<f32> {
+    return mat.base_color * vertex_color * sample_material(mat, 0u, uvs, ddx, ddy, vec4<f32>(1.0));
 }

@@ -24,7 +24,7 @@ struct Section {
 struct TextureSlot {
     // uv transform row 0 (a, b, tx), w = texture reference bits.
     row0: vec4<f32>,
-    // uv transform row 1 (c, d, ty), w = wrap flags bits.
+    // uv transform row 1 (c, d, ty), w = flags bits (wrap, filters, UV set: renderer::scene).
     row1: vec4<f32>,
 };
 

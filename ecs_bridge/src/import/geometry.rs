@@ -12,6 +12,8 @@ pub(super) struct Primitive {
     pub normals: Vec<Vec3>,
     pub tangents: Vec<Vec4>,
     pub uv0: Vec<Vec2>,
+    /// `None` when the source had one UV set.
+    pub uv1: Option<Vec<Vec2>>,
     /// `None` when the source had no vertex colours (white).
     pub colors: Option<Vec<Vec4>>,
     pub indices: Vec<u32>,
@@ -23,8 +25,12 @@ pub(super) struct RawPrimitive {
     pub normals: Option<Vec<Vec3>>,
     pub tangents: Option<Vec<Vec4>>,
     pub uv0: Option<Vec<Vec2>>,
+    pub uv1: Option<Vec<Vec2>>,
     pub colors: Option<Vec<Vec4>>,
     pub indices: Vec<u32>,
+    /// The UV set generated tangents follow: the normal map's (glTF: "the texture
+    /// coordinates associated with the normal texture"); set 1 only where `uv1` is there.
+    pub tangent_uv_set: u32,
 }
 
 /// What happened while completing a primitive, for the importer's warnings.
@@ -76,6 +82,7 @@ pub(super) struct Shape {
     pub normals: bool,
     pub tangents: bool,
     pub uv: bool,
+    pub uv1: bool,
     pub colors: bool,
 }
 
@@ -87,6 +94,7 @@ impl Shape {
             normals: raw.normals.is_some(),
             tangents: raw.tangents.is_some(),
             uv: raw.uv0.is_some(),
+            uv1: raw.uv1.is_some(),
             colors: raw.colors.is_some(),
         }
     }
@@ -96,7 +104,13 @@ impl Shape {
 /// beforehand.
 pub(super) fn completion_bytes(shape: Shape) -> u64 {
     // Position, normal, tangent and index, then the optional attributes.
-    let per_vertex = 12 + 12 + 16 + 4 + if shape.uv { 8 } else { 0 } + if shape.colors { 16 } else { 0 };
+    let per_vertex = 12
+        + 12
+        + 16
+        + 4
+        + if shape.uv { 8 } else { 0 }
+        + if shape.uv1 { 8 } else { 0 }
+        + if shape.colors { 16 } else { 0 };
     // Flat shading un-indexes every triangle; otherwise normals and tangents are rebuilt.
     let vertices = if shape.normals { shape.vertices } else { shape.indices };
     let triangles = shape.indices / 3;
@@ -112,7 +126,7 @@ pub(super) fn merge_bytes(prims: &[Primitive]) -> u64 {
     }
     let vertices: u64 = prims.iter().map(|p| p.positions.len() as u64).sum();
     let indices: u64 = prims.iter().map(|p| p.indices.len() as u64).sum();
-    vertices.saturating_mul(12 + 12 + 16 + 8 + 16).saturating_add(indices.saturating_mul(4))
+    vertices.saturating_mul(12 + 12 + 16 + 8 + 8 + 16).saturating_add(indices.saturating_mul(4))
 }
 
 /// Checks the primitive (counts and indices) and fills in missing normals and tangents.
@@ -126,6 +140,7 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
     check(raw.normals.as_ref().map(Vec::len), "normals")?;
     check(raw.tangents.as_ref().map(Vec::len), "tangents")?;
     check(raw.uv0.as_ref().map(Vec::len), "texture coordinates")?;
+    check(raw.uv1.as_ref().map(Vec::len), "second-set texture coordinates")?;
     check(raw.colors.as_ref().map(Vec::len), "colours")?;
     if !raw.indices.len().is_multiple_of(3) {
         return Err(format!("{} indices is not a whole number of triangles", raw.indices.len()));
@@ -136,12 +151,14 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
     if let Some(i) = raw.positions.iter().position(|p| !p.is_finite()) {
         return Err(format!("vertex {i} has a non-finite position"));
     }
+    let tangent_uv1 = raw.tangent_uv_set == 1 && raw.uv1.is_some();
     let mut prim = match raw.normals {
         Some(normals) => Primitive {
             normals: normals.into_iter().map(|v| sanitize_direction(v, Vec3::Z)).collect(),
             positions: raw.positions,
             tangents: raw.tangents.unwrap_or_default(),
             uv0: raw.uv0.unwrap_or_default(),
+            uv1: raw.uv1,
             colors: raw.colors,
             indices: raw.indices,
         },
@@ -150,14 +167,14 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
             flat_shaded(raw)
         }
     };
-    let has_uvs = !prim.uv0.is_empty();
+    let has_uvs = !prim.uv0.is_empty() || tangent_uv1;
     if prim.uv0.is_empty() {
         prim.uv0 = vec![Vec2::ZERO; prim.positions.len()];
     }
     if prim.tangents.len() != prim.positions.len() {
         if has_uvs {
             repairs.generated_tangents = true;
-            prim.tangents = mikktspace_tangents(&prim);
+            prim.tangents = mikktspace_tangents(&prim, tangent_uv1);
         } else {
             repairs.tangents_without_uvs = true;
             prim.tangents = prim.normals.iter().map(|&n| any_tangent(n)).collect();
@@ -187,6 +204,7 @@ fn flat_shaded(raw: RawPrimitive) -> Primitive {
     let gather4 = |v: &Vec<Vec4>, d: Vec4| raw.indices.iter().map(|&i| v.get(pick(i)).copied().unwrap_or(d)).collect();
     Primitive {
         uv0: raw.uv0.as_ref().map(gather2).unwrap_or_default(),
+        uv1: raw.uv1.as_ref().map(gather2),
         tangents: raw.tangents.as_ref().map(|t| gather4(t, Vec4::X)).unwrap_or_default(),
         colors: raw.colors.as_ref().map(|c| gather4(c, Vec4::ONE)),
         indices: (0..positions.len()).map(|i| u32::try_from(i).unwrap_or(0)).collect(),
@@ -207,6 +225,8 @@ fn any_tangent(normal: Vec3) -> Vec4 {
 
 struct MikkInput<'a> {
     prim: &'a Primitive,
+    /// The UV set the tangents follow.
+    uvs: &'a [Vec2],
     tangents: Vec<Vec4>,
 }
 
@@ -233,7 +253,7 @@ impl mikktspace::Geometry for MikkInput<'_> {
         self.prim.normals.get(self.vertex(face, vert)).map_or([0.0, 0.0, 1.0], Vec3::to_array)
     }
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        let uv = self.prim.uv0.get(self.vertex(face, vert)).copied().unwrap_or(Vec2::ZERO);
+        let uv = self.uvs.get(self.vertex(face, vert)).copied().unwrap_or(Vec2::ZERO);
         // glTF's v runs down the image; MikkTSpace expects it up (as Blender's exporter flips
         // it), so the bitangent sign comes out as glTF's normal maps expect (+Y up).
         if uv.is_finite() { [uv.x, 1.0 - uv.y] } else { [0.0; 2] }
@@ -246,9 +266,14 @@ impl mikktspace::Geometry for MikkInput<'_> {
     }
 }
 
-/// MikkTSpace tangents; vertices it could not handle get a tangent perpendicular to the normal.
-fn mikktspace_tangents(prim: &Primitive) -> Vec<Vec4> {
-    let mut input = MikkInput { prim, tangents: vec![Vec4::ZERO; prim.positions.len()] };
+/// MikkTSpace tangents along UV set 0 (or set 1 with `from_uv1`); vertices it could not
+/// handle get a tangent perpendicular to the normal.
+fn mikktspace_tangents(prim: &Primitive, from_uv1: bool) -> Vec<Vec4> {
+    let uvs = match &prim.uv1 {
+        Some(uv1) if from_uv1 => uv1.as_slice(),
+        _ => prim.uv0.as_slice(),
+    };
+    let mut input = MikkInput { prim, uvs, tangents: vec![Vec4::ZERO; prim.positions.len()] };
     // mikktspace 0.3 indexes out of bounds when the used vertices span no volume along their
     // widest axis (all equal) or an infinite one; such meshes get the fallback tangents.
     let (lo, hi) = prim
@@ -289,6 +314,7 @@ pub(super) fn merge(label: String, mut prims: Vec<Primitive>) -> Result<Option<M
         return Err(format!("mesh '{label}' has {vertex_count} vertices, more than 32-bit indices hold"));
     }
     let any_colors = prims.iter().any(|p| p.colors.is_some());
+    let any_uv1 = prims.iter().any(|p| p.uv1.is_some());
     if let [_] = prims.as_slice()
         && let Some(prim) = prims.pop()
     {
@@ -300,6 +326,7 @@ pub(super) fn merge(label: String, mut prims: Vec<Primitive>) -> Result<Option<M
             normals: prim.normals,
             tangents: prim.tangents,
             uv0: prim.uv0,
+            uv1: prim.uv1.unwrap_or_default(),
             colors: prim.colors.unwrap_or_default(),
             indices: prim.indices,
             sections: vec![MeshSection { first_index: 0, index_count }],
@@ -311,6 +338,7 @@ pub(super) fn merge(label: String, mut prims: Vec<Primitive>) -> Result<Option<M
         normals: Vec::with_capacity(vertex_count),
         tangents: Vec::with_capacity(vertex_count),
         uv0: Vec::with_capacity(vertex_count),
+        uv1: Vec::with_capacity(if any_uv1 { vertex_count } else { 0 }),
         colors: Vec::with_capacity(if any_colors { vertex_count } else { 0 }),
         indices: Vec::with_capacity(index_count),
         sections: Vec::with_capacity(prims.len()),
@@ -330,6 +358,10 @@ pub(super) fn merge(label: String, mut prims: Vec<Primitive>) -> Result<Option<M
         mesh.positions.extend(prim.positions);
         mesh.normals.extend(prim.normals);
         mesh.tangents.extend(prim.tangents);
+        if any_uv1 {
+            // A primitive with one set reads it for set 1, as it would on its own.
+            mesh.uv1.extend(prim.uv1.as_ref().unwrap_or(&prim.uv0));
+        }
         mesh.uv0.extend(prim.uv0);
         mesh.indices.extend(prim.indices.iter().map(|&i| i.saturating_add(base)));
         mesh.sections.push(MeshSection { first_index, index_count });
@@ -356,8 +388,10 @@ mod tests {
             normals: None,
             tangents: None,
             uv0: Some(vec![Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE]),
+            uv1: None,
             colors: None,
             indices: vec![0, 1, 2, 2, 1, 3],
+            tangent_uv_set: 0,
         };
         let mut repairs = Repairs::default();
         let prim = complete(raw, &mut repairs).expect("valid primitive");
@@ -376,9 +410,50 @@ mod tests {
             normals: None,
             tangents: None,
             uv0: None,
+            uv1: None,
             colors: None,
             indices: vec![0, 1, 7],
+            tangent_uv_set: 0,
         };
         assert!(complete(raw, &mut Repairs::default()).is_err());
+    }
+
+    /// A quad whose set 0 runs u along +X and set 1 runs u along +Y.
+    fn two_set_quad(tangent_uv_set: u32) -> RawPrimitive {
+        let positions = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE.with_z(0.0)];
+        RawPrimitive {
+            uv0: Some(positions.iter().map(|p| Vec2::new(p.x, p.y)).collect()),
+            uv1: Some(positions.iter().map(|p| Vec2::new(p.y, p.x)).collect()),
+            normals: Some(vec![Vec3::Z; 4]),
+            tangents: None,
+            colors: None,
+            indices: vec![0, 1, 2, 2, 1, 3],
+            tangent_uv_set,
+            positions,
+        }
+    }
+
+    #[test]
+    fn generated_tangents_follow_the_normal_maps_uv_set() {
+        for (set, along) in [(0, Vec3::X), (1, Vec3::Y)] {
+            let prim = complete(two_set_quad(set), &mut Repairs::default()).expect("valid primitive");
+            for t in &prim.tangents {
+                assert!((t.truncate() - along).length() < 1e-3, "set {set}: tangent {t:?}, expected {along}");
+            }
+        }
+    }
+
+    #[test]
+    fn merged_primitives_keep_both_sets_and_one_set_stands_in_for_two() {
+        let two = complete(two_set_quad(0), &mut Repairs::default()).expect("valid");
+        let one = complete(RawPrimitive { uv1: None, ..two_set_quad(0) }, &mut Repairs::default()).expect("valid");
+        let mesh = merge("m".into(), vec![two, one]).expect("fits").expect("two primitives");
+        assert_eq!(mesh.validate(), Ok(()));
+        assert_eq!(mesh.uv1.len(), 8);
+        assert_eq!(mesh.uv1[1], Vec2::new(0.0, 1.0), "the first primitive's own set 1");
+        assert_eq!(mesh.uv1[5], mesh.uv0[5], "the second reads its set 0 for set 1");
+        let alone = complete(RawPrimitive { uv1: None, ..two_set_quad(0) }, &mut Repairs::default()).expect("valid");
+        let mesh = merge("m".into(), vec![alone]).expect("fits").expect("one primitive");
+        assert!(mesh.uv1.is_empty(), "a mesh with one set stores none for set 1");
     }
 }

@@ -308,8 +308,14 @@ fn planned_bytes(doc: &Doc, prim: &json::mesh::Primitive) -> u64 {
         (a.count.0, a.count.0.saturating_mul(components).saturating_mul(4))
     };
     let (vertices, _) = declared(position);
-    let read =
-        [Semantic::Positions, Semantic::Normals, Semantic::Tangents, Semantic::TexCoords(0), Semantic::Colors(0)];
+    let read = [
+        Semantic::Positions,
+        Semantic::Normals,
+        Semantic::Tangents,
+        Semantic::TexCoords(0),
+        Semantic::TexCoords(1),
+        Semantic::Colors(0),
+    ];
     let attributes =
         read.into_iter().filter_map(attribute).map(|a| declared(a).1.saturating_mul(2)).fold(0, u64::saturating_add);
     let read_indices = prim.indices.map_or(vertices, |a| declared(a.value()).0);
@@ -323,6 +329,7 @@ fn planned_bytes(doc: &Doc, prim: &json::mesh::Primitive) -> u64 {
         normals: attribute(Semantic::Normals).is_some(),
         tangents: attribute(Semantic::Tangents).is_some(),
         uv: attribute(Semantic::TexCoords(0)).is_some(),
+        uv1: attribute(Semantic::TexCoords(1)).is_some(),
         colors: attribute(Semantic::Colors(0)).is_some(),
     };
     attributes.saturating_add(index_bytes).saturating_add(geometry::completion_bytes(shape))
@@ -340,8 +347,8 @@ fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<Mesh
     for (p, prim) in mesh.primitives.iter().enumerate() {
         ctx.check_time("reading meshes")?;
         let what = format!("mesh {index} primitive {p}");
-        let uv_set = prim.material.map_or(0, |m| material_uv_set(doc, m.value()));
-        let Some(raw) = read_primitive(doc, prim, &what, uv_set)? else {
+        let tangent_uv_set = prim.material.map_or(0, |m| normal_map_uv_set(doc, m.value()));
+        let Some(raw) = read_primitive(doc, prim, &what, tangent_uv_set)? else {
             continue;
         };
         let material = match prim.material {
@@ -370,34 +377,18 @@ fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<Mesh
     Ok(merged.map(|m| (m, materials)))
 }
 
-/// The UV set a material's textures read (the base colour texture's, else the first one's).
-/// Meshes carry one UV set: a material whose textures read different sets reads this one
-/// for all of them (with a warning).
-fn material_uv_set(doc: &Doc, material: usize) -> u32 {
-    let Some(m) = doc.root.materials.get(material) else { return 0 };
-    let pbr = &m.pbr_metallic_roughness;
-    let sets: Vec<u32> = [
-        pbr.base_color_texture.as_ref().map(|t| t.tex_coord),
-        pbr.metallic_roughness_texture.as_ref().map(|t| t.tex_coord),
-        m.normal_texture.as_ref().map(|t| t.tex_coord),
-        m.occlusion_texture.as_ref().map(|t| t.tex_coord),
-        m.emissive_texture.as_ref().map(|t| t.tex_coord),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    let set = sets.first().copied().unwrap_or(0);
-    if sets.iter().any(|&s| s != set) {
-        doc.ctx.warn("a material's textures read different UV sets; all of them read the first one's");
-    }
-    set
+/// The UV set a material's normal map reads (its `KHR_texture_transform` override included):
+/// generated tangents follow it. Set 0 for a material without a normal map.
+fn normal_map_uv_set(doc: &Doc, material: usize) -> u32 {
+    let Some(t) = doc.root.materials.get(material).and_then(|m| m.normal_texture.as_ref()) else { return 0 };
+    gltf_material::normal_transform(t).and_then(|(_, set)| set).unwrap_or(t.tex_coord)
 }
 
 fn read_primitive(
     doc: &Doc,
     prim: &json::mesh::Primitive,
     what: &str,
-    uv_set: u32,
+    tangent_uv_set: u32,
 ) -> Result<Option<RawPrimitive>, ImportError> {
     let ctx = doc.ctx;
     let mode = match prim.mode {
@@ -416,11 +407,10 @@ fn read_primitive(
     if prim.attributes.keys().any(|k| matches!(k, Checked::Valid(Semantic::Joints(_) | Semantic::Weights(_)))) {
         ctx.warn("skinning is not supported; skinned meshes are imported in their bind pose");
     }
-    // The material's UV set, or set 0 where the primitive lacks it.
-    let uv_set = if attribute(Semantic::TexCoords(uv_set)).is_some() { uv_set } else { 0 };
     // Every attribute read must match POSITION's count: checked before any data is read.
     let vertex_count = doc.accessor_count(position)?;
-    let semantics = [Semantic::Normals, Semantic::Tangents, Semantic::TexCoords(uv_set), Semantic::Colors(0)];
+    let semantics =
+        [Semantic::Normals, Semantic::Tangents, Semantic::TexCoords(0), Semantic::TexCoords(1), Semantic::Colors(0)];
     for (semantic, accessor) in semantics.into_iter().filter_map(|s| Some((s.clone(), attribute(s)?))) {
         let count = doc.accessor_count(accessor)?;
         if count != vertex_count {
@@ -445,10 +435,11 @@ fn read_primitive(
         Some(a) => Some(vec4s(floats(a, "TANGENT", &[Type::Vec4])?.1)),
         None => None,
     };
-    let uv0 = match attribute(Semantic::TexCoords(uv_set)) {
-        Some(a) => Some(vec2s(floats(a, &format!("TEXCOORD_{uv_set}"), &[Type::Vec2])?.1)),
-        None => None,
+    let uv_set = |set: u32| match attribute(Semantic::TexCoords(set)) {
+        Some(a) => Ok(Some(vec2s(floats(a, &format!("TEXCOORD_{set}"), &[Type::Vec2])?.1))),
+        None => Ok::<_, ImportError>(None),
     };
+    let (uv0, uv1) = (uv_set(0)?, uv_set(1)?);
     let colors = match attribute(Semantic::Colors(0)) {
         Some(a) => match floats(a, "COLOR_0", &[Type::Vec3, Type::Vec4])? {
             (3, v) => {
@@ -483,7 +474,7 @@ fn read_primitive(
         ctx.warn("primitives without triangles are skipped");
         return Ok(None);
     }
-    Ok(Some(RawPrimitive { positions, normals, tangents, uv0, colors, indices }))
+    Ok(Some(RawPrimitive { positions, normals, tangents, uv0, uv1, colors, indices, tangent_uv_set }))
 }
 
 fn vec2s(flat: Vec<f32>) -> Vec<Vec2> {

@@ -209,7 +209,7 @@ fn import_material(
         out.emissive_texture = info(t, ColorSpace::Srgb, uses)?;
     }
     if let Some(t) = &m.normal_texture {
-        let transform = t.extensions.as_ref().and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
+        let transform = normal_transform(t);
         out.normal_texture = texture_ref(doc, uses, t.index.value(), t.tex_coord, transform, ColorSpace::Linear)?;
     }
     if let Some(t) = &m.occlusion_texture {
@@ -217,6 +217,11 @@ fn import_material(
         out.occlusion_texture = texture_ref(doc, uses, t.index.value(), t.tex_coord, transform, ColorSpace::Linear)?;
     }
     Ok((out, bake))
+}
+
+/// The KHR_texture_transform of a normal texture, with its `texCoord` override if any.
+pub(super) fn normal_transform(t: &json::material::NormalTexture) -> Option<(UvTransform, Option<u32>)> {
+    t.extensions.as_ref().and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")))
 }
 
 /// KHR_texture_transform read from raw JSON (normal and occlusion texture infos).
@@ -264,7 +269,13 @@ fn texture_ref(
         return Err(ctx.malformed(format!("texture {texture} uses sampler {}, which does not exist", sampler.value())));
     }
     let (transform, tex_coord_override) = transform.unwrap_or_default();
-    let tex_coord = tex_coord_override.unwrap_or(tex_coord);
+    let mut tex_coord = tex_coord_override.unwrap_or(tex_coord);
+    if tex_coord > 1 {
+        ctx.warn(format!(
+            "texture {texture} reads TEXCOORD_{tex_coord}; meshes keep sets 0 and 1, so it reads TEXCOORD_0"
+        ));
+        tex_coord = 0;
+    }
     let sane = |v: Vec2, d: Vec2| if v.is_finite() { v } else { d };
     let transform = UvTransform {
         offset: sane(transform.offset, Vec2::ZERO),

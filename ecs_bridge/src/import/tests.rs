@@ -2,6 +2,7 @@
 //! buffers, strips, skipped points, materials, lights, cameras, hierarchies and cycles.
 
 use super::{ImportLimits, ImportedScene, import_file};
+use glam::Vec2;
 
 /// Writes `text` to a fresh temp folder, imports it and checks the meshes are valid.
 fn import_text(name: &str, text: &str) -> ImportedScene {
@@ -104,14 +105,14 @@ fn png_data_uri(rgba: [u8; 4]) -> String {
     format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes.into_inner()))
 }
 
-/// One triangle with TEXCOORD_0 and _1 and `material` (a JSON object) over textures 0
-/// (white) and 1 (black, glossiness 0.5).
-fn spec_gloss_document(material: &str) -> String {
+/// One triangle with TEXCOORD_0 and a different TEXCOORD_1 and `material` (a JSON object)
+/// over textures 0 (white) and 1 (black, glossiness 0.5).
+fn two_uv_set_document(material: &str) -> String {
     use base64::Engine as _;
     let floats: Vec<f32> = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] // positions
         .into_iter()
         .chain([0.0, 0.0, 1.0, 0.0, 0.0, 1.0]) // uv0
-        .chain([0.0, 0.0, 1.0, 0.0, 0.0, 1.0]) // uv1
+        .chain([0.5, 0.5, 1.0, 0.5, 0.5, 1.0]) // uv1
         .collect();
     let bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
     let data = base64::engine::general_purpose::STANDARD.encode(&bytes);
@@ -141,7 +142,7 @@ fn specular_glossiness_converts_factors_and_ignores_the_fallback() {
     let material = r#"{"pbrMetallicRoughness": {"baseColorTexture": {"index": 1}, "metallicFactor": 1},
         "extensions": {"KHR_materials_pbrSpecularGlossiness":
             {"diffuseFactor": [0.5, 0.5, 0.5, 0.8], "specularFactor": [0, 0, 0], "glossinessFactor": 0.25}}}"#;
-    let scene = import_text("sg_factors.gltf", &spec_gloss_document(material));
+    let scene = import_text("sg_factors.gltf", &two_uv_set_document(material));
     let m = &scene.materials[0];
     assert_eq!(m.desc.metallic, 0.0);
     assert!((m.desc.roughness - 0.75).abs() < 1e-6);
@@ -156,7 +157,7 @@ fn specular_glossiness_textures_are_baked_with_their_uv_set_and_transform() {
             "extensions": {"KHR_texture_transform": {"offset": [0.5, 0], "scale": [2, 2]}}},
         "specularGlossinessTexture": {"index": 1, "texCoord": 1,
             "extensions": {"KHR_texture_transform": {"offset": [0.5, 0], "scale": [2, 2]}}}}}}"#;
-    let scene = import_text("sg_textures.gltf", &spec_gloss_document(material));
+    let scene = import_text("sg_textures.gltf", &two_uv_set_document(material));
     let m = &scene.materials[0];
     let base = m.base_color_texture.as_ref().expect("a baked base colour");
     let metal_rough = m.metallic_roughness_texture.as_ref().expect("a baked metallic-roughness");
@@ -174,9 +175,32 @@ fn specular_glossiness_textures_are_baked_with_their_uv_set_and_transform() {
     // Different UV sets cannot share one baked texture: the specular-glossiness texture is
     // left out with a warning, its factors (white specular, gloss 1: a smooth metal) stand in.
     let mixed = material.replacen(r#""texCoord": 1,"#, r#""texCoord": 0,"#, 1);
-    let scene = import_text("sg_mixed.gltf", &spec_gloss_document(&mixed));
+    let scene = import_text("sg_mixed.gltf", &two_uv_set_document(&mixed));
     assert!(scene.warnings.iter().any(|w| w.contains("different UV sets")), "{:?}", scene.warnings);
     let m = &scene.materials[0];
     let metal_rough = m.metallic_roughness_texture.as_ref().expect("baked from the factors");
     assert_eq!(scene.textures[metal_rough.texture].rgba8[..4], [0, 0, 255, 255]);
+}
+
+#[test]
+fn each_texture_reads_its_own_uv_set_and_meshes_keep_both() {
+    // Base colour on set 1, the normal map on set 0 through its transform's override (1 -> 0).
+    let material = r#"{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1}},
+        "normalTexture": {"index": 1, "texCoord": 1, "extensions": {"KHR_texture_transform": {"texCoord": 0}}}}"#;
+    let scene = import_text("two_sets.gltf", &two_uv_set_document(material));
+    assert!(scene.warnings.iter().all(|w| !w.contains("UV set")), "{:?}", scene.warnings);
+    let m = &scene.materials[0];
+    assert_eq!(m.base_color_texture.as_ref().map(|t| t.tex_coord), Some(1));
+    assert_eq!(m.normal_texture.as_ref().map(|t| t.tex_coord), Some(0), "the transform's override");
+    let mesh = &scene.meshes[0];
+    assert_eq!(mesh.uv0, [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0)]);
+    assert_eq!(mesh.uv1, [Vec2::new(0.5, 0.5), Vec2::new(1.0, 0.5), Vec2::new(0.5, 1.0)]);
+}
+
+#[test]
+fn a_texture_on_a_third_uv_set_reads_the_first_with_a_warning() {
+    let material = r#"{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 2}}}"#;
+    let scene = import_text("third_set.gltf", &two_uv_set_document(material));
+    assert!(scene.warnings.iter().any(|w| w.contains("TEXCOORD_2")), "{:?}", scene.warnings);
+    assert_eq!(scene.materials[0].base_color_texture.as_ref().map(|t| t.tex_coord), Some(0));
 }

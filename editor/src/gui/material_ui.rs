@@ -1,5 +1,5 @@
 //! Material parameters in the Inspector: base colour, metallic, roughness, emissive, alpha
-//! and the texture slots (shown, not yet reassignable), plus the edit tracker the Inspector
+//! and the texture slots (their UV set editable, the texture shown but not yet reassignable), plus the edit tracker the Inspector
 //! uses to merge one drag into one undo step and the value widgets that write only what the
 //! user changed (showing a value never writes it).
 
@@ -54,14 +54,27 @@ fn unit_slider(value: &mut f32) -> egui::Slider<'_> {
     egui::Slider::new(value, 0.0..=1.0).update_while_editing(false).clamping(SliderClamping::Edits)
 }
 
-fn slot_ui(ui: &mut egui::Ui, name: &str, slot: Option<&TextureSlot>) {
+/// A texture slot: its texture (not yet reassignable; hover for its transform) and the UV set
+/// it reads, 0 or 1 (a mesh with one set reads it for both).
+fn slot_ui(ui: &mut egui::Ui, t: &mut Tracker, name: &str, slot: Option<&mut TextureSlot>) {
     ui.label(name);
     match slot {
-        Some(s) => ui
-            .monospace(format!("{}", s.texture))
-            .on_hover_text(format!("uv{} offset {:?} scale {:?}", s.tex_coord, s.offset, s.scale)),
-        None => ui.weak("none"),
-    };
+        Some(s) => {
+            ui.horizontal(|ui| {
+                ui.monospace(format!("{}", s.texture)).on_hover_text(format!(
+                    "offset {:?} scale {:?} rotation {} rad",
+                    s.offset, s.scale, s.rotation_rad
+                ));
+                for set in [0, 1] {
+                    let r = ui.selectable_value(&mut s.tex_coord, set, format!("UV {set}"));
+                    t.track(&r.accessible_name(format!("{name} UV set {set}")));
+                }
+            });
+        }
+        None => {
+            ui.weak("none");
+        }
+    }
     ui.end_row();
 }
 
@@ -113,10 +126,10 @@ pub fn material_ui(ui: &mut egui::Ui, t: &mut Tracker, key: &str, def: &mut Mate
         ui.label("Double sided");
         t.track(&ui.checkbox(&mut def.double_sided, "").accessible_name("Double sided"));
         ui.end_row();
-        slot_ui(ui, "Base colour tex", def.base_color_texture.as_ref());
-        slot_ui(ui, "Metal/rough tex", def.metallic_roughness_texture.as_ref());
-        slot_ui(ui, "Normal tex", def.normal_texture.as_ref());
-        slot_ui(ui, "Occlusion tex", def.occlusion_texture.as_ref());
-        slot_ui(ui, "Emissive tex", def.emissive_texture.as_ref());
+        slot_ui(ui, t, "Base colour tex", def.base_color_texture.as_mut());
+        slot_ui(ui, t, "Metal/rough tex", def.metallic_roughness_texture.as_mut());
+        slot_ui(ui, t, "Normal tex", def.normal_texture.as_mut());
+        slot_ui(ui, t, "Occlusion tex", def.occlusion_texture.as_mut());
+        slot_ui(ui, t, "Emissive tex", def.emissive_texture.as_mut());
     });
 }

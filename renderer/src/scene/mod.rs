@@ -190,6 +190,11 @@ fn instance_usage() -> wgpu::BufferUsages {
     wgpu::BufferUsages::STORAGE
 }
 
+/// Bit 8 of a texture slot's flags: the slot reads the second UV set. Sets past 1 read set 0.
+fn uv_set_bit(tex_coord: u32) -> u32 {
+    u32::from(tex_coord == 1) << 8
+}
+
 fn wrap_bits(mode: WrapMode) -> u32 {
     match mode {
         WrapMode::Repeat => 0,
@@ -297,7 +302,7 @@ impl Scene {
                     mesh.positions[i],
                     mesh.normals[i],
                     mesh.tangents[i],
-                    mesh.uv0[i],
+                    [mesh.uv0[i], mesh.uv1.get(i).copied().unwrap_or(mesh.uv0[i])],
                     mesh.colors.get(i).copied().unwrap_or(white),
                 )
             })
@@ -394,7 +399,8 @@ impl Scene {
         self.pending_upload_bytes += inserted.uploaded_bytes;
         let s = &texture.sampler;
         // Bits 0-3 wrap u and v; 4 magnify nearest, 5 minify nearest, 6 no mipmaps, 7 nearest
-        // mip level (see `sample_material` in shaders/common/material.inc.wgsl).
+        // mip level (see `sample_material` in shaders/common/material.inc.wgsl); bit 8, the
+        // UV set, is the material's (`pack_material_static`).
         let wrap_flags = wrap_bits(s.wrap_u)
             | (wrap_bits(s.wrap_v) << 2)
             | (u32::from(!s.mag_linear) << 4)
@@ -424,7 +430,12 @@ impl Scene {
                 // KHR_texture_transform: T * R * S with R = [c s; -s c].
                 textures[slot] = GpuTextureSlot {
                     row0: [c * t.scale.x, s * t.scale.y, t.offset.x, f32::from_bits(*reference)],
-                    row1: [-s * t.scale.x, c * t.scale.y, t.offset.y, f32::from_bits(*wrap)],
+                    row1: [
+                        -s * t.scale.x,
+                        c * t.scale.y,
+                        t.offset.y,
+                        f32::from_bits(*wrap | uv_set_bit(tex.tex_coord)),
+                    ],
                 };
             }
         }
