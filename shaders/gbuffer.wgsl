@@ -29,6 +29,16 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
     if (mat.alpha.w > 0.5 && base.a < mat.alpha.x) {
         discard;
     }
+    var out: GBufferOut;
+    if (is_unlit(mat)) {
+        // Unlit: the base colour goes to the emissive target, orm.a = 0 tells the lighting
+        // pass to add nothing else; albedo keeps the colour for the debug views.
+        out.albedo = vec4<f32>(base.rgb, 1.0);
+        out.normal_f0 = vec4<f32>(shading_normal(in, front, vec3<f32>(0.5, 0.5, 1.0), 1.0, false), 0.04);
+        out.orm = vec4<f32>(1.0, 1.0, 0.0, 0.0);
+        out.emissive = vec4<f32>(unlit_radiance(base.rgb, frame.camera_position.w), 1.0);
+        return out;
+    }
     let normal_sample = sample_material(mat, 2u, in.uvs, ddx, ddy, vec4<f32>(0.5, 0.5, 1.0, 1.0));
     let has_normal_map = bitcast<u32>(mat.textures[2].row0.w) != NO_TEXTURE;
     let n = shading_normal(in, front, normal_sample.xyz, mat.params.z, has_normal_map);
@@ -36,7 +46,6 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
     let occlusion = sample_material(mat, 3u, in.uvs, ddx, ddy, vec4<f32>(1.0)).r;
     let emissive = sample_material(mat, 4u, in.uvs, ddx, ddy, vec4<f32>(1.0)).rgb * mat.emissive.rgb;
 
-    var out: GBufferOut;
     out.albedo = vec4<f32>(base.rgb, 1.0);
     if (frame.debug.x == 7u) {
         out.albedo = vec4<f32>(hash_color(in.instance), 1.0);

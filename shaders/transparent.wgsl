@@ -32,6 +32,10 @@ fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
         discard;
     }
     let base = material_base_color(mat, in.uvs, ddx, ddy, in.color);
+    if (is_unlit(mat)) {
+        // Unlit: the base colour is the display-referred colour before tonemapping.
+        return vec4<f32>(encode_output(display, tonemap(display, base.rgb)), clamp(base.a, 0.0, 1.0));
+    }
     let normal_sample = sample_material(mat, 2u, in.uvs, ddx, ddy, vec4<f32>(0.5, 0.5, 1.0, 1.0));
     let has_normal_map = bitcast<u32>(mat.textures[2].row0.w) != NO_TEXTURE;
     let n = shading_normal(in, front, normal_sample.xyz, mat.params.z, has_normal_map);

@@ -82,6 +82,9 @@ pub struct MaterialDef {
     pub occlusion_texture: Option<TextureSlot>,
     #[serde(default)]
     pub emissive_texture: Option<TextureSlot>,
+    /// KHR_materials_unlit (see `renderer::MaterialDesc::unlit`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub unlit: bool,
 }
 
 fn one() -> f32 {
@@ -112,6 +115,7 @@ impl MaterialDef {
                 AlphaMode::Blend => AlphaModeDef::Blend,
             },
             double_sided: d.double_sided,
+            unlit: d.unlit,
             base_color_texture: None,
             metallic_roughness_texture: None,
             normal_texture: None,
@@ -157,6 +161,24 @@ impl MaterialDef {
                 AlphaModeDef::Blend => AlphaMode::Blend,
             },
             double_sided: self.double_sided,
+            unlit: self.unlit,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unlit_round_trips_through_scene_text_and_older_files_read_lit() {
+        let def = MaterialDef { unlit: true, ..MaterialDef::default() };
+        let text = ron::to_string(&def).expect("serialise");
+        assert!(text.contains("unlit:true"), "{text}");
+        assert_eq!(ron::from_str::<MaterialDef>(&text).expect("parse"), def);
+        assert!(def.to_desc(|_| None).unlit, "the renderer gets it");
+        let lit = ron::to_string(&MaterialDef::default()).expect("serialise");
+        assert!(!lit.contains("unlit"), "lit materials write nothing new: {lit}");
+        assert!(!ron::from_str::<MaterialDef>(&lit).expect("parse").unlit);
     }
 }

@@ -215,3 +215,22 @@ fn a_texture_slots_uv_set_is_one_undoable_click() {
     ed.execute(EditorCommand::Undo).expect("undo");
     assert_eq!(tex_coord(ed), Some(0), "undo restores set 0");
 }
+
+#[test]
+fn unlit_is_one_undoable_click_in_the_inspector() {
+    let Some(mut ed) = editor() else { return };
+    ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("create");
+    let cube = ed.world.entity(ed.selection[0]).expect("alive");
+    let key = ed.world.get::<ecs_bridge::MaterialRef>(cube).expect("material").0[0].clone();
+    let steps_before = ed.undo.len();
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::CheckBox, "Unlit").click();
+    h.run();
+    let (ed, _) = h.state_mut();
+    let unlit = |ed: &Editor| ed.world.material(&key).map(|m| m.unlit);
+    assert_eq!(unlit(ed), Some(true), "the click makes the material unlit");
+    assert_eq!(ed.undo.len(), steps_before + 1, "one undo step");
+    ed.execute(EditorCommand::Undo).expect("undo");
+    assert_eq!(unlit(ed), Some(false), "undo makes it lit again");
+}

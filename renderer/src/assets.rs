@@ -236,6 +236,10 @@ pub struct MaterialDesc {
     pub emissive_texture: Option<TextureRef>,
     pub alpha_mode: AlphaMode,
     pub double_sided: bool,
+    /// KHR_materials_unlit: the surface shows its base colour (times the vertex colour, with
+    /// its alpha) as it is, unlit and unshadowed, whatever the exposure; every other parameter
+    /// is ignored.
+    pub unlit: bool,
 }
 
 impl Default for MaterialDesc {
@@ -256,6 +260,7 @@ impl Default for MaterialDesc {
             emissive_texture: None,
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
+            unlit: false,
         }
     }
 }

@@ -214,7 +214,9 @@ pub struct GpuMaterial {
     pub alpha: [f32; 4],
     /// base colour, metallic-roughness, normal, occlusion, emissive.
     pub textures: [GpuTextureSlot; 5],
-    pub _pad: [f32; 8],
+    /// Shading model (0 lit, 1 unlit), unused x3.
+    pub shading: [u32; 4],
+    pub _pad: [f32; 4],
 }
 
 /// Light record: 64 bytes.

@@ -127,6 +127,19 @@ fn sample_material(mat: Material, slot: u32, uvs: vec4<f32>, ddx_uvs: vec4<f32>,
     return sample_texture_ref(tex_ref, w_uv, t_ddx, t_ddy);
 }
 
+// Whether the material is unlit (KHR_materials_unlit): it shows its base colour as it is.
+fn is_unlit(mat: Material) -> bool {
+    return mat.shading.x == SHADING_UNLIT;
+}
+
+// The HDR radiance an unlit surface writes so that, after `exposure`, it is its base colour:
+// unlit surfaces look the same at any exposure, as in the glTF Sample Viewer. Bounded to the
+// half-float range of the HDR targets (reached above EV100 15, where very bright colours
+// then darken slightly).
+fn unlit_radiance(base: vec3<f32>, exposure: f32) -> vec3<f32> {
+    return min(base / max(exposure, 1e-30), vec3<f32>(65000.0));
+}
+
 // Base colour with alpha, including the factor and the vertex colour.
 fn material_base_color(mat: Material, uvs: vec4<f32>, ddx: vec4<f32>, ddy: vec4<f32>, vertex_color: vec4<f32>) -> vec4<f32> {
     return mat.base_color * vertex_color * sample_material(mat, 0u, uvs, ddx, ddy, vec4<f32>(1.0));

@@ -36,8 +36,13 @@ struct Material {
     // alpha cutoff, double sided (1/0), blended (1/0), alpha-tested (1/0).
     alpha: vec4<f32>,
     textures: array<TextureSlot, 5>,
-    pad: array<vec4<f32>, 2>,
+    // x: shading model, SHADING_LIT or SHADING_UNLIT (KHR_materials_unlit); yzw unused.
+    shading: vec4<u32>,
+    pad: vec4<f32>,
 };
+
+const SHADING_LIT: u32 = 0u;
+const SHADING_UNLIT: u32 = 1u;
 
 struct Light {
     position_range: vec4<f32>,

@@ -21,6 +21,7 @@ use super::{Ctx, ImportError, ImportStats, ImportedScene, glb, gltf_material, gl
 const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_lights_punctual",
     "KHR_materials_emissive_strength",
+    gltf_material::UNLIT_EXTENSION,
     "KHR_texture_transform",
     "KHR_mesh_quantization",
     super::gltf_instancing::EXTENSION,

@@ -1,5 +1,6 @@
 //! glTF materials, textures, samplers and images (KHR_texture_transform,
-//! KHR_materials_emissive_strength and EXT_texture_webp included); images are decoded in parallel.
+//! KHR_materials_emissive_strength, KHR_materials_unlit and EXT_texture_webp included); images
+//! are decoded in parallel.
 //!
 //! A glTF texture used both as colour and as data becomes two textures (sRGB and linear).
 //! An image that is missing or cannot be decoded is left out with a warning: the material
@@ -16,6 +17,9 @@ use super::gltf::Doc;
 use super::gltf_specgloss;
 use super::images::{self, Encoded, EncodedBytes};
 use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, uri};
+
+/// The extension that marks a material unlit (an empty object).
+pub(super) const UNLIT_EXTENSION: &str = "KHR_materials_unlit";
 
 /// The extension that gives a texture a WebP image.
 pub(super) const WEBP_EXTENSION: &str = "EXT_texture_webp";
@@ -145,6 +149,7 @@ fn import_material(
         emissive_strength,
         alpha_mode,
         double_sided: m.double_sided,
+        unlit: m.extensions.as_ref().is_some_and(|e| e.others.contains_key(UNLIT_EXTENSION)),
         ..MaterialDesc::default()
     };
     let spec_gloss = gltf_specgloss::read(m);

@@ -204,3 +204,19 @@ fn a_texture_on_a_third_uv_set_reads_the_first_with_a_warning() {
     assert!(scene.warnings.iter().any(|w| w.contains("TEXCOORD_2")), "{:?}", scene.warnings);
     assert_eq!(scene.materials[0].base_color_texture.as_ref().map(|t| t.tex_coord), Some(0));
 }
+
+#[test]
+fn khr_materials_unlit_marks_the_material_and_is_accepted_when_required() {
+    let material = r#"{"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.6, 1]},
+        "extensions": {"KHR_materials_unlit": {}}}"#;
+    let document = two_uv_set_document(material).replacen(
+        r#""extensionsUsed": ["#,
+        r#""extensionsRequired": ["KHR_materials_unlit"], "extensionsUsed": ["KHR_materials_unlit", "#,
+        1,
+    );
+    let scene = import_text("unlit.gltf", &document);
+    assert!(scene.materials[0].desc.unlit);
+    assert!((scene.materials[0].desc.base_color.y - 0.4).abs() < 1e-6);
+    let lit = import_text("lit.gltf", &two_uv_set_document(r#"{"pbrMetallicRoughness": {}}"#));
+    assert!(!lit.materials[0].desc.unlit);
+}

@@ -1,7 +1,7 @@
 //! Compressed glTF content (part of `import_corpus`): EXT_meshopt_compression models compared
 //! with their uncompressed originals, corrupt and oversized compressed views, fallback buffers
-//! that do not exist, and EXT_texture_webp textures compared with the PNG they were made from.
-//! The models are in `tests/data/` (see its README for how each was made).
+//! that do not exist, and EXT_texture_webp textures compared with the PNG they were made from;
+//! beside them the KHR_materials_unlit model made by the same tool. The models are in `tests/data/` (see its README for how each was made).
 
 use std::path::PathBuf;
 
@@ -303,4 +303,14 @@ fn webp_textures_decode_like_their_png_original() {
     json["textures"][0]["extensions"] = Value::Null;
     let plain = import_ok(&dir.write("plain.glb", &to_glb(&json, &bin)));
     assert_eq!(pixel_error(texture(&plain), png), (0.0, 0));
+}
+
+#[test]
+fn the_unlit_model_is_the_original_with_its_materials_unlit() {
+    let original = import_ok(&box_textured());
+    let unlit = import_ok(&data("box_unlit.glb"));
+    assert!(unlit.warnings.is_empty(), "{:?}", unlit.warnings);
+    assert_same_geometry(&original, &unlit, 1e-6, 1e-6);
+    assert!(unlit.materials.iter().all(|m| m.desc.unlit) && !original.materials.iter().any(|m| m.desc.unlit));
+    assert_eq!(pixel_error(texture(&unlit), texture(&original)), (0.0, 0), "the base colour texture is kept");
 }

@@ -1,7 +1,8 @@
-//! Material parameters in the Inspector: base colour, metallic, roughness, emissive, alpha
-//! and the texture slots (their UV set editable, the texture shown but not yet reassignable), plus the edit tracker the Inspector
-//! uses to merge one drag into one undo step and the value widgets that write only what the
-//! user changed (showing a value never writes it).
+//! Material parameters in the Inspector: base colour, metallic, roughness, emissive, alpha,
+//! unlit and the texture slots (their UV set editable, the texture shown but not yet
+//! reassignable), plus the edit tracker the Inspector uses to merge one drag into one undo step
+//! and the value widgets that write only what the user changed (showing a value never writes
+//! it).
 
 use ecs_bridge::MaterialDef;
 use ecs_bridge::materials::{AlphaModeDef, TextureSlot};
@@ -125,6 +126,13 @@ pub fn material_ui(ui: &mut egui::Ui, t: &mut Tracker, key: &str, def: &mut Mate
         ui.end_row();
         ui.label("Double sided");
         t.track(&ui.checkbox(&mut def.double_sided, "").accessible_name("Double sided"));
+        ui.end_row();
+        ui.label("Unlit");
+        t.track(
+            &ui.checkbox(&mut def.unlit, "")
+                .on_hover_text("Shows the base colour as it is, without lights or shadows (KHR_materials_unlit)")
+                .accessible_name("Unlit"),
+        );
         ui.end_row();
         slot_ui(ui, t, "Base colour tex", def.base_color_texture.as_mut());
         slot_ui(ui, t, "Metal/rough tex", def.metallic_roughness_texture.as_mut());

@@ -456,7 +456,8 @@ impl Scene {
                 if matches!(desc.alpha_mode, AlphaMode::Mask { .. }) { 1.0 } else { 0.0 },
             ],
             textures,
-            _pad: [0.0; 8],
+            shading: [u32::from(desc.unlit), 0, 0, 0],
+            _pad: [0.0; 4],
         }
     }
 
