@@ -102,6 +102,25 @@ pub struct Light {
     pub casts_shadows: bool,
 }
 
+/// KHR_materials_variants of a mesh entity: its own material keys (`default`) and each named
+/// variant's, one key per mesh section. The entity's [`MaterialRef`] is the set in use;
+/// switching a variant is an edit of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MaterialVariants {
+    pub default: Vec<String>,
+    pub variants: Vec<(String, Vec<String>)>,
+}
+
+impl MaterialVariants {
+    /// The material keys of the variant named `name`, or the default set for `None`.
+    pub fn keys(&self, name: Option<&str>) -> Option<&[String]> {
+        match name {
+            None => Some(&self.default),
+            Some(name) => self.variants.iter().find(|(n, _)| n == name).map(|(_, k)| k.as_slice()),
+        }
+    }
+}
+
 /// A camera kept from an import (the viewport can look through it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraComponent {

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::assets::{AssetLibrary, mesh_sub, texture_sub};
-use crate::components::{AssetRef, Light};
+use crate::components::{AssetRef, Light, MaterialVariants};
 use crate::import::{ImportError, ImportLimits, ImportedScene, ImportedTextureRef, import_file};
 use crate::materials::{MaterialDef, TextureSlot};
 use crate::project::Project;
@@ -99,12 +99,19 @@ pub fn spawn_imported(
         r.rotation = node.rotation.to_array();
         r.scale = node.scale.into();
         if let Some(mesh) = node.mesh {
+            let keys = |materials: &[Option<usize>]| -> Vec<String> {
+                let key = |m: &Option<usize>| m.and_then(|m| material_keys.get(m).cloned());
+                materials.iter().map(|m| key(m).unwrap_or_else(|| default_key.clone())).collect()
+            };
             r.mesh = Some(AssetRef::new(asset_path, mesh_sub(mesh)));
-            r.materials = node
-                .materials
-                .iter()
-                .map(|m| m.and_then(|m| material_keys.get(m).cloned()).unwrap_or_else(|| default_key.clone()))
-                .collect();
+            r.materials = keys(&node.materials);
+            if !node.material_variants.is_empty() {
+                let variants = imported.variants.iter().zip(&node.material_variants);
+                r.material_variants = Some(MaterialVariants {
+                    default: r.materials.clone(),
+                    variants: variants.map(|(name, materials)| (name.clone(), keys(materials))).collect(),
+                });
+            }
         }
         r.light = node
             .light

@@ -6,7 +6,7 @@ use glam::{Quat, Vec3};
 use renderer::{LightKind, Movability};
 use serde::{Deserialize, Serialize};
 
-use crate::components::{AssetRef, CameraComponent, Light, Transform};
+use crate::components::{AssetRef, CameraComponent, Light, MaterialVariants, Transform};
 
 /// The largest entity id: 2^53 - 1, so an id survives a round trip through an f64 (JSON,
 /// scripts) and allocating after the largest id in a file can never overflow a `u64`.
@@ -148,6 +148,9 @@ pub struct EntityRecord {
     pub light: Option<LightRecord>,
     #[serde(default)]
     pub camera: Option<CameraRecord>,
+    /// KHR_materials_variants: the material sets `materials` can switch between.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material_variants: Option<MaterialVariants>,
     #[serde(default)]
     pub movability: MovabilityDef,
     #[serde(default = "default_groups")]
@@ -170,6 +173,7 @@ impl EntityRecord {
             materials: Vec::new(),
             light: None,
             camera: None,
+            material_variants: None,
             movability: MovabilityDef::Movable,
             // New entities and imports are in no visibility group until the user picks one.
             groups: 0,

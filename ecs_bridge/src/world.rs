@@ -7,8 +7,8 @@ use std::collections::{BTreeMap, HashMap};
 use glam::Mat4;
 
 use crate::components::{
-    AssetRef, CameraComponent, Children, EntityId, GlobalTransform, Groups, Light, MaterialRef, MeshRef,
-    MovabilityComponent, Name, Parent, RenderLink, Transform, Visible,
+    AssetRef, CameraComponent, Children, EntityId, GlobalTransform, Groups, Light, MaterialRef, MaterialVariants,
+    MeshRef, MovabilityComponent, Name, Parent, RenderLink, Transform, Visible,
 };
 use crate::journal::{ChangeKind, Journal};
 use crate::materials::MaterialDef;
@@ -224,6 +224,9 @@ impl TrackedWorld {
         if let Some(camera) = &record.camera {
             builder.add(CameraComponent::from(camera));
         }
+        if let (Some(_), Some(variants)) = (&record.mesh, &record.material_variants) {
+            builder.add(variants.clone());
+        }
         let e = self.world.spawn(builder.build());
         self.by_id.insert(EntityId(record.id), e);
         self.next_id = self.next_id.max(record.id + 1);
@@ -252,6 +255,7 @@ impl TrackedWorld {
         r.materials = self.get::<MaterialRef>(e).map(|m| m.0).unwrap_or_default();
         r.light = self.get::<Light>(e).map(|l| (&l).into());
         r.camera = self.get::<CameraComponent>(e).map(|c| (&c).into());
+        r.material_variants = self.get::<MaterialVariants>(e);
         r.movability = self.get::<MovabilityComponent>(e).map(|m| m.0.into()).unwrap_or_default();
         r.groups = self.get::<Groups>(e).map_or(0, |g| g.0);
         r.visible = self.get::<Visible>(e).is_none_or(|v| v.0);
@@ -499,6 +503,13 @@ impl TrackedWorld {
         }
         if self.get::<Visible>(e).map(|v| v.0) != Some(record.visible) {
             self.set_visible(e, record.visible)?;
+        }
+        // The variants' sets only name materials; the renderer sees the one in use (above).
+        if self.get::<MaterialVariants>(e) != record.material_variants {
+            let _ = self.world.remove_one::<MaterialVariants>(e);
+            if let (Some(_), Some(variants)) = (&record.mesh, &record.material_variants) {
+                let _ = self.world.insert_one(e, variants.clone());
+            }
         }
         Ok(e)
     }

@@ -234,3 +234,33 @@ fn unlit_is_one_undoable_click_in_the_inspector() {
     ed.execute(EditorCommand::Undo).expect("undo");
     assert_eq!(unlit(ed), Some(false), "undo makes it lit again");
 }
+
+#[test]
+fn picking_a_material_variant_switches_the_model_in_one_undoable_step() {
+    let Some(mut ed) = editor() else { return };
+    let dir = std::env::temp_dir().join(format!("editor-variants-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    ed.execute(EditorCommand::NewProject { path: dir.clone(), overwrite: false }).expect("new project");
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ecs_bridge/tests/data/variants_quad.gltf");
+    ed.execute(EditorCommand::Import { file: model, parent: None, position: None }).expect("import");
+    let quad = ed.world.hierarchy_order().into_iter().find(|&e| ed.world.name(e) == "switching").expect("quad");
+    let colour = |ed: &Editor| {
+        let key = ed.world.get::<ecs_bridge::MaterialRef>(quad).expect("materials").0[0].clone();
+        ed.world.material(&key).map(|m| m.base_color)
+    };
+    assert_eq!(colour(&ed), Some([1.0, 0.0, 0.0, 1.0]), "imported in its own (red) material");
+    let steps_before = ed.undo.len();
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_role(egui::accesskit::Role::ComboBox).click();
+    h.run();
+    h.get_by_label("Green").click();
+    h.run();
+    let (ed, _) = h.state_mut();
+    assert_eq!(colour(ed), Some([0.0, 1.0, 0.0, 1.0]), "the Green variant's material");
+    assert_eq!(ed.undo.len(), steps_before + 1, "one undo step");
+    assert_eq!(ed.undo.undo_label(), Some("Variant Green"));
+    ed.execute(EditorCommand::Undo).expect("undo");
+    assert_eq!(colour(ed), Some([1.0, 0.0, 0.0, 1.0]), "undo restores the default");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use super::geometry::{self, RawPrimitive, Repairs};
 use super::gltf_meshopt::{self, DecodedView};
+use super::gltf_variants::{self, SectionMaterials};
 use super::{Ctx, ImportError, ImportStats, ImportedScene, glb, gltf_material, gltf_scene, uri};
 
 /// Extensions this importer implements (or, for quantization, reads without special handling).
@@ -26,6 +27,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     super::gltf_instancing::EXTENSION,
     super::gltf_specgloss::EXTENSION,
+    gltf_variants::EXTENSION,
     gltf_meshopt::EXTENSION,
     gltf_material::WEBP_EXTENSION,
 ];
@@ -89,6 +91,7 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
         textures,
         materials,
         nodes,
+        variants: gltf_variants::names(&doc),
         warnings: Vec::new(),
         stats,
         files_read: Vec::new(),
@@ -98,7 +101,7 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
 /// Primitives without a material get glTF's default material (base colour 1, metallic 1,
 /// roughness 1), which is not the renderer's default.
 fn default_material_for_unassigned(materials: &mut Vec<super::ImportedMaterial>, mesh_map: &mut MeshMap) {
-    let sections = mesh_map.iter_mut().flatten().flat_map(|(_, m)| m.iter_mut());
+    let sections = mesh_map.iter_mut().flatten().flat_map(|(_, m)| m.slots_mut());
     let mut unassigned = sections.filter(|m| m.is_none()).peekable();
     if unassigned.peek().is_none() {
         return;
@@ -249,7 +252,7 @@ fn load_buffers<'a>(
 }
 
 /// Imported meshes, plus for each glTF mesh its index among them and its section materials.
-pub(super) type MeshMap = Vec<Option<(usize, Vec<Option<usize>>)>>;
+pub(super) type MeshMap = Vec<Option<(usize, SectionMaterials)>>;
 
 fn import_meshes(doc: &Doc) -> Result<(Vec<renderer::MeshData>, MeshMap), ImportError> {
     let ctx = doc.ctx;
@@ -336,14 +339,16 @@ fn planned_bytes(doc: &Doc, prim: &json::mesh::Primitive) -> u64 {
     attributes.saturating_add(index_bytes).saturating_add(geometry::completion_bytes(shape))
 }
 
-/// A mesh and the material of each of its sections.
-type MeshWithMaterials = (renderer::MeshData, Vec<Option<usize>>);
+/// A mesh and the materials of its sections.
+type MeshWithMaterials = (renderer::MeshData, SectionMaterials);
 
 fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<MeshWithMaterials>, ImportError> {
     let ctx = doc.ctx;
     let label = mesh.name.clone().unwrap_or_else(|| format!("mesh {index}"));
     let mut prims = Vec::new();
     let mut materials = Vec::new();
+    let mut variant_materials = Vec::new();
+    let variant_count = gltf_variants::names(doc).len();
     let mut repairs = Repairs::default();
     for (p, prim) in mesh.primitives.iter().enumerate() {
         ctx.check_time("reading meshes")?;
@@ -362,6 +367,7 @@ fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<Mesh
         ctx.reserve(geometry::completion_bytes(geometry::Shape::of(&raw)), || format!("{what}: normals and tangents"))?;
         let done = geometry::complete(raw, &mut repairs).map_err(|e| ctx.malformed(format!("{what}: {e}")))?;
         prims.push(done);
+        variant_materials.push(gltf_variants::primitive_materials(doc, prim, material, variant_count, &what)?);
         materials.push(material);
     }
     if repairs.flat_normals {
@@ -375,7 +381,8 @@ fn import_mesh(doc: &Doc, index: usize, mesh: &json::Mesh) -> Result<Option<Mesh
     }
     ctx.reserve(geometry::merge_bytes(&prims), || format!("merging the primitives of mesh {index}"))?;
     let merged = geometry::merge(label, prims).map_err(|e| ctx.malformed(e))?;
-    Ok(merged.map(|m| (m, materials)))
+    let variants = gltf_variants::by_variant(&materials, &variant_materials, variant_count);
+    Ok(merged.map(|m| (m, SectionMaterials { base: materials, variants })))
 }
 
 /// The UV set a material's normal map reads (its `KHR_texture_transform` override included):

@@ -130,6 +130,7 @@ pub(super) fn instance_nodes(
         return Vec::new();
     };
     let materials = std::mem::take(&mut parent_node.materials);
+    let material_variants = std::mem::take(&mut parent_node.material_variants);
     let width = instances.len().to_string().len();
     instances
         .iter()
@@ -141,6 +142,7 @@ pub(super) fn instance_nodes(
             scale: t.scale,
             mesh: Some(mesh),
             materials: materials.clone(),
+            material_variants: material_variants.clone(),
             ..ImportedNode::named(format!("{} #{i:0width$}", parent_node.name))
         })
         .collect()

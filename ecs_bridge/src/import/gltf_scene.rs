@@ -140,7 +140,8 @@ fn import_node(doc: &Doc, index: usize, node: &json::Node, mesh_map: &MeshMap) -
         }
         if let Some(Some((imported, materials))) = mesh_map.get(mesh) {
             out.mesh = Some(*imported);
-            out.materials.clone_from(materials);
+            out.materials.clone_from(&materials.base);
+            out.material_variants.clone_from(&materials.variants);
         }
     }
     if node.skin.is_some() {

@@ -17,6 +17,7 @@ mod gltf_material;
 mod gltf_meshopt;
 mod gltf_scene;
 mod gltf_specgloss;
+mod gltf_variants;
 mod images;
 mod meshopt_filters;
 mod obj;
@@ -104,6 +105,8 @@ pub struct ImportedScene {
     pub materials: Vec<ImportedMaterial>,
     /// Parents come before their children.
     pub nodes: Vec<ImportedNode>,
+    /// KHR_materials_variants names, in order ([`ImportedNode::material_variants`] follows it).
+    pub variants: Vec<String>,
     /// Unsupported features and repaired problems, each listed once.
     pub warnings: Vec<String>,
     pub stats: ImportStats,
@@ -191,6 +194,9 @@ pub struct ImportedNode {
     pub mesh: Option<usize>,
     /// One per section of the mesh; `None` means the default material.
     pub materials: Vec<Option<usize>>,
+    /// Per variant of [`ImportedScene::variants`], one material per section; empty when the
+    /// mesh maps no variant.
+    pub material_variants: Vec<Vec<Option<usize>>>,
     pub light: Option<ImportedLight>,
     pub camera: Option<ImportedCamera>,
 }
@@ -205,6 +211,7 @@ impl ImportedNode {
             scale: Vec3::ONE,
             mesh: None,
             materials: Vec::new(),
+            material_variants: Vec::new(),
             light: None,
             camera: None,
         }

@@ -85,6 +85,7 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
         textures,
         materials,
         nodes,
+        variants: Vec::new(),
         warnings: Vec::new(),
         stats,
         files_read: Vec::new(),

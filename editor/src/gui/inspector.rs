@@ -340,6 +340,9 @@ pub fn inspector_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut Inspecto
                 report(log::Level::Error, &format!("edit failed: {e:#}"));
             }
         }
+        if let Some(primary) = editor.world.entity(original.id) {
+            super::variants_ui::variants_ui(ui, editor, primary);
+        }
         // Materials of the primary selection, edited in the world's material table.
         let mut mt = Tracker::default();
         for key in &edited.materials {

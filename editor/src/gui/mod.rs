@@ -20,6 +20,7 @@ pub mod profiler_checks;
 pub mod redraw;
 pub mod render_settings;
 pub mod shaders;
+pub mod variants_ui;
 pub mod viewport;
 pub mod viewport_mirror;
 
