@@ -1,4 +1,4 @@
-//! Fuzzing on stable Rust: every glTF, GLB and OBJ file of `../shared/testdata` and
+//! Fuzzing on stable Rust: every glTF, GLB, OBJ and FBX file of `../shared/testdata` and
 //! `ecs_bridge/tests/data` (with the `.bin`, image and `.mtl` files beside it) and every scene
 //! file (`*.scene.ron` under `projects/`, `tests/` and the test data) is mutated by a seeded
 //! mutator (bit flips, byte values, truncation, splices from other corpus files, deletions,
@@ -214,6 +214,7 @@ fn huge_number(rng: &mut Rng, out: &mut Vec<u8>) -> String {
 enum Kind {
     Gltf,
     Obj,
+    Fbx,
     Scene,
 }
 
@@ -244,6 +245,8 @@ fn corpus(short: bool) -> Vec<Target> {
                 Kind::Gltf
             } else if name.ends_with(".obj") {
                 Kind::Obj
+            } else if name.ends_with(".fbx") {
+                Kind::Fbx
             } else if name.ends_with(".scene.ron") {
                 Kind::Scene
             } else {
@@ -507,7 +510,7 @@ fn copy_files(files: &[PathBuf], to: &Path) {
 /// Runs one mutant through its reader and checks what came back.
 fn run_case(kind: Kind, path: &Path) -> Outcome {
     match kind {
-        Kind::Gltf | Kind::Obj => {
+        Kind::Gltf | Kind::Obj | Kind::Fbx => {
             let limits = ImportLimits {
                 memory_budget_bytes: BUDGET_BYTES,
                 time_limit: IMPORT_TIME_LIMIT,

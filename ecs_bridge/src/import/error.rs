@@ -13,7 +13,7 @@ pub enum ImportError {
     // The io error is part of the message, not a `source`, so chains print it once.
     #[error("{}: cannot read {what}: {error}", path.display())]
     Io { path: PathBuf, what: String, error: std::io::Error },
-    #[error("{}: unsupported file type '{extension}' (expected .gltf, .glb or .obj)", path.display())]
+    #[error("{}: unsupported file type '{extension}' (expected .gltf, .glb, .obj or .fbx)", path.display())]
     UnsupportedFileType { path: PathBuf, extension: String },
     #[error("{}: {message}", path.display())]
     Malformed { path: PathBuf, message: String },

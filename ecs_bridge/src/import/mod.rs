@@ -1,4 +1,4 @@
-//! Model importers (glTF 2.0 and OBJ/MTL) that turn a file into renderer-ready CPU data.
+//! Model importers (glTF 2.0, OBJ/MTL and FBX) that turn a file into renderer-ready CPU data.
 //!
 //! Import is bounded in time and memory by [`ImportLimits`], never panics on bad input and
 //! returns an [`ImportError`] that names the file and the problem. Memory is one budget per
@@ -8,6 +8,8 @@
 
 mod budget;
 mod error;
+mod fbx;
+mod fbx_material;
 mod geometry;
 mod glb;
 mod gltf;
@@ -228,12 +230,25 @@ pub struct ImportedCamera {
     pub aspect: Option<f32>,
 }
 
-/// Imports a `.gltf`, `.glb` or `.obj` file (extension compared case-insensitively).
+/// The model file extensions [`import_file`] reads (lower case; compared case-insensitively):
+/// every list of importable files in the editor (File > Import, the assets panel, drag and
+/// drop, `editor import` and `editor render`) is this one.
+pub const MODEL_EXTENSIONS: [&str; 4] = ["gltf", "glb", "obj", "fbx"];
+
+/// Whether `path` has one of the [`MODEL_EXTENSIONS`].
+pub fn is_model_file(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| MODEL_EXTENSIONS.iter().any(|m| e.eq_ignore_ascii_case(m)))
+}
+
+/// Imports a `.gltf`, `.glb`, `.obj` or `.fbx` file (extension compared case-insensitively).
 pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, ImportError> {
     let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     let format = match extension.as_str() {
         "gltf" | "glb" => Format::Gltf,
         "obj" => Format::Obj,
+        "fbx" => Format::Fbx,
         _ => {
             return Err(ImportError::UnsupportedFileType { path: path.to_owned(), extension });
         }
@@ -243,6 +258,7 @@ pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, 
     let mut scene = match format {
         Format::Gltf => gltf::import(&ctx, &bytes)?,
         Format::Obj => obj::import(&ctx, &bytes)?,
+        Format::Fbx => fbx::import(&ctx, &bytes)?,
     };
     scene.warnings = ctx.take_warnings();
     let files = std::mem::take(&mut *ctx.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
@@ -257,6 +273,7 @@ pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, 
 enum Format {
     Gltf,
     Obj,
+    Fbx,
 }
 
 /// State shared by the steps of one import: file, limits, clock, memory budget, warnings,
