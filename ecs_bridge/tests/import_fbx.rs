@@ -72,7 +72,7 @@ fn check_cube(scene: &ImportedScene) {
 fn cube_geometry_sections_and_attributes() {
     let scene = import("cube.fbx");
     check_cube(&scene);
-    assert_eq!(scene.nodes[0].name, "cube", "the root is named after the file");
+    assert_eq!(scene.nodes.len(), 1, "ufbx's root (the identity) is left out: {:?}", scene.nodes);
     assert_eq!(scene.nodes[0].parent, None);
 }
 
@@ -123,7 +123,7 @@ fn hierarchy_keeps_local_transforms() {
     let parent = node(&scene, "Parent");
     let child = node(&scene, "Child");
     let grandchild = node(&scene, "Grandchild");
-    assert_eq!(parent.parent, Some(0));
+    assert_eq!(parent.parent, None);
     assert_eq!(child.parent, scene.nodes.iter().position(|n| n.name == "Parent"));
     assert_eq!(grandchild.parent, scene.nodes.iter().position(|n| n.name == "Child"));
     for (i, n) in scene.nodes.iter().enumerate() {

@@ -11,7 +11,7 @@ use crate::core::{Editor, EditorCommand};
 
 #[derive(Debug, Args)]
 pub struct ImportArgs {
-    /// glTF (.gltf, .glb) or OBJ files.
+    /// glTF (.gltf, .glb), OBJ or FBX files.
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     /// Project folder; created when missing or empty.

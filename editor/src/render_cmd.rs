@@ -1,5 +1,5 @@
 //! `editor render`: headless rendering to a PNG of a project's scene, of a model file
-//! (.gltf, .glb, .obj) without a project, or (with neither) of the renderer's built-in demo
+//! (.gltf, .glb, .obj, .fbx) without a project, or (with neither) of the renderer's built-in demo
 //! scene. Render settings come from `--preset`, then the scene's saved settings, then the
 //! flags (`--tonemapper`, `--encoding`, `--exposure`, `--ambient`, `--background`, `--fov`,
 //! `--near`, `--far`, `--aa`), each overriding the one before.
@@ -20,7 +20,7 @@ pub use crate::core::headless_renderer;
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// Project folder, or a model file (.gltf, .glb, .obj) rendered without a project
+    /// Project folder, or a model file (.gltf, .glb, .obj, .fbx) rendered without a project
     /// (default: the built-in demo scene).
     pub project: Option<PathBuf>,
     /// Scene of the project (default: the project's default scene).
@@ -205,12 +205,6 @@ impl RenderArgs {
     }
 }
 
-fn is_model_file(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| ["gltf", "glb", "obj"].iter().any(|m| e.eq_ignore_ascii_case(m)))
-}
-
 /// Renders a model file without a project: the preset's (or the default) settings and lights;
 /// a default sun when neither the preset nor the model brings a light.
 fn render_model(args: &RenderArgs, path: &Path, size: (u32, u32)) -> anyhow::Result<(image::RgbaImage, Renderer)> {
@@ -246,7 +240,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let file = std::fs::File::create(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
     let size = (args.size.width, args.size.height);
     let (image, stats) = match &args.project {
-        Some(path) if is_model_file(path) => {
+        Some(path) if ecs_bridge::import::is_model_file(path) => {
             let (image, renderer) = render_model(args, path, size)?;
             (image, renderer.stats())
         }

@@ -66,3 +66,48 @@ fn render_takes_a_quality_preset() {
     assert_eq!(image::open(&out).expect("a PNG").to_rgba8().dimensions(), (64, 48));
     let _ = std::fs::remove_file(out);
 }
+
+/// A hand-written FBX test model of `ecs_bridge/tests/data/fbx`.
+fn fbx_model(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../ecs_bridge/tests/data/fbx").join(name)
+}
+
+#[test]
+fn import_takes_an_fbx_file_with_its_meshes_materials_and_texture() {
+    let dir = std::env::temp_dir().join(format!("editor-cli-fbx-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = editor().arg("import").arg(fbx_model("cube.fbx")).arg("--into").arg(&dir).output().expect("run editor");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scene = ecs_bridge::SceneFile::load(&dir.join("scenes/main.scene.ron")).expect("saved scene");
+    let cube = scene.entities.iter().find(|e| e.name == "Cube").expect("an entity for the FBX node 'Cube'");
+    let mesh = cube.mesh.as_ref().expect("the cube has a mesh");
+    assert!(mesh.path.ends_with("cube.fbx"), "{mesh:?}");
+    assert_eq!(cube.materials.len(), 2, "one material per section: {:?}", cube.materials);
+    let root = scene.entities.iter().find(|e| e.name == "cube").expect("the file's root node");
+    assert_eq!(cube.parent, Some(root.id));
+    // The model came into the project with the texture it reads.
+    let folder = dir.join(std::path::Path::new(&mesh.path).parent().expect("a folder"));
+    assert!(folder.join("checker.png").is_file(), "{}", folder.display());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn render_takes_an_fbx_file() {
+    if !has_adapter() {
+        eprintln!("skipping: no GPU adapter");
+        return;
+    }
+    let out = std::env::temp_dir().join(format!("editor-cli-fbx-{}.png", std::process::id()));
+    let status = editor()
+        .arg("render")
+        .arg(fbx_model("cube.fbx"))
+        .args(["--size", "96x64", "--out"])
+        .arg(&out)
+        .output()
+        .expect("run editor");
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let image = image::open(&out).expect("a PNG").to_rgba8();
+    // The cube fills the middle of the frame: its centre differs from the corner (background).
+    assert_ne!(image.get_pixel(48, 32), image.get_pixel(1, 1));
+    let _ = std::fs::remove_file(out);
+}

@@ -11,7 +11,7 @@
 //!
 //! Each FBX mesh becomes one mesh with one section per material it uses; polygons are split
 //! with ufbx's triangulation, vertices are per face corner (normals, UV sets 0 and 1, colour
-//! set 0). Nodes keep their local transforms under a root node named after the file.
+//! set 0). Nodes keep their local transforms (ufbx's root node is left out where it is the identity).
 //! Materials are in `fbx_material.rs`. Lights, cameras, skinning, blend shapes, animation,
 //! curves and NURBS are not imported; each is named in a warning when the file has some.
 
@@ -42,7 +42,7 @@ pub(super) fn import(ctx: &Ctx, bytes: &[u8]) -> Result<ImportedScene, ImportErr
     ctx.check_time("building FBX meshes")?;
     let (materials, textures) = fbx_material::import_materials(ctx, scene, &mut stats)?;
     ctx.check_time("decoding FBX textures")?;
-    let nodes = import_nodes(ctx, scene, &mesh_parts);
+    let nodes = import_nodes(scene, &mesh_parts);
     Ok(ImportedScene {
         source: ctx.path.to_owned(),
         meshes,
@@ -316,23 +316,25 @@ fn vec4_at(attr: &ufbx::VertexVec4, corner: u32) -> Option<Vec4> {
     Some(Vec4::new(v.x as f32, v.y as f32, v.z as f32, v.w as f32)).filter(|v| v.is_finite())
 }
 
-/// The node tree from ufbx's root (named after the file), parents before children.
-fn import_nodes(ctx: &Ctx, scene: &ufbx::Scene, mesh_parts: &MeshParts) -> Vec<ImportedNode> {
-    let stem = ctx.path.file_stem().map_or_else(|| "fbx".to_owned(), |s| s.to_string_lossy().into_owned());
+/// The node tree under ufbx's root, parents before children. The root itself (ufbx's, not
+/// the file's) is left out unless it moves or draws something: the importing side puts the
+/// nodes under a root of its own, named after the file.
+fn import_nodes(scene: &ufbx::Scene, mesh_parts: &MeshParts) -> Vec<ImportedNode> {
     let mut nodes = Vec::with_capacity(scene.nodes.len());
-    let mut stack: Vec<(&ufbx::Node, Option<usize>)> = vec![(&scene.root_node, None)];
+    let root: &ufbx::Node = &scene.root_node;
+    let keep_root = root.mesh.is_some() || trs(&root.local_transform) != (Vec3::ZERO, Quat::IDENTITY, Vec3::ONE);
+    let mut stack: Vec<(&ufbx::Node, Option<usize>)> = if keep_root {
+        vec![(root, None)]
+    } else {
+        root.children.as_ref().iter().rev().map(|c| (&**c, None)).collect()
+    };
     // ufbx's nodes form a tree; the bound only guards against a broken one.
     while let Some((node, parent)) = stack.pop().filter(|_| nodes.len() <= scene.nodes.len()) {
         let name: &str = &node.element.name;
-        let name = match (parent, name.is_empty()) {
-            (None, _) => stem.clone(),
-            (Some(_), true) => format!("node {}", node.element.typed_id),
-            (Some(_), false) => name.to_owned(),
-        };
+        let name = if name.is_empty() { format!("node {}", node.element.typed_id) } else { name.to_owned() };
         let mut out = ImportedNode::named(name);
         out.parent = parent;
-        let (translation, rotation, scale) = trs(&node.local_transform);
-        (out.translation, out.rotation, out.scale) = (translation, rotation, scale);
+        (out.translation, out.rotation, out.scale) = trs(&node.local_transform);
         if let Some(mesh) = &node.mesh
             && let Some(Some((index, slots))) = mesh_parts.get(mesh.element.typed_id as usize)
         {

@@ -1,16 +1,14 @@
 //! The Assets panel: the files under the project's `assets/` folder as a tree, then the editor's
-//! built-in starter models (`core::builtin`); model files (glTF, GLB, OBJ) have an Import button
+//! built-in starter models (`core::builtin`); model files (glTF, GLB, OBJ, FBX) have an Import button
 //! that brings them into the scene (an import copies the files into the project).
 
 use std::path::{Path, PathBuf};
 
 use crate::core::Editor;
 
-/// Model files the editor imports.
+/// Model files the editor imports (`ecs_bridge::import::MODEL_EXTENSIONS`).
 pub fn is_model(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| ["gltf", "glb", "obj"].contains(&e.to_ascii_lowercase().as_str()))
+    ecs_bridge::import::is_model_file(path)
 }
 
 fn dir_ui(ui: &mut egui::Ui, dir: &Path, depth: usize, import: &mut Option<PathBuf>) {

@@ -233,14 +233,14 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(dir.join("models")).expect("dir");
         std::fs::create_dir_all(dir.join(".hidden")).expect("dir");
-        for f in ["b.GLB", "a.gltf", "c.obj", "notes.txt"] {
+        for f in ["b.GLB", "a.gltf", "c.obj", "d.Fbx", "notes.txt"] {
             std::fs::write(dir.join(f), "x").expect("file");
         }
-        let mut browser = FileBrowser::open_file(&dir, &["gltf", "glb", "obj"], "Import");
+        let mut browser = FileBrowser::open_file(&dir, &ecs_bridge::import::MODEL_EXTENSIONS, "Import");
         let listing = browser.listing();
         let names = |v: &[PathBuf]| v.iter().map(|p| name_of(p)).collect::<Vec<_>>();
         assert_eq!(names(&listing.folders), ["models"]);
-        assert_eq!(names(&listing.files), ["a.gltf", "b.GLB", "c.obj"]);
+        assert_eq!(names(&listing.files), ["a.gltf", "b.GLB", "c.obj", "d.Fbx"]);
         assert_eq!(browser.choice(), None, "nothing selected yet");
         let mut save = FileBrowser::save_file(&dir, "session", "ron", "Save");
         assert_eq!(save.choice(), Some(browser.dir.join("session.ron")));

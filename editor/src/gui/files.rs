@@ -9,8 +9,8 @@ use std::time::{Duration, Instant, SystemTime};
 use super::file_browser::FileBrowser;
 use crate::core::Editor;
 
-/// Model files File > Import takes.
-pub const MODEL_EXTENSIONS: [&str; 3] = ["gltf", "glb", "obj"];
+/// Model files File > Import takes: every format the importers read.
+pub use ecs_bridge::import::MODEL_EXTENSIONS;
 
 /// How often unsaved changes go to the recovery file.
 pub const AUTOSAVE_EVERY: Duration = Duration::from_secs(60);
@@ -33,7 +33,7 @@ impl PathAction {
             Self::NewProject => "New project (an empty folder)",
             Self::OpenProject => "Open project (a folder with project.ron)",
             Self::SaveAs => "Save project as (an empty folder)",
-            Self::Import => "Import a model (.gltf, .glb, .obj)",
+            Self::Import => "Import a model (.gltf, .glb, .obj, .fbx)",
             Self::SaveScript => "Save the recorded script (.ron)",
         }
     }

@@ -198,7 +198,11 @@ pub fn shell_ui(ui: &mut egui::Ui, editor: &mut Editor, gui: &mut GuiState) {
         } else {
             console::report(
                 log::Level::Error,
-                &format!("cannot import {}: not a .gltf, .glb or .obj file", file.display()),
+                &format!(
+                    "cannot import {}: not a .{} file",
+                    file.display(),
+                    ecs_bridge::import::MODEL_EXTENSIONS.join(", .")
+                ),
             );
         }
     }
