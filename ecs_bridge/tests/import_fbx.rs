@@ -287,3 +287,52 @@ fn budget_and_vertex_limits_hold() {
     let error = import_file(&data("cube.fbx"), &few).expect_err("24 corners > 10");
     assert_eq!(error.kind(), "limit-exceeded", "{error}");
 }
+
+#[test]
+fn a_texture_on_the_second_uv_set_with_a_uv_scale() {
+    let dir = TempDir::new("fbx-uv-set");
+    dir.write("checker.png", &std::fs::read(data("checker.png")).expect("png"));
+    let cube = std::fs::read_to_string(data("cube.fbx")).expect("cube");
+    let edited = cube.replace(
+        "P: \"UVSet\", \"KString\", \"\", \"\", \"UVMap\"",
+        "P: \"UVSet\", \"KString\", \"\", \"\", \"Lightmap\"\n\t\t\tP: \"Scaling\", \"Vector\", \"\", \"A\", 2.0, 4.0, 1.0",
+    );
+    assert_ne!(edited, cube);
+    let scene = import_file(&dir.write("cube.fbx", edited.as_bytes()), &ImportLimits::default()).expect("imports");
+    let checker = scene.materials.iter().find(|m| m.desc.label == "Checker").expect("Checker");
+    let reference = checker.base_color_texture.expect("a base colour texture");
+    assert_eq!(reference.tex_coord, 1, "the texture names the second UV set");
+    // ufbx's UV-to-texture matrix of a texture scaled 2 x 4 (the image drawn larger), in the
+    // renderer's flipped v: the scale, and the offset that keeps v = 1 (FBX's v = 0) in place.
+    assert_eq!(reference.transform.scale, Vec2::new(0.5, 0.25));
+    assert_eq!(reference.transform.offset, Vec2::new(0.0, 0.75));
+}
+
+#[test]
+fn a_big_file_past_the_time_limit_is_cancelled() {
+    // A 300 x 300 grid of quads as ASCII text (some MB): ufbx's progress callback sees the
+    // limit pass while it parses.
+    let n = 300;
+    let vertices: Vec<String> = (0..=n).flat_map(|y| (0..=n).map(move |x| format!("{x},0,{y}"))).collect();
+    let faces: Vec<String> = (0..n)
+        .flat_map(|y| (0..n).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let i = y * (n + 1) + x;
+            format!("{},{},{},{}", i, i + n + 1, i + n + 2, -(i as i64 + 1) - 1)
+        })
+        .collect();
+    let text = format!(
+        "; FBX 7.4.0 project file\nFBXHeaderExtension: {{\n\tFBXVersion: 7400\n}}\nObjects: {{\n\tGeometry: 1, \"Geometry::Grid\", \"Mesh\" {{\n\t\tVertices: *{} {{\n\t\t\ta: {}\n\t\t}}\n\t\tPolygonVertexIndex: *{} {{\n\t\t\ta: {}\n\t\t}}\n\t}}\n\tModel: 2, \"Model::Grid\", \"Mesh\" {{\n\t}}\n}}\nConnections: {{\n\tC: \"OO\", 2, 0\n\tC: \"OO\", 1, 2\n}}\n",
+        vertices.len() * 3,
+        vertices.join(","),
+        faces.len() * 4,
+        faces.join(","),
+    );
+    let dir = TempDir::new("fbx-big");
+    let path = dir.write("grid.fbx", text.as_bytes());
+    let scene = import_file(&path, &ImportLimits::default()).expect("the grid imports within the default limits");
+    assert_eq!(scene.meshes[0].indices.len(), n * n * 6);
+    let limits = ImportLimits { time_limit: std::time::Duration::ZERO, ..ImportLimits::default() };
+    let error = import_file(&path, &limits).expect_err("no time at all");
+    assert_eq!(error.kind(), "timed-out", "{error}");
+}

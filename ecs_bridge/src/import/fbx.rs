@@ -205,7 +205,14 @@ fn mesh_primitives(
     // ufbx defines the parts even for a mesh without materials (one part then).
     for (slot, part) in mesh.material_parts.iter().enumerate().filter(|(_, p)| p.num_triangles > 0) {
         ctx.check_time("triangulating FBX meshes")?;
-        let mut builder = PartBuilder::new(mesh);
+        // ufbx counted the part's triangles: its vertices are at most their corners.
+        let indices = part.num_triangles.saturating_mul(3);
+        let vertices = indices.min(corners);
+        ctx.reserve(
+            (vertices as u64).saturating_mul(VERTEX_BYTES).saturating_add((indices as u64).saturating_mul(4)),
+            || format!("mesh '{name}': vertices"),
+        )?;
+        let mut builder = PartBuilder::new(mesh, vertices, indices);
         for face in part.face_indices.iter().filter_map(|&f| mesh.faces.get(f as usize).copied()) {
             let needed = (face.num_indices as usize).saturating_sub(2).saturating_mul(3);
             if face.num_indices < 3 || needed > triangle.len() {
@@ -222,10 +229,6 @@ fn mesh_primitives(
             }
         }
         let Some(raw) = builder.finish() else { continue };
-        ctx.reserve(
-            (raw.positions.len() as u64).saturating_mul(VERTEX_BYTES).saturating_add(raw.indices.len() as u64 * 4),
-            || format!("mesh '{name}': vertices"),
-        )?;
         ctx.reserve(geometry::completion_bytes(geometry::Shape::of(&raw)), || {
             format!("mesh '{name}': normals and tangents")
         })?;
@@ -245,19 +248,20 @@ struct PartBuilder<'a> {
 }
 
 impl<'a> PartBuilder<'a> {
-    fn new(mesh: &'a ufbx::Mesh) -> Self {
+    /// A builder with room for `vertices` vertices and `indices` indices (reserved by the caller).
+    fn new(mesh: &'a ufbx::Mesh, vertices: usize, indices: usize) -> Self {
         let uv1 = mesh.uv_sets.get(1).map(|set| &set.vertex_uv).filter(|uv| uv.exists);
         let raw = RawPrimitive {
-            positions: Vec::new(),
-            normals: mesh.vertex_normal.exists.then(Vec::new),
+            positions: Vec::with_capacity(vertices),
+            normals: room(mesh.vertex_normal.exists, vertices),
             tangents: None,
-            uv0: mesh.vertex_uv.exists.then(Vec::new),
-            uv1: uv1.map(|_| Vec::new()),
-            colors: mesh.vertex_color.exists.then(Vec::new),
-            indices: Vec::new(),
+            uv0: room(mesh.vertex_uv.exists, vertices),
+            uv1: room(uv1.is_some(), vertices),
+            colors: room(mesh.vertex_color.exists, vertices),
+            indices: Vec::with_capacity(indices),
             tangent_uv_set: 0,
         };
-        Self { mesh, uv1, corners: Vec::new(), raw }
+        Self { mesh, uv1, corners: Vec::with_capacity(vertices), raw }
     }
 
     /// Adds the triangle corner `corner`, reusing its vertex when the part already has it.
@@ -291,6 +295,11 @@ impl<'a> PartBuilder<'a> {
         self.raw.indices.truncate(whole);
         (!self.raw.indices.is_empty()).then_some(self.raw)
     }
+}
+
+/// An empty attribute array with room for `n` values where the mesh has the attribute.
+fn room<T>(exists: bool, n: usize) -> Option<Vec<T>> {
+    exists.then(|| Vec::with_capacity(n))
 }
 
 /// An attribute's value at a polygon corner (`None` where ufbx has none or it is not finite).
