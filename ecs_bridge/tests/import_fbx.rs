@@ -283,6 +283,12 @@ fn budget_and_vertex_limits_hold() {
     let tiny = ImportLimits { memory_budget_bytes: 4 << 10, ..ImportLimits::default() };
     let error = import_file(&data("cube.fbx"), &tiny).expect_err("4 KiB is not enough");
     assert_eq!(error.kind(), "budget-exceeded", "{error}");
+    // Room for the file but little more: ufbx's own allocations hit their cap.
+    let file_bytes = std::fs::metadata(data("cube.fbx")).expect("file").len();
+    let small = ImportLimits { memory_budget_bytes: file_bytes + (16 << 10), ..ImportLimits::default() };
+    let error = import_file(&data("cube.fbx"), &small).expect_err("ufbx needs more than 8 KiB");
+    assert_eq!(error.kind(), "budget-exceeded", "{error}");
+    assert!(error.to_string().contains("ufbx"), "{error}");
     let few = ImportLimits { max_total_vertices: 10, ..ImportLimits::default() };
     let error = import_file(&data("cube.fbx"), &few).expect_err("24 corners > 10");
     assert_eq!(error.kind(), "limit-exceeded", "{error}");
