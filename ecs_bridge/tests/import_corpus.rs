@@ -370,7 +370,7 @@ fn crafted_bad_files_give_clear_errors() {
     expect_err(&dir.write("file.gltf", file_scheme.as_bytes()), "scheme");
 
     expect_err(&dir.write("junk.gltf", b"{ not json"), "JSON");
-    expect_err(&dir.write("model.fbx", b"x"), "unsupported file type");
+    expect_err(&dir.write("model.3ds", b"x"), "unsupported file type");
     let required = r#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"]}"#;
     let e = expect_err(&dir.write("draco.gltf", required.as_bytes()), "KHR_draco_mesh_compression");
     assert!(matches!(e, ImportError::UnsupportedExtension { .. }));

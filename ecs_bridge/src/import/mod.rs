@@ -99,7 +99,8 @@ pub struct ImportStats {
 #[derive(Clone, Debug)]
 pub struct ImportedScene {
     pub source: PathBuf,
-    /// One per glTF mesh with triangles (its primitives are sections) / per OBJ model.
+    /// One per glTF mesh with triangles (its primitives are sections) / per OBJ model / per
+    /// FBX mesh (its materials are sections).
     pub meshes: Vec<MeshData>,
     /// Decoded RGBA8 textures (sRGB for base colour and emissive, linear otherwise).
     pub textures: Vec<TextureData>,
