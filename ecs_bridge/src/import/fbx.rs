@@ -184,6 +184,9 @@ fn import_meshes(ctx: &Ctx, scene: &ufbx::Scene) -> Result<(Vec<renderer::MeshDa
     if meshes.is_empty() {
         ctx.warn("the file contains no triangles");
     }
+    if repairs.flat_normals {
+        ctx.warn("some meshes have no normals; flat normals were computed");
+    }
     Ok((meshes, parts))
 }
 
