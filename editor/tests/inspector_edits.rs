@@ -264,3 +264,21 @@ fn picking_a_material_variant_switches_the_model_in_one_undoable_step() {
     assert_eq!(colour(ed), Some([1.0, 0.0, 0.0, 1.0]), "undo restores the default");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn look_through_puts_the_viewport_where_an_imported_camera_is() {
+    let Some(mut ed) = editor() else { return };
+    let mut record = ecs_bridge::EntityRecord::named(0, "Shot camera");
+    record.translation = [0.0, 2.0, 10.0];
+    record.camera = Some(ecs_bridge::records::CameraRecord { yfov_deg: 30.0, znear_m: 0.1 });
+    let camera = ed.world.spawn(record).expect("camera entity");
+    ed.selection = vec![ed.world.id_of(camera).expect("id")];
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_label("Look through").click();
+    h.run();
+    let (ed, _) = h.state_mut();
+    assert!((ed.camera.fov_y_rad - 30f32.to_radians()).abs() < 1e-5, "the camera's field of view");
+    let eye = ed.camera.eye();
+    assert!((eye - glam::Vec3::new(0.0, 2.0, 10.0)).length() < 1e-3, "the viewport eye is at the camera: {eye}");
+}

@@ -356,6 +356,12 @@ impl Editor {
             .hierarchy_order()
             .into_iter()
             .find(|e| self.world.name(*e) == name && self.world.get::<ecs_bridge::CameraComponent>(*e).is_some())?;
+        self.look_through_entity(e)
+    }
+
+    /// Puts the viewport camera where camera entity `e` is, with its field of view; `None` if
+    /// `e` has no camera.
+    pub fn look_through_entity(&mut self, e: hecs::Entity) -> Option<()> {
         let camera = self.world.get::<ecs_bridge::CameraComponent>(e)?;
         let m = self.world.compute_world_transform(e);
         let eye = m.transform_point3(Vec3::ZERO);

@@ -18,6 +18,8 @@ pub struct InspectorState {
     euler: Option<(u64, [f32; 4], [f32; 3])>,
     /// Counts finished edits; the merge key of the edit in progress.
     pub seq: u64,
+    /// The camera entity whose "Look through" was clicked this frame.
+    look_through: Option<u64>,
 }
 
 impl Tracker {
@@ -263,6 +265,10 @@ fn components_ui(
     if let Some(camera) = &r.camera {
         ui.strong("Camera");
         ui.label(format!("vertical fov {:.1}°, near {:.3} m", camera.yfov_deg, camera.znear_m));
+        let look = ui.button("Look through").on_hover_text("Puts the viewport camera where this camera is");
+        if look.clicked() {
+            state.look_through = Some(r.id);
+        }
         ui.separator();
     }
     ui.horizontal(|ui| {
@@ -328,6 +334,9 @@ pub fn inspector_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut Inspecto
         let mut edited = original.clone();
         let mut t = Tracker::default();
         components_ui(ui, editor, &mut t, state, &mut edited);
+        if let Some(e) = state.look_through.take().and_then(|id| editor.world.entity(id)) {
+            editor.look_through_entity(e);
+        }
         if t.changed && edited != original {
             let updated: Vec<EntityRecord> = records.iter().map(|r| apply_diff(&original, &edited, r)).collect();
             let key = t.merge_key(state, "record");
