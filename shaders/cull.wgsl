@@ -25,8 +25,9 @@ struct DrawCommand {
     first_instance: u32,
 };
 
-// [0] single-sided draws, [1] double-sided draws, [2] visible instances, [3] occlusion culled;
-// for the shadow cascades, four such words per cascade.
+// [0] single-sided draws, [1] double-sided draws, [2] visible instances, [3] occlusion culled,
+// [4] line draws, [5] point draws (renderer::frame::LIST_COUNT_WORDS); for the shadow cascades,
+// four words per cascade (triangles only: lines and points cast no shadow).
 struct DrawCounts {
     values: array<atomic<u32>>,
 };
@@ -368,6 +369,10 @@ fn compact_cascades(@builtin(global_invocation_id) id: vec3<u32>) {
     let double_sided = bucket & 1u;
     let section_index = bucket >> 1u;
     let section = sections[section_index];
+    if (section.topology != 0u) {
+        // Lines and points cast no shadow; in the portable tier the cleared command stays empty.
+        return;
+    }
     var cmd: DrawCommand;
     cmd.index_count = section.index_count;
     cmd.instance_count = count;
@@ -400,8 +405,9 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let count = atomicLoad(&bucket_counts[bucket]);
     let section_index = bucket >> 1u;
-    let double_sided = bucket & 1u;
     let section = sections[section_index];
+    let list = draw_list(bucket, section.topology);
+    let count_word = list_count_word(list);
     var cmd: DrawCommand;
     cmd.index_count = section.index_count;
     cmd.instance_count = count;
@@ -414,12 +420,27 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>) {
         if (count == 0u) {
             return;
         }
-        slot = atomicAdd(&draw_counts.values[double_sided], 1u);
+        slot = atomicAdd(&draw_counts.values[count_word], 1u);
     }
 #endif
-    draw_commands[double_sided * section_capacity + slot] = cmd;
+    // A line or point section's double-sided bucket is never filled; its command would take
+    // the single-sided one's place in the list.
+    if (list < 2u || (bucket & 1u) == 0u) {
+        draw_commands[list * section_capacity + slot] = cmd;
+    }
     if (count != 0u && !compacted()) {
-        atomicAdd(&draw_counts.values[double_sided], 1u);
+        atomicAdd(&draw_counts.values[count_word], 1u);
     }
     atomicAdd(&draw_counts.values[2], count);
+}
+
+// The camera's draw lists (renderer::frame::draw_list): single- and double-sided triangles,
+// then lines and points, each drawn with its own pipeline. A section's command lies in exactly
+// one list, at its section index where commands are not compacted.
+fn draw_list(bucket: u32, topology: u32) -> u32 {
+    return select(bucket & 1u, topology + 1u, topology != 0u);
+}
+
+fn list_count_word(list: u32) -> u32 {
+    return select(list, list + 2u, list >= 2u);
 }

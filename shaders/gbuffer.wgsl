@@ -44,5 +44,13 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
     out.normal_f0 = vec4<f32>(n, 0.04);
     out.orm = vec4<f32>(1.0 + mat.params.w * (occlusion - 1.0), mat.params.y * mr.g, mat.params.x * mr.b, 1.0);
     out.emissive = vec4<f32>(emissive, 1.0);
+    if (is_unlit_line_or_point(in)) {
+        // Unlit (ORM alpha 0, see lighting.wgsl): the base colour as the displayed value,
+        // undoing the exposure the tonemap applies.
+        let exposure = max(frame.camera_position.w, 1e-8);
+        out.albedo = vec4<f32>(0.0, 0.0, 0.0, 1.0);
+        out.orm = vec4<f32>(1.0, 1.0, 0.0, 0.0);
+        out.emissive = vec4<f32>(min(base.rgb / exposure, vec3<f32>(65000.0)), 1.0);
+    }
     return out;
 }

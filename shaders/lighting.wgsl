@@ -117,6 +117,10 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
         default: {}
     }
 
+    if (orm.a == 0.0) {
+        // Unlit (the G-buffer's lines and points without normals): emissive only.
+        return vec4<f32>(emissive, 1.0);
+    }
     var radiance = vec3<f32>(0.0);
     var shadow_debug = 1.0;
     let light_count = frame.counts.w;

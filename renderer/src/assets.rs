@@ -7,17 +7,63 @@ use glam::{Vec2, Vec3, Vec4};
 
 use crate::handles::TextureId;
 
-/// A contiguous run of a mesh's index buffer drawn with one material.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// What a section's indices draw: triangle lists (three indices a triangle), line lists (two an
+/// edge) or point lists (one a point, drawn 1 px wide: WebGPU has no point size).
+///
+/// The topology belongs to the section, not the mesh, because one glTF mesh may mix triangle
+/// and line primitives and each primitive becomes a section; a section is also what one
+/// indirect draw command draws, so the topology picks the command's draw list and pipeline
+/// (`renderer::frame::draw_list`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Topology {
+    #[default]
+    Triangles,
+    Lines,
+    Points,
+}
+
+impl Topology {
+    /// Indices per primitive (triangle, line or point).
+    pub fn indices_per_primitive(self) -> u32 {
+        match self {
+            Self::Triangles => 3,
+            Self::Lines => 2,
+            Self::Points => 1,
+        }
+    }
+
+    /// The value the GPU section record and the shaders use (0, 1, 2).
+    pub fn gpu_code(self) -> u32 {
+        match self {
+            Self::Triangles => 0,
+            Self::Lines => 1,
+            Self::Points => 2,
+        }
+    }
+
+    pub fn from_gpu_code(code: u32) -> Self {
+        match code {
+            1 => Self::Lines,
+            2 => Self::Points,
+            _ => Self::Triangles,
+        }
+    }
+}
+
+/// A contiguous run of a mesh's index buffer drawn with one material and one topology.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MeshSection {
     pub first_index: u32,
     pub index_count: u32,
+    pub topology: Topology,
 }
 
-/// Triangle-list geometry in the mesh's local space.
+/// Geometry in the mesh's local space: triangle, line or point lists, one topology a section.
 ///
 /// `normals`, `tangents` (xyz direction, w handedness), `uv0` and `colors` have one entry per
 /// position; `uv1` has one per position or none. `sections` split `indices` into runs, one material each; a mesh has at least one.
+/// Lines and points may have zero normals: they are then drawn unlit (`has_no_normal` in
+/// `shaders/common/geometry.inc.wgsl`), as the glTF Sample Viewer draws them.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeshData {
     pub label: String,
@@ -57,9 +103,6 @@ impl MeshData {
         if !self.colors.is_empty() && self.colors.len() != n {
             return Err(format!("mesh '{}': colour count differs from positions", self.label));
         }
-        if !self.indices.len().is_multiple_of(3) {
-            return Err(format!("mesh '{}': index count is not a multiple of 3", self.label));
-        }
         if let Some(bad) = self.indices.iter().find(|&&i| i as usize >= n) {
             return Err(format!("mesh '{}': index {bad} out of range ({n} vertices)", self.label));
         }
@@ -70,6 +113,13 @@ impl MeshData {
             let end = u64::from(s.first_index) + u64::from(s.index_count);
             if end > self.indices.len() as u64 || s.index_count == 0 {
                 return Err(format!("mesh '{}': section out of range", self.label));
+            }
+            let per = s.topology.indices_per_primitive();
+            if !s.index_count.is_multiple_of(per) {
+                return Err(format!(
+                    "mesh '{}': a {:?} section has {} indices, not a multiple of {per}",
+                    self.label, s.topology, s.index_count
+                ));
             }
         }
         if self.positions.iter().any(|p| !p.is_finite()) {
@@ -344,5 +394,43 @@ impl LightDesc {
             groups: 1,
             stable_key: 0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mesh_of(indices: Vec<u32>, topology: Topology) -> MeshData {
+        let n = 4;
+        MeshData {
+            label: "m".into(),
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE],
+            normals: vec![Vec3::ZERO; n],
+            tangents: vec![Vec4::X; n],
+            uv0: vec![Vec2::ZERO; n],
+            sections: vec![MeshSection { first_index: 0, index_count: indices.len() as u32, topology }],
+            indices,
+            ..MeshData::default()
+        }
+    }
+
+    #[test]
+    fn index_counts_are_checked_per_topology() {
+        assert_eq!(mesh_of(vec![0, 1, 2], Topology::Triangles).validate(), Ok(()));
+        assert_eq!(mesh_of(vec![0, 1, 2, 3], Topology::Lines).validate(), Ok(()));
+        assert_eq!(mesh_of(vec![0, 1, 3], Topology::Points).validate(), Ok(()));
+        for (indices, topology) in [(vec![0, 1], Topology::Triangles), (vec![0, 1, 2], Topology::Lines)] {
+            let error = mesh_of(indices, topology).validate().expect_err("not whole primitives");
+            assert!(error.contains("not a multiple of"), "{topology:?}: {error}");
+        }
+        // A line section inside a triangle mesh is checked on its own count.
+        let mut mixed = mesh_of(vec![0, 1, 2, 2, 3], Topology::Triangles);
+        mixed.sections = vec![
+            MeshSection { first_index: 0, index_count: 3, topology: Topology::Triangles },
+            MeshSection { first_index: 3, index_count: 2, topology: Topology::Lines },
+        ];
+        assert_eq!(mixed.validate(), Ok(()));
+        assert_eq!(Topology::from_gpu_code(Topology::Points.gpu_code()), Topology::Points);
     }
 }

@@ -22,8 +22,8 @@ pub struct CpuDraw {
 /// The CPU culling result of one frame.
 #[derive(Debug, Default)]
 pub struct CpuDraws {
-    /// Draws of single-sided and double-sided instances.
-    pub draws: [Vec<CpuDraw>; 2],
+    /// Draws per draw list (`crate::frame::DRAW_LISTS`: single-sided, double-sided, lines, points).
+    pub draws: [Vec<CpuDraw>; crate::frame::DRAW_LISTS],
     pub visible: Vec<u32>,
 }
 
@@ -31,8 +31,9 @@ pub struct CpuDraws {
 pub fn cpu_cull(scene: &Scene, clip_from_world: Mat4, out: &mut CpuDraws) {
     let planes: [Vec4; 6] = frustum_planes(clip_from_world);
     out.visible.clear();
-    out.draws[0].clear();
-    out.draws[1].clear();
+    for draws in &mut out.draws {
+        draws.clear();
+    }
     let sections: &[GpuSection] = scene.sections.as_slice();
     for (index, inst) in scene.instances.as_slice().iter().enumerate() {
         if inst.bucket == INACTIVE_SECTION {
@@ -49,7 +50,8 @@ pub fn cpu_cull(scene: &Scene, clip_from_world: Mat4, out: &mut CpuDraws) {
         let Some(section) = sections.get((inst.bucket >> 1) as usize) else { continue };
         let visible_index = out.visible.len() as u32;
         out.visible.push(index as u32);
-        out.draws[(inst.bucket & 1) as usize].push(CpuDraw {
+        let list = crate::frame::draw_list(inst.bucket, crate::Topology::from_gpu_code(section.topology));
+        out.draws[list].push(CpuDraw {
             first_index: section.first_index,
             index_count: section.index_count,
             base_vertex: section.base_vertex,

@@ -15,6 +15,29 @@ use crate::sky::SkyResources;
 /// Bytes of one `DrawIndexedIndirect` command.
 pub const DRAW_COMMAND_BYTES: u64 = 20;
 
+/// Draw lists of the camera's commands, each drawn with its own pipeline: single-sided
+/// triangles, double-sided triangles, lines, points. A bucket's command goes to exactly one
+/// list ([`draw_list`]), so lines and points add no command, only the draws of their lists,
+/// which are issued only while the scene holds such instances (`Scene::list_instances`).
+pub const DRAW_LISTS: usize = 4;
+/// The triangle lists: all that the shadow cascades draw (lines and points cast no shadow).
+pub const TRIANGLE_LISTS: usize = 2;
+/// Word of each list's command count in a view's draw counts (words 2 and 3 hold the
+/// visible and the occlusion-culled instance counts; see `shaders/cull.wgsl`).
+pub const LIST_COUNT_WORDS: [u64; DRAW_LISTS] = [0, 1, 4, 5];
+/// Bytes of the camera's draw counts (`GpuCullStats`).
+pub const DRAW_COUNTS_BYTES: u64 = 32;
+
+/// The draw list of bucket `bucket` (`section * 2 + double_sided`) of a `topology` section:
+/// its sidedness for triangles; lines and points have a list each (and sidedness 0).
+pub fn draw_list(bucket: u32, topology: crate::assets::Topology) -> usize {
+    match topology {
+        crate::assets::Topology::Triangles => (bucket & 1) as usize,
+        crate::assets::Topology::Lines => 2,
+        crate::assets::Topology::Points => 3,
+    }
+}
+
 /// Culling outputs of one view, borrowed: the camera's or a shadow cascade's.
 #[derive(Clone, Copy)]
 pub struct CullView<'a> {
@@ -31,7 +54,7 @@ pub struct CullView<'a> {
     pub draw_counts: &'a wgpu::Buffer,
     /// Where this view's commands start in `draw_commands`, bytes (cascades share one buffer).
     pub command_offset: u64,
-    /// Where this view's `[single-sided, double-sided, ..]` counts start in `draw_counts`, bytes.
+    /// Where this view's counts (`LIST_COUNT_WORDS`) start in `draw_counts`, bytes.
     pub count_offset: u64,
 }
 
@@ -188,7 +211,8 @@ pub struct FrameResources {
     pub bucket_counts: wgpu::Buffer,
     pub visible_instances: wgpu::Buffer,
     pub draw_commands: wgpu::Buffer,
-    /// [single-sided draws, double-sided draws, visible instances, 0].
+    /// `GpuCullStats`: [single-sided draws, double-sided draws, visible instances, occlusion
+    /// culled, line draws, point draws, 0, 0].
     pub draw_counts: wgpu::Buffer,
     pub instance_capacity: u32,
     pub section_capacity: u32,
@@ -243,8 +267,12 @@ impl FrameResources {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let draw_counts =
-            storage(device, "draw counts", 16, wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC);
+        let draw_counts = storage(
+            device,
+            "draw counts",
+            DRAW_COUNTS_BYTES,
+            wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC,
+        );
         let mut this = Self {
             frame_uniform,
             bucket_counts: storage(device, "bucket counts", 16, wgpu::BufferUsages::empty()),
@@ -313,7 +341,7 @@ impl FrameResources {
             self.draw_commands = storage(
                 device,
                 "draw commands",
-                u64::from(capacity) * 2 * DRAW_COMMAND_BYTES,
+                u64::from(capacity) * DRAW_LISTS as u64 * DRAW_COMMAND_BYTES,
                 wgpu::BufferUsages::INDIRECT,
             );
             self.section_capacity = capacity;
@@ -407,7 +435,7 @@ impl StatsReadback {
             .map(|i| ReadbackSlot {
                 buffer: device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(&format!("cull stats readback {i}")),
-                    size: 16,
+                    size: DRAW_COUNTS_BYTES,
                     usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 }),
@@ -422,7 +450,7 @@ impl StatsReadback {
         self.frame += 1;
         let index = self.slots.iter().position(|s| s.state.load(Ordering::Acquire) == FREE)?;
         let slot = &mut self.slots[index];
-        encoder.copy_buffer_to_buffer(source, 0, &slot.buffer, 0, 16);
+        encoder.copy_buffer_to_buffer(source, 0, &slot.buffer, 0, DRAW_COUNTS_BYTES);
         slot.state.store(COPIED, Ordering::Release);
         slot.frame = self.frame;
         Some(index)
@@ -448,7 +476,7 @@ impl StatsReadback {
                 .slice(..)
                 .get_mapped_range()
                 .ok()
-                .map(|view| *bytemuck::from_bytes::<GpuCullStats>(&view[..16]));
+                .map(|view| *bytemuck::from_bytes::<GpuCullStats>(&view[..DRAW_COUNTS_BYTES as usize]));
             slot.buffer.unmap();
             slot.state.store(FREE, Ordering::Release);
             if let Some(stats) = stats

@@ -137,8 +137,8 @@ pub struct GpuSection {
     pub index_count: u32,
     pub first_index: u32,
     pub base_vertex: i32,
-    /// Start of this section's run in the visible-instance list.
-    pub instance_offset: u32,
+    /// `Topology::gpu_code`: 0 triangles, 1 lines, 2 points (picks the draw list).
+    pub topology: u32,
 }
 
 /// Packed vertex in the shared pool: 40 bytes.
@@ -308,6 +308,11 @@ pub struct GpuCullStats {
     pub visible_instances: u32,
     /// Frustum-visible instances that occlusion culling rejected (phase 1 minus phase 2).
     pub occlusion_culled: u32,
+    /// Non-empty line-list draw commands.
+    pub line_draws: u32,
+    /// Non-empty point-list draw commands.
+    pub point_draws: u32,
+    pub unused: [u32; 2],
 }
 
 #[cfg(test)]

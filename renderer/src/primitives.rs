@@ -3,7 +3,7 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
-use crate::assets::{MeshData, MeshSection};
+use crate::assets::{MeshData, MeshSection, Topology};
 
 fn finish(
     label: &str,
@@ -23,7 +23,7 @@ fn finish(
         uv1: Vec::new(),
         colors: Vec::new(),
         indices,
-        sections: vec![MeshSection { first_index: 0, index_count: count }],
+        sections: vec![MeshSection { first_index: 0, index_count: count, topology: Topology::Triangles }],
     }
 }
 

@@ -506,15 +506,19 @@ impl Renderer {
         );
         self.stats.upload_writes = upload.writes + uniform_writes + shadow_writes + u32::from(draw_base_bytes > 0);
         self.stats.instances = self.scene.instance_count();
-        // Per geometry pass (depth prepass, G-buffer) and per shadow cascade: two indirect
-        // draws, or without an indirect first instance one per non-empty bucket.
-        let views = 2 + if self.frame.shadows { shadow::CASCADES as u32 } else { 0 };
-        let per_view = if self.gpu.caps.indirect_first_instance {
-            2
-        } else {
-            crate::passes::bucket_draws::bucket_draw_count(&self.scene, &self.frame)
+        // Per geometry pass (depth prepass, G-buffer): one indirect draw per draw list (the two
+        // triangle lists, and lines and points where the scene has any); per shadow cascade
+        // the triangle lists. Without an indirect first instance, one per non-empty bucket.
+        let shadow_views = if self.frame.shadows { shadow::CASCADES as u32 } else { 0 };
+        let per_view = |lists: usize| {
+            if self.gpu.caps.indirect_first_instance {
+                crate::passes::drawn_lists(&self.scene, lists).count() as u32
+            } else {
+                crate::passes::bucket_draws::bucket_draw_count(&self.scene, &self.frame, lists)
+            }
         };
-        self.stats.draw_calls = views * per_view;
+        self.stats.draw_calls =
+            2 * per_view(crate::frame::DRAW_LISTS) + shadow_views * per_view(crate::frame::TRIANGLE_LISTS);
         let end = Instant::now();
         self.stats.cpu_frame_ms_x1000 = (end.duration_since(start).as_secs_f64() * 1e6) as u64;
         self.stats.flush_us = flushed.duration_since(start).as_micros() as u64;
@@ -604,7 +608,8 @@ impl Renderer {
         if let Some(stats) = self.frame.poll_stats() {
             self.stats.visible_instances = stats.visible_instances;
             self.stats.occlusion_culled = stats.occlusion_culled;
-            self.stats.draw_commands = stats.single_sided_draws + stats.double_sided_draws;
+            self.stats.draw_commands =
+                stats.single_sided_draws + stats.double_sided_draws + stats.line_draws + stats.point_draws;
         }
         if let Some(cpu) = &self.frame.cpu_draws {
             // The baseline culled on the CPU: its counts are known now.

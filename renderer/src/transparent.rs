@@ -15,8 +15,10 @@ pub struct TransparentDraw {
     pub index_count: u32,
     pub base_vertex: i32,
     pub list_index: u32,
-    /// Drawn without back-face culling (double-sided material or mirrored transform).
-    pub double_sided: bool,
+    /// The draw list whose pipeline draws it (`crate::frame::draw_list`): 1 for triangles
+    /// drawn without back-face culling (double-sided material or mirrored transform), 2 and 3
+    /// for lines and points.
+    pub list: usize,
 }
 
 /// The sorted list buffer (read as the vertex shader's visible-instance list) and the draws.
@@ -55,7 +57,7 @@ impl TransparentDraws {
                     index_count: section.index_count,
                     base_vertex: section.base_vertex,
                     list_index: 0,
-                    double_sided: inst.bucket % 2 == 1,
+                    list: crate::frame::draw_list(inst.bucket, crate::Topology::from_gpu_code(section.topology)),
                 };
                 Some((centre.distance_squared(eye), slot, draw))
             })

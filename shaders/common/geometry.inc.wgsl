@@ -42,9 +42,19 @@ struct VertexOut {
     @location(6) @interpolate(flat) winding: f32,
 };
 
+// What the pipeline draws (renderer::passes::list_primitive): 0 triangles, 1 lines, 2 points.
+override primitive_topology: u32 = 0u;
+
 // Whether the fragment is on the front of the surface, with mirrored instances' winding undone.
+// Lines and points have no back.
 fn is_front_face(in: VertexOut, front_facing: bool) -> bool {
-    return front_facing != (in.winding < 0.0);
+    return primitive_topology != 0u || front_facing != (in.winding < 0.0);
+}
+
+// Whether the fragment is a line's or a point's without a normal: drawn unlit in its base
+// colour, as the glTF Sample Viewer shows such primitives.
+fn is_unlit_line_or_point(in: VertexOut) -> bool {
+    return primitive_topology != 0u && has_no_normal(in);
 }
 
 // Whether the transform left the fragment without a normal (the normal matrix maps it to zero,

@@ -7,7 +7,7 @@ struct Instance {
     normal_rows: array<vec4<f32>, 3>,
     // World-space centre xyz, radius w.
     bounding_sphere: vec4<f32>,
-    // Draw bucket: section * 2 + double_sided.
+    // Draw bucket: section * 2 + double_sided (always 0 for line and point sections).
     bucket: u32,
     material: u32,
     groups_lo: u32,
@@ -18,7 +18,8 @@ struct Section {
     index_count: u32,
     first_index: u32,
     base_vertex: i32,
-    instance_offset: u32,
+    // 0 triangles, 1 lines, 2 points (renderer::Topology::gpu_code).
+    topology: u32,
 };
 
 struct TextureSlot {

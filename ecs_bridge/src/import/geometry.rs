@@ -1,12 +1,15 @@
-//! Geometry shared by the importers: strip/fan triangulation, flat normals (un-indexing),
-//! MikkTSpace tangents with a fallback, and merging primitives into one sectioned `MeshData`.
+//! Geometry shared by the importers: strip/fan triangulation, line loops and strips to lists,
+//! flat normals (un-indexing), MikkTSpace tangents with a fallback, and merging primitives
+//! into one sectioned `MeshData`. Lines and points get none of the triangle code: a missing
+//! normal stays zero (they are then drawn unlit) and their tangents are made up.
 //!
 //! Inputs come from untrusted files: indices are checked and nothing here can panic.
 
 use glam::{Vec2, Vec3, Vec4};
-use renderer::{MeshData, MeshSection};
+use renderer::{MeshData, MeshSection, Topology};
 
-/// One primitive's triangle list with every attribute filled in (normals, tangents, uvs).
+/// One primitive's triangle, line or point list with every attribute filled in (normals,
+/// tangents, uvs).
 pub(super) struct Primitive {
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
@@ -17,9 +20,11 @@ pub(super) struct Primitive {
     /// `None` when the source had no vertex colours (white).
     pub colors: Option<Vec<Vec4>>,
     pub indices: Vec<u32>,
+    pub topology: Topology,
 }
 
-/// A primitive as read from a file: optional attributes, indices already a triangle list.
+/// A primitive as read from a file: optional attributes, indices already a triangle, line or
+/// point list (`topology`).
 pub(super) struct RawPrimitive {
     pub positions: Vec<Vec3>,
     pub normals: Option<Vec<Vec3>>,
@@ -31,6 +36,7 @@ pub(super) struct RawPrimitive {
     /// The UV set generated tangents follow: the normal map's (glTF: "the texture
     /// coordinates associated with the normal texture"); set 1 only where `uv1` is there.
     pub tangent_uv_set: u32,
+    pub topology: Topology,
 }
 
 /// What happened while completing a primitive, for the importer's warnings.
@@ -52,6 +58,27 @@ pub(super) fn strip_to_list(strip: &[u32]) -> Vec<u32> {
                 list.extend([b, a, c]);
             }
         }
+    }
+    list
+}
+
+/// Line-strip indices to a line list: each index joined to the next.
+pub(super) fn line_strip_to_list(strip: &[u32]) -> Vec<u32> {
+    let mut list = Vec::with_capacity(strip.len().saturating_sub(1).saturating_mul(2));
+    for w in strip.windows(2) {
+        list.extend_from_slice(w);
+    }
+    list
+}
+
+/// Line-loop indices to a line list: the strip, closed back to the first index (a loop of
+/// fewer than two indices draws nothing).
+pub(super) fn line_loop_to_list(looped: &[u32]) -> Vec<u32> {
+    let mut list = line_strip_to_list(looped);
+    if let ([first, ..], [.., last]) = (looped, looped)
+        && looped.len() >= 2
+    {
+        list.extend([*last, *first]);
     }
     list
 }
@@ -84,6 +111,7 @@ pub(super) struct Shape {
     pub uv: bool,
     pub uv1: bool,
     pub colors: bool,
+    pub topology: Topology,
 }
 
 impl Shape {
@@ -96,6 +124,7 @@ impl Shape {
             uv: raw.uv0.is_some(),
             uv1: raw.uv1.is_some(),
             colors: raw.colors.is_some(),
+            topology: raw.topology,
         }
     }
 }
@@ -112,10 +141,14 @@ pub(super) fn completion_bytes(shape: Shape) -> u64 {
         + if shape.uv1 { 8 } else { 0 }
         + if shape.colors { 16 } else { 0 };
     // Flat shading un-indexes every triangle; otherwise normals and tangents are rebuilt.
-    let vertices = if shape.normals { shape.vertices } else { shape.indices };
-    let triangles = shape.indices / 3;
-    let mikktspace =
-        if !shape.tangents && shape.uv { triangles.saturating_mul(MIKKTSPACE_BYTES_PER_TRIANGLE) } else { 0 };
+    // Lines and points are never un-indexed nor given MikkTSpace tangents.
+    let triangles = shape.topology == Topology::Triangles;
+    let vertices = if shape.normals || !triangles { shape.vertices } else { shape.indices };
+    let mikktspace = if triangles && !shape.tangents && shape.uv {
+        (shape.indices / 3).saturating_mul(MIKKTSPACE_BYTES_PER_TRIANGLE)
+    } else {
+        0
+    };
     vertices.saturating_mul(per_vertex).saturating_add(mikktspace)
 }
 
@@ -142,8 +175,13 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
     check(raw.uv0.as_ref().map(Vec::len), "texture coordinates")?;
     check(raw.uv1.as_ref().map(Vec::len), "second-set texture coordinates")?;
     check(raw.colors.as_ref().map(Vec::len), "colours")?;
-    if !raw.indices.len().is_multiple_of(3) {
-        return Err(format!("{} indices is not a whole number of triangles", raw.indices.len()));
+    let per = raw.topology.indices_per_primitive() as usize;
+    if !raw.indices.len().is_multiple_of(per) {
+        let what = if raw.topology == Topology::Lines { "lines" } else { "triangles" };
+        return Err(format!("{} indices is not a whole number of {what}", raw.indices.len()));
+    }
+    if raw.topology != Topology::Triangles {
+        return Ok(complete_lines_or_points(raw));
     }
     if let Some(bad) = raw.indices.iter().find(|&&i| i as usize >= n) {
         return Err(format!("index {bad} is out of range ({n} vertices)"));
@@ -161,6 +199,7 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
             uv1: raw.uv1,
             colors: raw.colors,
             indices: raw.indices,
+            topology: Topology::Triangles,
         },
         None => {
             repairs.flat_normals = true;
@@ -189,6 +228,31 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
     Ok(prim)
 }
 
+/// Lines and points: given normals are kept (sanitised), missing ones stay zero, the
+/// renderer's sign for "draw unlit" (a line has no face to take a normal from); tangents are
+/// any perpendicular to the normal, since no normal map can apply along a line.
+fn complete_lines_or_points(raw: RawPrimitive) -> Primitive {
+    let n = raw.positions.len();
+    let normals = match raw.normals {
+        Some(normals) => normals.into_iter().map(|v| sanitize_direction(v, Vec3::Z)).collect(),
+        None => vec![Vec3::ZERO; n],
+    };
+    let tangents = match raw.tangents {
+        Some(t) if t.iter().all(|t| t.is_finite()) => t,
+        _ => normals.iter().map(|&n| any_tangent(n)).collect(),
+    };
+    Primitive {
+        uv0: raw.uv0.unwrap_or_else(|| vec![Vec2::ZERO; n]),
+        uv1: raw.uv1,
+        colors: raw.colors,
+        indices: raw.indices,
+        topology: raw.topology,
+        positions: raw.positions,
+        normals,
+        tangents,
+    }
+}
+
 /// Un-indexes the triangles and gives each its face normal.
 fn flat_shaded(raw: RawPrimitive) -> Primitive {
     let pick = |i: u32| i as usize;
@@ -208,6 +272,7 @@ fn flat_shaded(raw: RawPrimitive) -> Primitive {
         tangents: raw.tangents.as_ref().map(|t| gather4(t, Vec4::X)).unwrap_or_default(),
         colors: raw.colors.as_ref().map(|c| gather4(c, Vec4::ONE)),
         indices: (0..positions.len()).map(|i| u32::try_from(i).unwrap_or(0)).collect(),
+        topology: Topology::Triangles,
         normals,
         positions,
     }
@@ -329,7 +394,7 @@ pub(super) fn merge(label: String, mut prims: Vec<Primitive>) -> Result<Option<M
             uv1: prim.uv1.unwrap_or_default(),
             colors: prim.colors.unwrap_or_default(),
             indices: prim.indices,
-            sections: vec![MeshSection { first_index: 0, index_count }],
+            sections: vec![MeshSection { first_index: 0, index_count, topology: prim.topology }],
         }));
     }
     let mut mesh = MeshData {
@@ -364,7 +429,7 @@ pub(super) fn merge(label: String, mut prims: Vec<Primitive>) -> Result<Option<M
         }
         mesh.uv0.extend(prim.uv0);
         mesh.indices.extend(prim.indices.iter().map(|&i| i.saturating_add(base)));
-        mesh.sections.push(MeshSection { first_index, index_count });
+        mesh.sections.push(MeshSection { first_index, index_count, topology: prim.topology });
     }
     Ok(Some(mesh))
 }
@@ -382,6 +447,57 @@ mod tests {
     }
 
     #[test]
+    fn line_strips_and_loops_become_lists() {
+        assert_eq!(line_strip_to_list(&[0, 3, 2, 1]), vec![0, 3, 3, 2, 2, 1]);
+        assert_eq!(line_loop_to_list(&[0, 3, 2, 1]), vec![0, 3, 3, 2, 2, 1, 1, 0]);
+        assert_eq!(line_loop_to_list(&[4, 5]), vec![4, 5, 5, 4]);
+        assert!(line_strip_to_list(&[7]).is_empty() && line_loop_to_list(&[7]).is_empty());
+    }
+
+    #[test]
+    fn lines_and_points_get_no_triangle_code() {
+        for topology in [Topology::Lines, Topology::Points] {
+            let raw = RawPrimitive {
+                positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE],
+                normals: None,
+                tangents: None,
+                uv0: Some(vec![Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE]),
+                uv1: None,
+                colors: None,
+                indices: vec![0, 1, 2, 3, 3, 0],
+                tangent_uv_set: 0,
+                topology,
+            };
+            let shape = Shape::of(&raw);
+            assert_eq!(
+                completion_bytes(shape),
+                4 * (12 + 12 + 16 + 4 + 8),
+                "{topology:?}: no un-indexing, no MikkTSpace"
+            );
+            let mut repairs = Repairs::default();
+            let prim = complete(raw, &mut repairs).expect("valid");
+            assert!(!repairs.flat_normals && !repairs.generated_tangents, "{topology:?}");
+            assert_eq!((prim.positions.len(), prim.indices.len()), (4, 6), "{topology:?}: not un-indexed");
+            assert!(prim.normals.iter().all(|n| *n == Vec3::ZERO), "{topology:?}: a missing normal stays zero");
+            let mesh = merge("m".into(), vec![prim]).expect("fits").expect("one primitive");
+            assert_eq!(mesh.sections[0].topology, topology);
+            assert_eq!(mesh.validate(), Ok(()));
+        }
+        let odd = RawPrimitive {
+            positions: vec![Vec3::ZERO; 3],
+            normals: None,
+            tangents: None,
+            uv0: None,
+            uv1: None,
+            colors: None,
+            indices: vec![0, 1, 2],
+            tangent_uv_set: 0,
+            topology: Topology::Lines,
+        };
+        assert!(complete(odd, &mut Repairs::default()).is_err(), "an odd line list is not whole lines");
+    }
+
+    #[test]
     fn flat_normals_and_tangents_are_filled_in() {
         let raw = RawPrimitive {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE],
@@ -392,6 +508,7 @@ mod tests {
             colors: None,
             indices: vec![0, 1, 2, 2, 1, 3],
             tangent_uv_set: 0,
+            topology: Topology::Triangles,
         };
         let mut repairs = Repairs::default();
         let prim = complete(raw, &mut repairs).expect("valid primitive");
@@ -414,6 +531,7 @@ mod tests {
             colors: None,
             indices: vec![0, 1, 7],
             tangent_uv_set: 0,
+            topology: Topology::Triangles,
         };
         assert!(complete(raw, &mut Repairs::default()).is_err());
     }
@@ -429,6 +547,7 @@ mod tests {
             colors: None,
             indices: vec![0, 1, 2, 2, 1, 3],
             tangent_uv_set,
+            topology: Topology::Triangles,
             positions,
         }
     }

@@ -12,6 +12,7 @@ use json::accessor::Type;
 use json::mesh::{Mode, Semantic};
 use json::validation::Checked;
 use rayon::prelude::*;
+use renderer::Topology;
 
 use super::geometry::{self, RawPrimitive, Repairs};
 use super::gltf_meshopt::{self, DecodedView};
@@ -294,9 +295,6 @@ fn import_meshes(doc: &Doc) -> Result<(Vec<renderer::MeshData>, MeshMap), Import
 /// The bytes reading `prim` reserves, from its accessors' declared counts (read twice:
 /// decoded, then copied into vectors), its indices and the normals and tangents made for it.
 fn planned_bytes(doc: &Doc, prim: &json::mesh::Primitive) -> u64 {
-    if matches!(prim.mode, Checked::Valid(Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip)) {
-        return 0;
-    }
     let attribute = |semantic: Semantic| prim.attributes.get(&Checked::Valid(semantic)).map(json::Index::value);
     let Some(position) = attribute(Semantic::Positions) else { return 0 };
     let declared = |accessor: usize| -> (u64, u64) {
@@ -319,9 +317,15 @@ fn planned_bytes(doc: &Doc, prim: &json::mesh::Primitive) -> u64 {
     let attributes =
         read.into_iter().filter_map(attribute).map(|a| declared(a).1.saturating_mul(2)).fold(0, u64::saturating_add);
     let read_indices = prim.indices.map_or(vertices, |a| declared(a.value()).0);
-    // Strips and fans become lists of up to three indices per index read.
-    let strip = matches!(prim.mode, Checked::Valid(Mode::TriangleStrip | Mode::TriangleFan));
-    let indices = if strip { read_indices.saturating_mul(3) } else { read_indices };
+    // Strips and fans become lists of up to three indices per index read, line strips and
+    // loops lists of up to two.
+    let expansion = match prim.mode {
+        Checked::Valid(Mode::TriangleStrip | Mode::TriangleFan) => 3,
+        Checked::Valid(Mode::LineStrip | Mode::LineLoop) => 2,
+        _ => 1,
+    };
+    let strip = expansion > 1;
+    let indices = read_indices.saturating_mul(expansion);
     let index_bytes = read_indices.saturating_add(if strip { indices } else { 0 }).saturating_mul(4);
     let shape = geometry::Shape {
         vertices,
@@ -331,6 +335,7 @@ fn planned_bytes(doc: &Doc, prim: &json::mesh::Primitive) -> u64 {
         uv: attribute(Semantic::TexCoords(0)).is_some(),
         uv1: attribute(Semantic::TexCoords(1)).is_some(),
         colors: attribute(Semantic::Colors(0)).is_some(),
+        topology: topology_of(prim.mode),
     };
     attributes.saturating_add(index_bytes).saturating_add(geometry::completion_bytes(shape))
 }
@@ -395,10 +400,6 @@ fn read_primitive(
         Checked::Valid(mode) => mode,
         Checked::Invalid => return Err(ctx.malformed(format!("{what} has an invalid mode"))),
     };
-    if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
-        ctx.warn("point and line primitives are not supported; they are skipped");
-        return Ok(None);
-    }
     let attribute = |semantic: Semantic| prim.attributes.get(&Checked::Valid(semantic)).map(json::Index::value);
     let Some(position) = attribute(Semantic::Positions) else {
         ctx.warn("primitives without POSITION are skipped");
@@ -461,20 +462,43 @@ fn read_primitive(
     if matches!(mode, Mode::TriangleStrip | Mode::TriangleFan) {
         ctx.reserve_array::<u32>(indices.len().saturating_mul(3), || format!("{what} triangulated indices"))?;
     }
+    if matches!(mode, Mode::LineStrip | Mode::LineLoop) {
+        ctx.reserve_array::<u32>(indices.len().saturating_mul(2), || format!("{what} line list indices"))?;
+    }
     let mut indices = match mode {
         Mode::TriangleStrip => geometry::strip_to_list(&indices),
         Mode::TriangleFan => geometry::fan_to_list(&indices),
+        Mode::LineStrip => geometry::line_strip_to_list(&indices),
+        Mode::LineLoop => geometry::line_loop_to_list(&indices),
         _ => indices,
     };
-    if !indices.len().is_multiple_of(3) {
-        ctx.warn("some triangle lists have an index count that is not a multiple of 3; the rest is dropped");
-        indices.truncate(indices.len() - indices.len() % 3);
+    let topology = topology_of(prim.mode);
+    let per = topology.indices_per_primitive() as usize;
+    if !indices.len().is_multiple_of(per) {
+        ctx.warn(match topology {
+            Topology::Lines => "some line lists have an odd index count; the last index is dropped",
+            _ => "some triangle lists have an index count that is not a multiple of 3; the rest is dropped",
+        });
+        indices.truncate(indices.len() - indices.len() % per);
     }
     if indices.is_empty() || positions.is_empty() {
-        ctx.warn("primitives without triangles are skipped");
+        ctx.warn(match topology {
+            Topology::Triangles => "primitives without triangles are skipped",
+            Topology::Lines => "line primitives without a whole line are skipped",
+            Topology::Points => "point primitives without points are skipped",
+        });
         return Ok(None);
     }
-    Ok(Some(RawPrimitive { positions, normals, tangents, uv0, uv1, colors, indices, tangent_uv_set }))
+    Ok(Some(RawPrimitive { positions, normals, tangents, uv0, uv1, colors, indices, tangent_uv_set, topology }))
+}
+
+/// The renderer topology a glTF mode draws as (strips, loops and fans become lists).
+fn topology_of(mode: Checked<Mode>) -> Topology {
+    match mode {
+        Checked::Valid(Mode::Points) => Topology::Points,
+        Checked::Valid(Mode::Lines | Mode::LineLoop | Mode::LineStrip) => Topology::Lines,
+        _ => Topology::Triangles,
+    }
 }
 
 fn vec2s(flat: Vec<f32>) -> Vec<Vec2> {

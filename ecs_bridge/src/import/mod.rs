@@ -22,6 +22,8 @@ mod meshopt_filters;
 mod obj;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_primitive_modes;
 mod uri;
 
 use std::path::{Path, PathBuf};

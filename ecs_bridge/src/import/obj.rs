@@ -182,7 +182,17 @@ fn raw_primitive(mesh: &tobj::Mesh) -> Option<RawPrimitive> {
         .then(|| mesh.vertex_color.chunks_exact(3).map(|c| Vec3::from_slice(c).extend(1.0)).collect::<Vec<Vec4>>());
     let mut indices = mesh.indices.clone();
     indices.truncate(indices.len() - indices.len() % 3);
-    Some(RawPrimitive { positions, normals, tangents: None, uv0, uv1: None, colors, indices, tangent_uv_set: 0 })
+    Some(RawPrimitive {
+        positions,
+        normals,
+        tangents: None,
+        uv0,
+        uv1: None,
+        colors,
+        indices,
+        tangent_uv_set: 0,
+        topology: renderer::Topology::Triangles,
+    })
 }
 
 fn import_materials(

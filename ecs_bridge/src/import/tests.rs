@@ -1,5 +1,5 @@
 //! Unit tests of glTF features on small documents written to a temp folder: embedded
-//! buffers, strips, skipped points, materials, lights, cameras, hierarchies and cycles.
+//! buffers, strips, points, materials, lights, cameras, hierarchies and cycles.
 
 use super::{ImportLimits, ImportedScene, import_file};
 use glam::Vec2;
@@ -46,11 +46,14 @@ fn embedded_gltf_features_are_imported() {
     );
     let scene = import_text("features.gltf", &json);
     let mesh = scene.meshes.first().expect("one mesh");
-    assert_eq!(mesh.sections.len(), 1, "the points primitive is skipped");
-    assert_eq!(mesh.indices.len(), 6);
-    assert!(mesh.normals.iter().all(|n| (n.z.abs() - 1.0).abs() < 1e-5), "{:?}", mesh.normals);
+    assert_eq!(mesh.sections.len(), 2, "the points primitive is kept");
+    assert_eq!(mesh.sections[1].topology, renderer::Topology::Points);
+    assert_eq!(mesh.indices.len(), 6 + 4);
+    let (triangles, points) = mesh.normals.split_at(6);
+    assert!(triangles.iter().all(|n| (n.z.abs() - 1.0).abs() < 1e-5), "{:?}", mesh.normals);
+    assert!(points.iter().all(|n| *n == glam::Vec3::ZERO), "points keep no normal: {points:?}");
     assert!(scene.warnings.iter().any(|w| w.contains("EXT_unknown")));
-    assert!(scene.warnings.iter().any(|w| w.contains("point and line")));
+    assert!(!scene.warnings.iter().any(|w| w.contains("point and line")));
     let material = &scene.materials.first().expect("a material").desc;
     assert_eq!(material.alpha_mode, renderer::AlphaMode::Mask { cutoff: 0.3 });
     assert!(material.double_sided && (material.emissive_strength - 4.0).abs() < 1e-6);
@@ -65,7 +68,8 @@ fn embedded_gltf_features_are_imported() {
     }
     let camera = scene.nodes.iter().find_map(|n| n.camera).expect("a camera");
     assert!((camera.yfov_rad - 0.7).abs() < 1e-6 && camera.zfar.is_none());
-    assert_eq!(scene.nodes.first().map(|n| n.materials.clone()), Some(vec![Some(0)]));
+    let materials = scene.nodes.first().map(|n| n.materials.clone()).unwrap_or_default();
+    assert_eq!((materials.len(), materials.first()), (2, Some(&Some(0))), "one per section");
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Per-bucket indirect draws for devices without `INDIRECT_FIRST_INSTANCE`: the culling writes
 //! every command with a first instance of 0, and each non-empty bucket (mesh section x
-//! sidedness) is drawn on its own, its start read from the bucket offsets through `draw_base`.
+//! sidedness; lines and points use one bucket a section) is drawn on its own, its start read from the bucket offsets through `draw_base`.
 
 use crate::frame::{CullView, DRAW_COMMAND_BYTES, FrameResources};
 use crate::scene::Scene;
@@ -77,31 +77,38 @@ impl DrawBases {
     }
 }
 
-/// How many draw calls [`draw_each_bucket`] issues for one view: one per non-empty bucket.
-pub fn bucket_draw_count(scene: &Scene, frame: &FrameResources) -> u32 {
+/// How many draw calls [`draw_each_bucket`] issues for one view drawing the first `lists`
+/// draw lists: one per non-empty bucket whose list it draws.
+pub fn bucket_draw_count(scene: &Scene, frame: &FrameResources, lists: usize) -> u32 {
     let buckets = 2 * scene.section_capacity().min(frame.section_capacity) as usize;
-    scene.bucket_instance_counts().iter().take(buckets).filter(|&&count| count > 0).count() as u32
+    let counts = scene.bucket_instance_counts().iter().take(buckets);
+    counts.zip(0_u32..).filter(|&(&count, bucket)| count > 0 && scene.bucket_list(bucket) < lists).count() as u32
 }
 
-/// Draws `view`'s culled commands one bucket at a time (single-sided buckets with
-/// `pipelines[0]`, double-sided with `pipelines[1]`); buckets that hold no instance at all are
-/// skipped. `group0` is the view's group 0, whose draw-base binding each draw moves.
+/// Draws `view`'s culled commands one bucket at a time, each with the pipeline of its draw
+/// list (`pipelines[list]`; buckets of lists past the slice are skipped, as are buckets that
+/// hold no instance at all). `group0` is the view's group 0, whose draw-base binding each
+/// draw moves.
 pub fn draw_each_bucket(
     pass: &mut wgpu::RenderPass<'_>,
     scene: &Scene,
     frame: &FrameResources,
     view: CullView<'_>,
     group0: &wgpu::BindGroup,
-    pipelines: [&wgpu::RenderPipeline; 2],
+    pipelines: &[wgpu::RenderPipeline],
 ) {
     let counts = scene.bucket_instance_counts();
-    for (double_sided, pipeline) in pipelines.into_iter().enumerate() {
+    let list_stride = u64::from(frame.section_capacity) * DRAW_COMMAND_BYTES;
+    for (list, pipeline) in pipelines.iter().enumerate() {
+        if list >= crate::frame::TRIANGLE_LISTS && scene.list_instances(list) == 0 {
+            continue;
+        }
         pass.set_pipeline(pipeline);
-        let commands =
-            view.command_offset + double_sided as u64 * u64::from(frame.section_capacity) * DRAW_COMMAND_BYTES;
+        let commands = view.command_offset + list as u64 * list_stride;
         for section in 0..scene.section_capacity().min(frame.section_capacity) {
-            let bucket = section * 2 + double_sided as u32;
-            if counts.get(bucket as usize).is_none_or(|&c| c == 0) {
+            // Triangle lists hold one sidedness each; lines and points use bucket 0.
+            let bucket = section * 2 + u32::from(list == 1);
+            if counts.get(bucket as usize).is_none_or(|&c| c == 0) || scene.bucket_list(bucket) != list {
                 continue;
             }
             let Some(offset) = frame.draw_bases.offset(bucket) else { continue };

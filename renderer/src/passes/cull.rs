@@ -247,6 +247,7 @@ impl RenderPass for CullPass {
             let (args, args_group) = &pipelines.late_dispatch;
             // Bucket counts carry on from phase 1; the commands and their counts are rebuilt.
             ctx.encoder.clear_buffer(view.draw_counts, 0, Some(12));
+            ctx.encoder.clear_buffer(view.draw_counts, 16, Some(8));
             let mut pass = ctx.begin_compute_pass("occlusion_cull");
             pass.set_bind_group(1, occlusion, &[]);
             pass.set_bind_group(2, args_group, &[]);

@@ -8,7 +8,7 @@ use crate::reloadable::Reloadable;
 #[derive(Default)]
 pub struct DepthPrepass {
     bindings: Option<GeometryBindings>,
-    pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
+    pipelines: Reloadable<Vec<wgpu::RenderPipeline>>,
 }
 
 impl RenderPass for DepthPrepass {
@@ -54,6 +54,6 @@ impl RenderPass for DepthPrepass {
             }),
             ..Default::default()
         });
-        bindings.draw(&mut pass, scene, frame, caps, [&pipelines[0], &pipelines[1]]);
+        bindings.draw(&mut pass, scene, frame, caps, pipelines);
     }
 }

@@ -11,7 +11,7 @@ pub const GBUFFER_TARGETS: [&str; 4] = ["gbuffer_albedo", "gbuffer_normal", "gbu
 #[derive(Default)]
 pub struct GBufferPass {
     bindings: Option<GeometryBindings>,
-    pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
+    pipelines: Reloadable<Vec<wgpu::RenderPipeline>>,
 }
 
 impl RenderPass for GBufferPass {
@@ -71,6 +71,6 @@ impl RenderPass for GBufferPass {
             }),
             ..Default::default()
         });
-        bindings.draw(&mut pass, scene, frame, caps, [&pipelines[0], &pipelines[1]]);
+        bindings.draw(&mut pass, scene, frame, caps, pipelines);
     }
 }

@@ -241,14 +241,15 @@ impl GeometryBindings {
     }
 
     /// Binds the pools and groups of the camera's view, then draws every culled command with
-    /// `pipelines` (single-sided first, then double-sided).
+    /// `pipelines`, one per draw list (`crate::frame::DRAW_LISTS`: single-sided triangles,
+    /// double-sided triangles, lines, points); lists past the slice are not drawn.
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         ctx_scene: &crate::scene::Scene,
         frame: &crate::frame::FrameResources,
         caps: &crate::device::Capabilities,
-        pipelines: [&wgpu::RenderPipeline; 2],
+        pipelines: &[wgpu::RenderPipeline],
     ) {
         if let (Some(cpu), Some((group0, group1, _))) = (&frame.cpu_draws, &self.groups) {
             // CPU-driven baseline: one draw call per visible instance.
@@ -258,6 +259,9 @@ impl GeometryBindings {
             pass.set_vertex_buffer(0, ctx_scene.vertex_pool.buffer.slice(..));
             pass.set_index_buffer(ctx_scene.index_pool.buffer.slice(..), wgpu::IndexFormat::Uint32);
             for (draws, pipeline) in cpu.draws.iter().zip(pipelines) {
+                if draws.is_empty() {
+                    continue;
+                }
                 pass.set_pipeline(pipeline);
                 for d in draws {
                     pass.draw_indexed(
@@ -298,7 +302,7 @@ impl GeometryBindings {
         index: usize,
         view: CullView<'_>,
         caps: &crate::device::Capabilities,
-        pipelines: [&wgpu::RenderPipeline; 2],
+        pipelines: &[wgpu::RenderPipeline],
     ) {
         if !self.bind_view(pass, ctx_scene, index) {
             return;
@@ -310,16 +314,16 @@ impl GeometryBindings {
             return;
         }
         let sections = ctx_scene.section_capacity();
-        for (double_sided, pipeline) in pipelines.into_iter().enumerate() {
-            pass.set_pipeline(pipeline);
+        for list in drawn_lists(ctx_scene, pipelines.len()) {
+            pass.set_pipeline(&pipelines[list]);
             let offset = view.command_offset
-                + double_sided as u64 * u64::from(frame.section_capacity) * crate::frame::DRAW_COMMAND_BYTES;
+                + list as u64 * u64::from(frame.section_capacity) * crate::frame::DRAW_COMMAND_BYTES;
             if caps.indirect_count {
                 pass.multi_draw_indexed_indirect_count(
                     view.draw_commands,
                     offset,
                     view.draw_counts,
-                    view.count_offset + double_sided as u64 * 4,
+                    view.count_offset + crate::frame::LIST_COUNT_WORDS[list] * 4,
                     sections,
                 );
             } else {
@@ -327,6 +331,14 @@ impl GeometryBindings {
             }
         }
     }
+}
+
+/// The draw lists a pass with `lists` pipelines draws: both triangle lists always (one
+/// indirect draw each, whatever the scene holds), lines and points only while the scene holds
+/// instances of them, so a scene without any costs no extra draw.
+pub fn drawn_lists(scene: &crate::scene::Scene, lists: usize) -> impl Iterator<Item = usize> + '_ {
+    (0..lists.min(crate::frame::DRAW_LISTS))
+        .filter(move |&list| list < crate::frame::TRIANGLE_LISTS || scene.list_instances(list) > 0)
 }
 
 /// A fullscreen-triangle render pipeline for post passes.
@@ -390,18 +402,27 @@ pub fn fullscreen_pipeline_to(
     })
 }
 
-/// The two geometry pipelines of a pass: back-face culled, and double-sided.
+/// The geometry pipelines of a pass, one per draw list (`crate::frame::DRAW_LISTS`):
+/// back-face culled triangles, double-sided triangles, line lists and point lists.
 pub fn geometry_pipelines(
     device: &wgpu::Device,
     bindings: &GeometryBindings,
     module: &wgpu::ShaderModule,
     targets: &[Option<wgpu::ColorTargetState>],
     depth_compare: wgpu::CompareFunction,
-) -> [wgpu::RenderPipeline; 2] {
-    geometry_pipelines_biased(device, bindings, module, targets, depth_compare, wgpu::DepthBiasState::default())
+) -> Vec<wgpu::RenderPipeline> {
+    let depth = wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(depth_compare),
+        stencil: wgpu::StencilState::default(),
+        bias: wgpu::DepthBiasState::default(),
+    };
+    geometry_pipelines_with_depth(device, bindings, module, targets, depth, crate::frame::DRAW_LISTS)
 }
 
-/// [`geometry_pipelines`] with a rasteriser depth bias (shadow casters).
+/// The triangle pipelines only (single- and double-sided) with a rasteriser depth bias: the
+/// shadow casters (lines and points cast no shadow).
 pub fn geometry_pipelines_biased(
     device: &wgpu::Device,
     bindings: &GeometryBindings,
@@ -409,7 +430,7 @@ pub fn geometry_pipelines_biased(
     targets: &[Option<wgpu::ColorTargetState>],
     depth_compare: wgpu::CompareFunction,
     bias: wgpu::DepthBiasState,
-) -> [wgpu::RenderPipeline; 2] {
+) -> Vec<wgpu::RenderPipeline> {
     let depth = wgpu::DepthStencilState {
         format: DEPTH_FORMAT,
         depth_write_enabled: Some(true),
@@ -417,40 +438,65 @@ pub fn geometry_pipelines_biased(
         stencil: wgpu::StencilState::default(),
         bias,
     };
-    geometry_pipelines_with_depth(device, bindings, module, targets, depth)
+    geometry_pipelines_with_depth(device, bindings, module, targets, depth, crate::frame::TRIANGLE_LISTS)
 }
 
-/// The two geometry pipelines with any depth state (e.g. read-only depth for picking).
+/// The primitive state of draw list `list`, and the `primitive_topology` override its shaders
+/// get (`shaders/common/geometry.inc.wgsl`: 0 triangles, 1 lines, 2 points).
+pub fn list_primitive(list: usize) -> (wgpu::PrimitiveState, f64) {
+    let (topology, cull_mode, code) = match list {
+        0 => (wgpu::PrimitiveTopology::TriangleList, Some(wgpu::Face::Back), 0.0),
+        1 => (wgpu::PrimitiveTopology::TriangleList, None, 0.0),
+        2 => (wgpu::PrimitiveTopology::LineList, None, 1.0),
+        _ => (wgpu::PrimitiveTopology::PointList, None, 2.0),
+    };
+    (wgpu::PrimitiveState { topology, cull_mode, front_face: wgpu::FrontFace::Ccw, ..Default::default() }, code)
+}
+
+/// The first `lists` geometry pipelines (draw lists in order) with any depth state (e.g.
+/// read-only depth for picking).
 pub fn geometry_pipelines_with_depth(
     device: &wgpu::Device,
     bindings: &GeometryBindings,
     module: &wgpu::ShaderModule,
     targets: &[Option<wgpu::ColorTargetState>],
     depth: wgpu::DepthStencilState,
-) -> [wgpu::RenderPipeline; 2] {
+    lists: usize,
+) -> Vec<wgpu::RenderPipeline> {
+    const LABELS: [&str; crate::frame::DRAW_LISTS] =
+        ["geometry single-sided", "geometry double-sided", "geometry lines", "geometry points"];
     let layout = bindings.pipeline_layout(device);
-    let make = |cull_mode: Option<wgpu::Face>| {
-        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(if cull_mode.is_some() { "geometry single-sided" } else { "geometry double-sided" }),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(crate::gpu_types::PackedVertex::layout())],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets,
-            }),
-            primitive: wgpu::PrimitiveState { cull_mode, front_face: wgpu::FrontFace::Ccw, ..Default::default() },
-            depth_stencil: Some(depth.clone()),
-            multisample: wgpu::MultisampleState::default(),
-            multiview_mask: None,
-            cache: None,
+    (0..lists.min(crate::frame::DRAW_LISTS))
+        .map(|list| {
+            let (primitive, code) = list_primitive(list);
+            let constants = [("primitive_topology", code)];
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(LABELS[list]),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        ..Default::default()
+                    },
+                    buffers: &[Some(crate::gpu_types::PackedVertex::layout())],
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        ..Default::default()
+                    },
+                    targets,
+                }),
+                primitive,
+                depth_stencil: Some(depth.clone()),
+                multisample: wgpu::MultisampleState::default(),
+                multiview_mask: None,
+                cache: None,
+            })
         })
-    };
-    [make(Some(wgpu::Face::Back)), make(None)]
+        .collect()
 }

@@ -21,7 +21,7 @@ struct PickDepth {
 #[derive(Default)]
 pub struct PickingPass {
     bindings: Option<GeometryBindings>,
-    pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
+    pipelines: Reloadable<Vec<wgpu::RenderPipeline>>,
     depth: Option<PickDepth>,
     requested: bool,
 }
@@ -62,7 +62,14 @@ impl RenderPass for PickingPass {
             };
             let targets =
                 [Some(wgpu::ColorTargetState { format: PICK_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })];
-            Some(geometry_pipelines_with_depth(ctx.device, bindings, &module, &targets, depth))
+            Some(geometry_pipelines_with_depth(
+                ctx.device,
+                bindings,
+                &module,
+                &targets,
+                depth,
+                crate::frame::DRAW_LISTS,
+            ))
         });
         bindings.prepare(ctx);
         let size = ctx.targets.size;
@@ -114,6 +121,6 @@ impl RenderPass for PickingPass {
         if pixel[0] < depth.size.0 && pixel[1] < depth.size.1 {
             pass.set_scissor_rect(pixel[0], pixel[1], 1, 1);
         }
-        bindings.draw(&mut pass, scene, frame, caps, [&pipelines[0], &pipelines[1]]);
+        bindings.draw(&mut pass, scene, frame, caps, pipelines);
     }
 }

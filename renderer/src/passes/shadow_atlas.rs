@@ -9,7 +9,7 @@ use crate::reloadable::Reloadable;
 #[derive(Default)]
 pub struct ShadowAtlasPass {
     bindings: Option<GeometryBindings>,
-    pipelines: Reloadable<[wgpu::RenderPipeline; 2]>,
+    pipelines: Reloadable<Vec<wgpu::RenderPipeline>>,
     /// A light casts shadows this frame.
     active: bool,
 }
@@ -71,7 +71,7 @@ impl RenderPass for ShadowAtlasPass {
                 ..Default::default()
             });
             let view = frame.cascades.view(index);
-            bindings.draw_view(&mut pass, scene, frame, index, view, caps, [&pipelines[0], &pipelines[1]]);
+            bindings.draw_view(&mut pass, scene, frame, index, view, caps, pipelines);
         }
     }
 }

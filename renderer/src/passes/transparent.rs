@@ -14,8 +14,8 @@ use crate::reloadable::Reloadable;
 
 struct Pipeline {
     display_layout: wgpu::BindGroupLayout,
-    /// Culled single-sided, and double-sided.
-    pipelines: [wgpu::RenderPipeline; 2],
+    /// One per draw list: culled single-sided, double-sided, lines, points.
+    pipelines: Vec<wgpu::RenderPipeline>,
     /// Whether the pipelines write the output's linear `Rgba8Unorm` view.
     linear_view: bool,
 }
@@ -45,27 +45,31 @@ impl TransparentPass {
         let linear_view = ctx.device.adapter_info().backend != wgpu::Backend::Gl;
         let (format, entry) =
             if linear_view { (wgpu::TextureFormat::Rgba8Unorm, "fs_main") } else { (OUTPUT_FORMAT, "fs_main_srgb") };
-        let make = |cull_mode: Option<wgpu::Face>| {
+        let make = |list: usize| {
+            let (primitive, code) = super::list_primitive(list);
+            let constants = [("primitive_topology", code)];
+            let compilation_options =
+                || wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
             ctx.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("transparent"),
                 layout: Some(&layout),
                 vertex: wgpu::VertexState {
                     module: &module,
                     entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
+                    compilation_options: compilation_options(),
                     buffers: &[Some(crate::gpu_types::PackedVertex::layout())],
                 },
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some(entry),
-                    compilation_options: Default::default(),
+                    compilation_options: compilation_options(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format,
                         blend: Some(wgpu::BlendState::ALPHA_BLENDING),
                         write_mask: wgpu::ColorWrites::COLOR,
                     })],
                 }),
-                primitive: wgpu::PrimitiveState { cull_mode, front_face: wgpu::FrontFace::Ccw, ..Default::default() },
+                primitive,
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
                     depth_write_enabled: Some(false),
@@ -78,7 +82,7 @@ impl TransparentPass {
                 cache: None,
             })
         };
-        Some(Pipeline { display_layout, pipelines: [make(Some(wgpu::Face::Back)), make(None)], linear_view })
+        Some(Pipeline { display_layout, pipelines: (0..crate::frame::DRAW_LISTS).map(make).collect(), linear_view })
     }
 }
 
@@ -168,7 +172,8 @@ impl RenderPass for TransparentPass {
         }
         pass.set_bind_group(2, group, &[]);
         for draw in &frame.transparent.draws {
-            pass.set_pipeline(&p.pipelines[usize::from(draw.double_sided)]);
+            let Some(pipeline) = p.pipelines.get(draw.list) else { continue };
+            pass.set_pipeline(pipeline);
             pass.draw_indexed(
                 draw.first_index..draw.first_index + draw.index_count,
                 draw.base_vertex,

@@ -25,9 +25,10 @@ pub struct SceneLimits {
     pub buffer_bytes: u64,
 }
 
-/// Bytes of per-frame storage one mesh section needs at most: its draw commands for the
-/// camera and every shadow cascade (single- and double-sided), with the frame's buffers
-/// rounded up to a power of two. Sections are capped so that this stays inside one binding.
+/// Bytes of per-frame storage one mesh section needs at most: its draw commands for every
+/// shadow cascade (single- and double-sided; the camera's four draw lists take less), with the
+/// frame's buffers rounded up to a power of two. Sections are capped so that this stays
+/// inside one binding.
 pub(super) const FRAME_BYTES_PER_SECTION: u64 = 2 * 2 * CASCADES as u64 * DRAW_COMMAND_BYTES;
 
 impl SceneLimits {

@@ -4,7 +4,9 @@
 //! handle. Edits write a CPU mirror and mark slots dirty; [`Scene::flush`] uploads only dirty
 //! runs, so a frame with no edits uploads zero bytes. Each object becomes one GPU instance per
 //! mesh section; instances are grouped into draw buckets (section x double-sidedness) whose
-//! visible lists the culling pass fills. What does not fit the device's limits
+//! visible lists the culling pass fills. A section's topology (triangles, lines, points) picks
+//! the draw list its command goes to (`crate::frame::draw_list`); line and point sections use
+//! their single-sided bucket only, so each section still has at most one command per view. What does not fit the device's limits
 //! ([`SceneLimits`]) is refused with [`SceneError::Limit`]; what is removed frees its pool
 //! ranges, table slots and texture layers for the next insert.
 
@@ -15,7 +17,9 @@ mod textures;
 
 use glam::{Mat4, Vec3};
 
-use crate::assets::{AlphaMode, LightDesc, LightKind, MaterialDesc, MeshData, TextureData, TextureRef, WrapMode};
+use crate::assets::{
+    AlphaMode, LightDesc, LightKind, MaterialDesc, MeshData, TextureData, TextureRef, Topology, WrapMode,
+};
 use crate::gpu_types::{
     GpuInstance, GpuLight, GpuMaterial, GpuSection, GpuTextureSlot, INACTIVE_SECTION, NO_TEXTURE, PackedVertex,
 };
@@ -162,6 +166,9 @@ pub struct Scene {
     free_sections: Vec<u32>,
     /// Instances per draw bucket (`section * 2 + double_sided`), maintained on add/remove.
     bucket_instances: Vec<u32>,
+    /// Active instances per draw list (`crate::frame::DRAW_LISTS`): a list without any is
+    /// not drawn at all, so scenes without lines or points issue no draws for them.
+    list_instances: [u32; crate::frame::DRAW_LISTS],
     pub(crate) bucket_offsets: GpuTable<u32>,
     buckets_dirty: bool,
     pub(crate) materials_table: GpuTable<GpuMaterial>,
@@ -236,6 +243,7 @@ impl Scene {
             sections,
             free_sections: vec![0],
             bucket_instances: vec![0, 0],
+            list_instances: [0; crate::frame::DRAW_LISTS],
             bucket_offsets,
             buckets_dirty: true,
             materials_table,
@@ -350,7 +358,7 @@ impl Scene {
                     index_count: s.index_count,
                     first_index: index_range.start + s.first_index,
                     base_vertex: vertex_range.start as i32,
-                    instance_offset: 0,
+                    topology: s.topology.gpu_code(),
                 };
                 self.alloc_section(record)
             })
@@ -563,7 +571,9 @@ impl Scene {
                 // A mirroring transform flips the winding: such instances draw without culling and
                 // their fragment shaders discard the back faces of single-sided materials.
                 let mirrored = crate::gpu_types::is_mirrored(&object.world_from_local);
-                let bucket = section * 2 + u32::from(double_sided || mirrored);
+                // Lines and points have no faces: they always use the single-sided bucket.
+                let triangles = self.section_topology(section) == Topology::Triangles;
+                let bucket = section * 2 + u32::from(triangles && (double_sided || mirrored));
                 Ok((bucket, GpuInstance::new(object.world_from_local, mesh.local_sphere, bucket, slot, object.groups)))
             })
             .collect()
@@ -620,6 +630,7 @@ impl Scene {
             .iter()
             .map(|(bucket, inst)| {
                 self.bucket_instances[*bucket as usize] += 1;
+                self.list_instances[self.bucket_list(*bucket)] += 1;
                 self.buckets_dirty = true;
                 self.active_instances += 1;
                 let slot = match self.free_instances.pop() {
@@ -649,6 +660,8 @@ impl Scene {
                 && inst.bucket != INACTIVE_SECTION
             {
                 self.bucket_instances[inst.bucket as usize] -= 1;
+                let list = self.bucket_list(inst.bucket);
+                self.list_instances[list] -= 1;
                 self.active_instances -= 1;
             }
             self.instances.set(slot, GpuInstance::inactive());
@@ -897,6 +910,21 @@ impl Scene {
 
     pub(crate) fn section_capacity(&self) -> u32 {
         self.sections.len()
+    }
+
+    /// The topology of section slot `section` (triangles for a free or unknown slot).
+    pub(crate) fn section_topology(&self, section: u32) -> Topology {
+        self.sections.get(section).map_or(Topology::Triangles, |s| Topology::from_gpu_code(s.topology))
+    }
+
+    /// The draw list (`crate::frame::DRAW_LISTS`) of bucket `bucket`'s command.
+    pub(crate) fn bucket_list(&self, bucket: u32) -> usize {
+        crate::frame::draw_list(bucket, self.section_topology(bucket / 2))
+    }
+
+    /// Active instances whose commands go to draw list `list` (0 past the lists).
+    pub(crate) fn list_instances(&self, list: usize) -> u32 {
+        self.list_instances.get(list).copied().unwrap_or(0)
     }
 
     /// Instances per draw bucket (`section * 2 + double_sided`), of every section slot.
