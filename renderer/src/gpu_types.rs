@@ -163,7 +163,9 @@ fn snorm8(v: f32) -> i8 {
 
 impl PackedVertex {
     pub fn pack(position: Vec3, normal: Vec3, tangent: Vec4, uv: [glam::Vec2; 2], color: Vec4) -> Self {
-        let n = normal.normalize_or(Vec3::Y);
+        // A zero (or non-finite) normal stays zero: "no normal", which the shaders answer with
+        // a camera-facing stand-in, and which draws lines and points unlit.
+        let n = normal.normalize_or_zero();
         let t = tangent.truncate().normalize_or(Vec3::X);
         let c = (color.clamp(Vec4::ZERO, Vec4::ONE) * 255.0).round();
         Self {
