@@ -118,7 +118,8 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     }
 
     if (orm.a < 0.5) {
-        // Unlit (KHR_materials_unlit): its colour is in the emissive target, nothing else adds.
+        // Unlit (KHR_materials_unlit, and lines and points without normals): the colour is in
+        // the emissive target, nothing else adds.
         return vec4<f32>(emissive, 1.0);
     }
     var radiance = vec3<f32>(0.0);

@@ -137,8 +137,8 @@ pub struct GpuSection {
     pub index_count: u32,
     pub first_index: u32,
     pub base_vertex: i32,
-    /// Start of this section's run in the visible-instance list.
-    pub instance_offset: u32,
+    /// `Topology::gpu_code`: 0 triangles, 1 lines, 2 points (picks the draw list).
+    pub topology: u32,
 }
 
 /// Packed vertex in the shared pool: 40 bytes.
@@ -163,7 +163,9 @@ fn snorm8(v: f32) -> i8 {
 
 impl PackedVertex {
     pub fn pack(position: Vec3, normal: Vec3, tangent: Vec4, uv: [glam::Vec2; 2], color: Vec4) -> Self {
-        let n = normal.normalize_or(Vec3::Y);
+        // A zero (or non-finite) normal stays zero: "no normal", which the shaders answer with
+        // a camera-facing stand-in, and which draws lines and points unlit.
+        let n = normal.normalize_or_zero();
         let t = tangent.truncate().normalize_or(Vec3::X);
         let c = (color.clamp(Vec4::ZERO, Vec4::ONE) * 255.0).round();
         Self {
@@ -310,6 +312,11 @@ pub struct GpuCullStats {
     pub visible_instances: u32,
     /// Frustum-visible instances that occlusion culling rejected (phase 1 minus phase 2).
     pub occlusion_culled: u32,
+    /// Non-empty line-list draw commands.
+    pub line_draws: u32,
+    /// Non-empty point-list draw commands.
+    pub point_draws: u32,
+    pub unused: [u32; 2],
 }
 
 #[cfg(test)]

@@ -264,6 +264,7 @@ impl<'a> PartBuilder<'a> {
             colors: room(mesh.vertex_color.exists, vertices),
             indices: Vec::with_capacity(indices),
             tangent_uv_set: 0,
+            topology: renderer::Topology::Triangles,
         };
         Self { mesh, uv1, corners: Vec::with_capacity(vertices), raw }
     }
