@@ -208,6 +208,11 @@ fn sample_world() -> TrackedWorld {
     });
     world.spawn(sun).expect("sun");
     world.set_hidden_groups(4);
+    // A converted specular-glossiness white dielectric: base colour over 1 (1/0.96).
+    world.set_material(
+        "overbright",
+        MaterialDef { base_color: [1.0 / 0.96, 1.0 / 0.96, 1.0, 1.0], ..MaterialDef::default() },
+    );
     world
 }
 
@@ -229,6 +234,8 @@ fn save_load_save_is_byte_identical() {
     assert_eq!(loaded.len(), world.len());
     let crate3 = loaded.entity(world.id_of(world.roots()[0]).expect("id") + 4).expect("by id");
     assert_eq!(loaded.name(crate3), "Crate 3");
+    let overbright = loaded.material("overbright").expect("overbright material").base_color;
+    assert_eq!(overbright, [1.0 / 0.96, 1.0 / 0.96, 1.0, 1.0], "a base colour over 1 is kept as it is");
     // No temporary files left behind.
     let leftovers: Vec<_> = std::fs::read_dir(path.parent().expect("dir"))
         .expect("ls")

@@ -89,6 +89,30 @@ fn selecting_the_pillar_after_a_save_writes_nothing() {
 }
 
 #[test]
+fn showing_a_base_colour_over_one_keeps_it() {
+    // A converted specular-glossiness white dielectric has a base colour of 1/0.96.
+    let Some(mut ed) = editor() else { return };
+    let dir = demo_copy("overbright");
+    ed.execute(EditorCommand::OpenProject { path: dir.clone(), scene: None }).expect("open demo");
+    let mut blue = ed.world.material("props/blue").cloned().expect("the demo's blue material");
+    blue.base_color = [1.0 / 0.96, 1.0 / 0.96, 1.0, 1.0];
+    ed.world.set_material("props/blue", blue.clone());
+    ed.execute(EditorCommand::Save).expect("save");
+    let gui = GuiState::new(None);
+    let mut h = Harness::builder()
+        .with_size([1400.0, 900.0])
+        .with_accessibility_check(false)
+        .build_ui_state(|ui, s: &mut (Editor, GuiState)| shell_ui(ui, &mut s.0, &mut s.1), (ed, gui));
+    h.run_steps(3);
+    h.get_by_label("Pillar").click();
+    h.run_steps(6);
+    let (ed, _) = h.state();
+    assert_eq!(ed.undo.undo_label(), None, "showing the Pillar recorded no edit");
+    assert_eq!(ed.world.material("props/blue"), Some(&blue), "the colour over 1 is shown, not clamped");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_typed_number_is_one_command_on_enter() {
     let Some(mut ed) = editor() else { return };
     ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("create");

@@ -47,7 +47,6 @@ const EXPECTED_FAILURES: &[(&str, &str)] = &[
     ("Mesh_PrimitiveMode_08", POINTS_AND_LINES),
     ("Mesh_PrimitiveMode_09", POINTS_AND_LINES),
     ("Mesh_PrimitiveMode_10", POINTS_AND_LINES),
-    ("Material_SpecularGlossiness_01", SPEC_GLOSS_CONVERSION),
     ("Material_SpecularGlossiness_02", SPEC_GLOSS_LINEAR_TEXTURES),
     ("Material_SpecularGlossiness_04", SPEC_GLOSS_LINEAR_TEXTURES),
     ("Material_SpecularGlossiness_07", SPEC_GLOSS_LINEAR_TEXTURES),
@@ -61,8 +60,6 @@ const POINTS_AND_LINES: &str = "points and lines are not drawn: the importer ski
 const SPEC_GLOSS_LINEAR_TEXTURES: &str = "the Sample Viewer 1.1.0 samples diffuseTexture and \
     specularGlossinessTexture as linear (the extension says sRGB; we decode sRGB), and the \
     metallic-roughness conversion approximates the rest";
-const SPEC_GLOSS_CONVERSION: &str = "the metallic-roughness conversion caps base colour at 1 \
-    (diffuse 1 with specular 0 needs 1/0.96), 4% darker";
 
 struct Row {
     folder: String,

@@ -5,6 +5,11 @@
 //! Babylon.js' tools use: metallic solved from the perceived brightness of diffuse and
 //! specular against a 0.04 dielectric, base colour blended from the diffuse and specular
 //! estimates by metallic squared, roughness = 1 - glossiness.
+//!
+//! A converted base colour may exceed 1, up to [`MAX_BASE_COLOR`]: a white dielectric
+//! (diffuse 1, specular 0) needs 1/0.96 to keep its diffuse after the 0.04 specular's share.
+//! A factor keeps that; a baked 8-bit texel cannot and stops at 1 (and so does an opaque
+//! surface's base colour times vertex colour in the renderer's 8-bit G-buffer albedo).
 
 use glam::{Vec3, Vec4};
 use gltf::json;
@@ -14,6 +19,8 @@ pub(super) const EXTENSION: &str = "KHR_materials_pbrSpecularGlossiness";
 
 const DIELECTRIC_SPECULAR: f32 = 0.04;
 const EPSILON: f32 = 1e-6;
+/// The largest converted base colour: a white dielectric's, 1 / (1 - 0.04).
+const MAX_BASE_COLOR: f32 = 1.0 / (1.0 - DIELECTRIC_SPECULAR);
 
 /// A texture reference in the extension: glTF texture index, UV set and its raw
 /// `KHR_texture_transform`, if any.
@@ -86,13 +93,14 @@ fn solve_metallic(diffuse: f32, specular: f32, one_minus_specular_strength: f32)
     ((-b + discriminant.sqrt()) / (2.0 * a)).clamp(0.0, 1.0)
 }
 
-/// Converts one sample: `diffuse` (linear RGBA), `specular` (linear RGB), `glossiness`.
+/// Converts one sample: `diffuse` (linear RGBA), `specular` (linear RGB), `glossiness`. The
+/// base colour is in 0..=[`MAX_BASE_COLOR`].
 pub(super) fn convert(diffuse: Vec4, specular: Vec3, glossiness: f32) -> MetalRough {
     let one_minus = 1.0 - specular.max_element();
     let metallic = solve_metallic(perceived_brightness(diffuse.truncate()), perceived_brightness(specular), one_minus);
     let from_diffuse = diffuse.truncate() * (one_minus / (1.0 - DIELECTRIC_SPECULAR) / (1.0 - metallic).max(EPSILON));
     let from_specular = (specular - Vec3::splat(DIELECTRIC_SPECULAR * (1.0 - metallic))) / metallic.max(EPSILON);
-    let base = from_diffuse.lerp(from_specular, metallic * metallic).clamp(Vec3::ZERO, Vec3::ONE);
+    let base = from_diffuse.lerp(from_specular, metallic * metallic).clamp(Vec3::ZERO, Vec3::splat(MAX_BASE_COLOR));
     MetalRough { base_color: base.extend(diffuse.w), metallic, roughness: (1.0 - glossiness).clamp(0.0, 1.0) }
 }
 
@@ -175,6 +183,27 @@ mod tests {
         assert!((m.base_color.w - 0.8).abs() < 1e-6, "alpha is the diffuse alpha");
         // No specular strength taken from the diffuse: base = diffuse / (1 - 0.04).
         assert!(m.base_color.truncate().abs_diff_eq(Vec3::new(0.5, 0.2, 0.1) / 0.96, 1e-5), "{:?}", m.base_color);
+    }
+
+    #[test]
+    fn a_white_dielectric_keeps_a_base_colour_over_one_where_a_texel_stops_at_one() {
+        // Diffuse 1 with specular 0: base 1/0.96 keeps the diffuse after the 0.04 specular.
+        let m = convert(Vec4::ONE, Vec3::ZERO, 1.0);
+        assert_eq!(m.metallic, 0.0);
+        assert!(m.base_color.truncate().abs_diff_eq(Vec3::splat(1.0 / 0.96), 1e-5), "{:?}", m.base_color);
+        // Odd mixes that the conversion overshoots stay bounded.
+        let blue_on_grey = convert(Vec4::new(0.0, 0.0, 1.0, 1.0), Vec3::splat(0.4), 1.0);
+        assert!(blue_on_grey.base_color.max_element() <= MAX_BASE_COLOR, "{:?}", blue_on_grey.base_color);
+        let white = TextureData::solid("white", [255; 4], ColorSpace::Srgb);
+        let factors = SpecGloss {
+            diffuse: Vec4::ONE,
+            specular: Vec3::ZERO,
+            glossiness: 1.0,
+            diffuse_texture: None,
+            specular_glossiness_texture: None,
+        };
+        let (base, _) = bake("m", &factors, Some(&white), None);
+        assert_eq!(&base.rgba8[..4], &[255; 4], "an 8-bit texel stops at 1");
     }
 
     #[test]
