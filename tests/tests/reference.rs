@@ -47,19 +47,23 @@ const EXPECTED_FAILURES: &[(&str, &str)] = &[
     ("Mesh_PrimitiveMode_08", POINTS_AND_LINES),
     ("Mesh_PrimitiveMode_09", POINTS_AND_LINES),
     ("Mesh_PrimitiveMode_10", POINTS_AND_LINES),
-    ("Material_SpecularGlossiness_02", SPEC_GLOSS_LINEAR_TEXTURES),
-    ("Material_SpecularGlossiness_04", SPEC_GLOSS_LINEAR_TEXTURES),
-    ("Material_SpecularGlossiness_07", SPEC_GLOSS_LINEAR_TEXTURES),
-    ("Material_SpecularGlossiness_08", SPEC_GLOSS_LINEAR_TEXTURES),
-    ("Material_SpecularGlossiness_10", SPEC_GLOSS_LINEAR_TEXTURES),
-    ("Material_SpecularGlossiness_11", SPEC_GLOSS_LINEAR_TEXTURES),
-    ("Material_SpecularGlossiness_12", SPEC_GLOSS_LINEAR_TEXTURES),
-    ("Material_SpecularGlossiness_13", SPEC_GLOSS_LINEAR_TEXTURES),
+    ("Material_SpecularGlossiness_04", SPEC_GLOSS_COLOURED_SPECULAR),
+    ("Material_SpecularGlossiness_12", SPEC_GLOSS_GREY_SPECULAR_ON_COLOUR),
+    ("Material_SpecularGlossiness_13", SPEC_GLOSS_VERTEX_COLOUR),
 ];
 const POINTS_AND_LINES: &str = "points and lines are not drawn: the importer skips them with a warning";
-const SPEC_GLOSS_LINEAR_TEXTURES: &str = "the Sample Viewer 1.1.0 samples diffuseTexture and \
-    specularGlossinessTexture as linear (the extension says sRGB; we decode sRGB), and the \
-    metallic-roughness conversion approximates the rest";
+// The spec-gloss references come from a Sample Viewer patched to read the two spec-gloss
+// textures as sRGB, as the extension says (tests/reference-renders/Material_SpecularGlossiness).
+// What fails against them is what a metallic-roughness material cannot express.
+const SPEC_GLOSS_COLOURED_SPECULAR: &str = "the Sample Viewer weights the diffuse by one minus the \
+    Fresnel term of the coloured specular, channel by channel (a red specular leaves a cyan \
+    diffuse); metallic-roughness weights it by the colourless 0.04 dielectric's, so ours stays grey";
+const SPEC_GLOSS_GREY_SPECULAR_ON_COLOUR: &str = "a grey 0.4 specular over a coloured diffuse: the \
+    conversion's metallic (about 0.7) mixes the base colour into F0, so ours reflects the \
+    diffuse's red where the Sample Viewer reflects grey";
+const SPEC_GLOSS_VERTEX_COLOUR: &str = "as the grey specular over a coloured diffuse, and COLOR_0, \
+    which the extension applies to the diffuse alone, multiplies the converted base colour, \
+    mostly F0 here (metallic about 0.8), so the vertex colours tint the reflection";
 
 struct Row {
     folder: String,
