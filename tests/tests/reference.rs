@@ -39,19 +39,10 @@ const MIN_COVERAGE: f32 = 0.5;
 /// model; the test prints how each one does and fails if one of them passes, so a fix must
 /// take it off the list. See docs/conformance.md.
 const EXPECTED_FAILURES: &[(&str, &str)] = &[
-    ("Mesh_PrimitiveMode_00", POINTS_AND_LINES),
-    ("Mesh_PrimitiveMode_01", POINTS_AND_LINES),
-    ("Mesh_PrimitiveMode_02", POINTS_AND_LINES),
-    ("Mesh_PrimitiveMode_03", POINTS_AND_LINES),
-    ("Mesh_PrimitiveMode_07", POINTS_AND_LINES),
-    ("Mesh_PrimitiveMode_08", POINTS_AND_LINES),
-    ("Mesh_PrimitiveMode_09", POINTS_AND_LINES),
-    ("Mesh_PrimitiveMode_10", POINTS_AND_LINES),
     ("Material_SpecularGlossiness_04", SPEC_GLOSS_COLOURED_SPECULAR),
     ("Material_SpecularGlossiness_12", SPEC_GLOSS_GREY_SPECULAR_ON_COLOUR),
     ("Material_SpecularGlossiness_13", SPEC_GLOSS_VERTEX_COLOUR),
 ];
-const POINTS_AND_LINES: &str = "points and lines are not drawn: the importer skips them with a warning";
 // The spec-gloss references come from a Sample Viewer patched to read the two spec-gloss
 // textures as sRGB, as the extension says (tests/reference-renders/Material_SpecularGlossiness).
 // What fails against them is what a metallic-roughness material cannot express.
