@@ -29,6 +29,7 @@ pub fn checker_texture(size: u32, cells: u32, a: [u8; 4], b: [u8; 4]) -> Texture
         rgba8,
         color_space: ColorSpace::Srgb,
         sampler: SamplerDesc::default(),
+        compressed: None,
     }
 }
 

@@ -16,6 +16,9 @@ pub const ADAPTER_ENV: &str = "RENDERER_ADAPTER";
 /// Environment variable that, set to `1`, runs as if the adapter lacked
 /// `INDIRECT_FIRST_INSTANCE` (the per-bucket draw fallback of `passes::bucket_draws`).
 pub const NO_FIRST_INSTANCE_ENV: &str = "RENDERER_NO_FIRST_INSTANCE";
+/// Environment variable that, set to `1`, runs as if the adapter lacked
+/// `TEXTURE_COMPRESSION_BC` (block-compressed textures are decoded to RGBA8).
+pub const NO_BC_ENV: &str = "RENDERER_NO_BC";
 
 /// What device creation may be told to leave out, whatever the adapter offers (tests cover
 /// the portable tier and the fallbacks this way on any machine).
@@ -25,6 +28,9 @@ pub struct DeviceOptions {
     pub force_portable: bool,
     /// No `INDIRECT_FIRST_INSTANCE` (also forced by [`NO_FIRST_INSTANCE_ENV`]).
     pub force_no_first_instance: bool,
+    /// No `TEXTURE_COMPRESSION_BC`: block-compressed textures are decoded to RGBA8 (also
+    /// forced by [`NO_BC_ENV`]).
+    pub force_no_bc: bool,
 }
 
 impl DeviceOptions {
@@ -35,6 +41,7 @@ impl DeviceOptions {
                 || std::env::var(TIER_ENV).is_ok_and(|v| v.eq_ignore_ascii_case("portable")),
             force_no_first_instance: self.force_no_first_instance
                 || std::env::var(NO_FIRST_INSTANCE_ENV).is_ok_and(|v| v == "1"),
+            force_no_bc: self.force_no_bc || std::env::var(NO_BC_ENV).is_ok_and(|v| v == "1"),
         }
     }
 }
@@ -94,6 +101,9 @@ pub struct Capabilities {
     pub indirect_first_instance: bool,
     pub max_bindless_textures: u32,
     pub max_storage_binding_bytes: u64,
+    /// BC formats can be sampled (`TEXTURE_COMPRESSION_BC`): used for material textures in the
+    /// full tier.
+    pub bc_textures: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -203,6 +213,9 @@ impl GpuContext {
         if options.force_no_first_instance {
             features.remove(wgpu::Features::INDIRECT_FIRST_INSTANCE);
         }
+        if !options.force_no_bc {
+            features |= available & wgpu::Features::TEXTURE_COMPRESSION_BC;
+        }
         if !forced_portable && timestamps_usable && available.contains(wgpu::Features::TIMESTAMP_QUERY) {
             features |= wgpu::Features::TIMESTAMP_QUERY;
         }
@@ -245,10 +258,11 @@ impl GpuContext {
             indirect_first_instance: features.contains(wgpu::Features::INDIRECT_FIRST_INSTANCE),
             max_bindless_textures: if full { MAX_BINDLESS_TEXTURES } else { 0 },
             max_storage_binding_bytes: required_limits.max_storage_buffer_binding_size,
+            bc_textures: features.contains(wgpu::Features::TEXTURE_COMPRESSION_BC),
         };
         log::info!(
             "renderer: {} ({:?}, {:?}), tier {}{}: bindless {}, indirect-count {}, timestamps {}, \
-             indirect first-instance {}",
+             indirect first-instance {}, BC textures {}",
             info.name,
             info.backend,
             info.device_type,
@@ -258,6 +272,7 @@ impl GpuContext {
             caps.indirect_count,
             caps.timestamps,
             caps.indirect_first_instance,
+            caps.bc_textures,
         );
         if !caps.indirect_first_instance {
             let reason =

@@ -44,6 +44,7 @@
 pub mod ao;
 pub mod assets;
 pub mod baseline;
+pub mod block_texture;
 pub mod camera;
 pub mod convergence;
 pub mod debug_view;
@@ -58,6 +59,7 @@ pub mod graph;
 pub mod handles;
 pub mod headless;
 pub mod image_diff;
+pub mod mips;
 pub mod occlusion;
 pub mod output;
 pub mod passes;

@@ -115,7 +115,8 @@ fn draws_without_indirect_first_instance_match_the_normal_path() {
     for force_portable in [false, true] {
         let tier = if force_portable { "portable" } else { "full" };
         let Some(mut normal) = renderer(force_portable) else { return };
-        let fallback_options = DeviceOptions { force_portable, force_no_first_instance: true };
+        let fallback_options =
+            DeviceOptions { force_portable, force_no_first_instance: true, ..DeviceOptions::default() };
         let Some(mut fallback) = renderer_with(fallback_options) else { return };
         assert!(!fallback.gpu.caps.indirect_first_instance, "{tier}: the fallback is forced");
         assert!(fallback.gpu.describe().contains("per-bucket"), "{}", fallback.gpu.describe());
@@ -289,7 +290,8 @@ fn singular_transforms_draw_without_nan() {
 /// The normal path's renderer and the forced fallback's, alike but for the feature.
 fn normal_and_fallback(force_portable: bool) -> Option<(Renderer, Renderer)> {
     let normal = renderer(force_portable)?;
-    let fallback = renderer_with(DeviceOptions { force_portable, force_no_first_instance: true })?;
+    let fallback =
+        renderer_with(DeviceOptions { force_portable, force_no_first_instance: true, ..DeviceOptions::default() })?;
     assert!(!fallback.gpu.caps.indirect_first_instance, "the fallback is forced");
     Some((normal, fallback))
 }

@@ -253,6 +253,7 @@ fn removed_resources_return_their_memory() {
         rgba8: vec![200; 64 * 64 * 4],
         color_space: ColorSpace::Srgb,
         sampler: renderer::SamplerDesc::default(),
+        compressed: None,
     });
     let texture = texture.expect("texture");
     let material = r.scene.insert_material(glowing(Vec3::ONE, Some(texture))).expect("material");

@@ -98,6 +98,7 @@ fn half_transparent(r: &mut Renderer) -> renderer::TextureId {
         rgba8,
         color_space: ColorSpace::Srgb,
         sampler: SamplerDesc { mag_linear: false, min_linear: false, mipmaps: false, ..SamplerDesc::default() },
+        compressed: None,
     };
     r.scene.insert_texture(&texture).expect("texture")
 }

@@ -28,6 +28,7 @@ fn halves() -> TextureData {
             mipmaps: false,
             mipmap_linear: false,
         },
+        compressed: None,
     }
 }
 

@@ -75,7 +75,7 @@ fn wrap_coord(x: f32, mode: u32, size: f32, lod: f32) -> f32 {
 
 // Samples slot `slot` of a material, or returns `fallback` when it has no texture. `uvs`
 // holds both UV sets (xy set 0, zw set 1) and `ddx_uvs`/`ddy_uvs` their screen derivatives; bit 8
-// of the slot's flags picks the set.
+// of the slot's flags picks the set; bit 9 marks a two-channel normal map (z rebuilt).
 fn sample_material(mat: Material, slot: u32, uvs: vec4<f32>, ddx_uvs: vec4<f32>, ddy_uvs: vec4<f32>, fallback: vec4<f32>) -> vec4<f32> {
     let s = mat.textures[slot];
     let tex_ref = bitcast<u32>(s.row0.w);
@@ -124,7 +124,14 @@ fn sample_material(mat: Material, slot: u32, uvs: vec4<f32>, ddx_uvs: vec4<f32>,
         t_ddx = t_ddx * keep;
         t_ddy = t_ddy * keep;
     }
-    return sample_texture_ref(tex_ref, w_uv, t_ddx, t_ddy);
+    let texel = sample_texture_ref(tex_ref, w_uv, t_ddx, t_ddy);
+    if ((wrap & 512u) != 0u) {
+        // Bit 9: a two-channel (BC5) normal map; z of the unit tangent-space normal is rebuilt.
+        let xy = texel.xy * 2.0 - 1.0;
+        let z = sqrt(max(1.0 - dot(xy, xy), 0.0));
+        return vec4<f32>(texel.xy, z * 0.5 + 0.5, 1.0);
+    }
+    return texel;
 }
 
 // Whether the material is unlit (KHR_materials_unlit): it shows its base colour as it is.

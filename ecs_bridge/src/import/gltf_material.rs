@@ -412,6 +412,7 @@ fn load_textures(
             rgba8: image.rgba8,
             color_space,
             sampler,
+            compressed: None,
         });
     }
     Ok((textures, texture_of_use))

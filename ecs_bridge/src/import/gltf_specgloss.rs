@@ -159,6 +159,7 @@ pub(super) fn bake(
         rgba8,
         color_space,
         sampler,
+        compressed: None,
     };
     (texture("base colour", base, ColorSpace::Srgb), texture("metallic-roughness", metal_rough, ColorSpace::Linear))
 }
@@ -201,6 +202,7 @@ mod tests {
             rgba8: texel.repeat((w * h) as usize),
             color_space,
             sampler: renderer::SamplerDesc::default(),
+            compressed: None,
         };
         let diffuse = texture(2, 2, [255, 255, 255, 255], ColorSpace::Srgb);
         let spec_gloss = texture(4, 1, [0, 0, 0, 128], ColorSpace::Srgb);

@@ -261,6 +261,7 @@ fn import_materials(
             rgba8: image.rgba8,
             color_space,
             sampler: SamplerDesc::default(),
+            compressed: None,
         });
         match slot {
             Slot::BaseColor => m.base_color_texture = Some(reference),

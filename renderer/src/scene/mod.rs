@@ -121,6 +121,8 @@ struct TextureRecord {
     reference: u32,
     wrap_flags: u32,
     users: u32,
+    /// The format the texture is sampled from (a BC format, or RGBA8 where blocks were decoded).
+    format: wgpu::TextureFormat,
 }
 
 /// The visibility rule of groups (the cull shader's too): with a solo mask, an object is
@@ -400,14 +402,18 @@ impl Scene {
         let s = &texture.sampler;
         // Bits 0-3 wrap u and v; 4 magnify nearest, 5 minify nearest, 6 no mipmaps, 7 nearest
         // mip level (see `sample_material` in shaders/common/material.inc.wgsl); bit 8, the
-        // UV set, is the material's (`pack_material_static`).
+        // UV set, is the material's (`pack_material_static`); bit 9: a two-channel normal map
+        // (BC5, or its decoded copy) whose z the shader rebuilds.
+        let two_channel_normal = texture.compressed.as_ref().is_some_and(|c| c.format.is_two_channel_normal());
         let wrap_flags = wrap_bits(s.wrap_u)
+            | (u32::from(two_channel_normal) << 9)
             | (wrap_bits(s.wrap_v) << 2)
             | (u32::from(!s.mag_linear) << 4)
             | (u32::from(!s.min_linear) << 5)
             | (u32::from(!s.mipmaps) << 6)
             | (u32::from(s.mipmaps && !s.mipmap_linear) << 7);
-        Ok(self.textures_by_id.insert(TextureRecord { reference, wrap_flags, users: 0 }))
+        let format = inserted.format;
+        Ok(self.textures_by_id.insert(TextureRecord { reference, wrap_flags, users: 0, format }))
     }
 
     pub fn remove_texture(&mut self, id: TextureId) -> Result<(), SceneError> {
@@ -998,6 +1004,12 @@ impl Scene {
     /// Materials using a texture.
     pub fn texture_users(&self, id: TextureId) -> Result<u32, SceneError> {
         Ok(self.textures_by_id.get(id)?.users)
+    }
+
+    /// The GPU format a texture is sampled from: its BC format where it was uploaded as
+    /// blocks, else RGBA8 (sRGB or linear).
+    pub fn texture_format(&self, id: TextureId) -> Result<wgpu::TextureFormat, SceneError> {
+        Ok(self.textures_by_id.get(id)?.format)
     }
 }
 

@@ -3,7 +3,11 @@
 //! Full tier: each texture is its own mipmapped `wgpu::Texture`, addressed through one binding
 //! array by slot. Portable tier: textures are resampled into square 2D arrays of four sizes
 //! (256..2048), one set for sRGB and one for linear data; a reference is `(array << 16) | layer`.
-//! Mipmaps are generated on the CPU with a triangle filter. The binding array holds
+//! Mipmaps are generated on the CPU with a triangle filter (`crate::mips`). A block-compressed
+//! texture ([`TextureData::compressed`]) keeps its own BC format and cached mips in the full
+//! tier where the device has `TEXTURE_COMPRESSION_BC`; elsewhere (no BC feature, the portable
+//! tier's RGBA8 arrays, or a texture over the size limit) its blocks are decoded to RGBA8
+//! (the cached levels as they are, or level 0 resampled). The binding array holds
 //! [`SceneLimits::bindless_textures`] textures and an array at most
 //! [`SceneLimits::texture_array_layers`] layers: a texture past either is refused. Removed
 //! textures free their slot or layer for the next one; an array with no layer in use is dropped.
@@ -12,13 +16,27 @@ use image::{RgbaImage, imageops::FilterType};
 
 use super::limits::{Limit, LimitExceeded, SceneLimits};
 use crate::assets::{ColorSpace, TextureData};
+use crate::block_texture::{self, BlockTexture};
 use crate::device::MAX_BINDLESS_TEXTURES;
+use crate::mips::{mip_chain, resized_square};
 
 const ARRAY_SIZES: [u32; 4] = [256, 512, 1024, 2048];
 /// Number of portable arrays: four sizes times two colour spaces.
 pub const PORTABLE_ARRAYS: usize = 8;
 
-fn mip_chain(data: &TextureData, size: Option<u32>) -> Vec<RgbaImage> {
+/// The RGBA8 levels of a texture, `size` x `size` when given: its pixels and their mip chain,
+/// or, for a block-compressed texture without pixels, its blocks decoded (every cached level
+/// when no resampling is asked for, so no mip is made again).
+fn rgba_levels(data: &TextureData, size: Option<u32>) -> Vec<RgbaImage> {
+    let mipmaps = data.sampler.mipmaps;
+    if data.rgba8.is_empty()
+        && let Some(blocks) = &data.compressed
+    {
+        return match size {
+            None => block_texture::cpu::decode_all(blocks),
+            Some(s) => mip_chain(resized_square(block_texture::cpu::decode_level(blocks, 0), s), mipmaps),
+        };
+    }
     let base = RgbaImage::from_raw(data.width, data.height, data.rgba8.clone()).unwrap_or_else(|| RgbaImage::new(1, 1));
     let base = match size {
         Some(s) if base.width() != s || base.height() != s => {
@@ -26,19 +44,50 @@ fn mip_chain(data: &TextureData, size: Option<u32>) -> Vec<RgbaImage> {
         }
         _ => base,
     };
-    let mut levels = vec![base];
-    if data.sampler.mipmaps {
-        loop {
-            let last = &levels[levels.len() - 1];
-            if last.width() == 1 && last.height() == 1 {
-                break;
-            }
-            let (w, h) = ((last.width() / 2).max(1), (last.height() / 2).max(1));
-            let next = image::imageops::resize(last, w, h, FilterType::Triangle);
-            levels.push(next);
-        }
+    mip_chain(base, mipmaps)
+}
+
+/// Uploads a block-compressed mip chain into a texture of its own; returns it and its bytes.
+fn upload_blocks(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    blocks: &BlockTexture,
+) -> (wgpu::Texture, u64) {
+    let format = blocks.format.wgpu_format();
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: blocks.width, height: blocks.height, depth_or_array_layers: 1 },
+        mip_level_count: blocks.levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let mut bytes = 0;
+    for (level, data) in blocks.levels.iter().enumerate() {
+        let (w, h) = blocks.level_size(level);
+        // Whole blocks: a level under 4 texels is copied at its physical (padded) size.
+        let (bw, bh) = (w.div_ceil(4), h.div_ceil(4));
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(bw * blocks.format.block_bytes()),
+                rows_per_image: Some(bh),
+            },
+            wgpu::Extent3d { width: bw * 4, height: bh * 4, depth_or_array_layers: 1 },
+        );
+        bytes += data.len() as u64;
     }
-    levels
+    (texture, bytes)
 }
 
 fn format_for(space: ColorSpace) -> wgpu::TextureFormat {
@@ -90,10 +139,12 @@ enum Storage {
     Arrays { arrays: Vec<Option<LayerArray>>, default_view: wgpu::TextureView },
 }
 
-/// A texture taken in: the reference materials use and the bytes its upload wrote.
+/// A texture taken in: the reference materials use, the bytes its upload wrote and the
+/// format it is sampled from.
 pub struct InsertedTexture {
     pub reference: u32,
     pub uploaded_bytes: u64,
+    pub format: wgpu::TextureFormat,
 }
 
 /// All material textures of a scene.
@@ -101,6 +152,9 @@ pub struct TextureStore {
     storage: Storage,
     max_size: u32,
     limits: SceneLimits,
+    /// The device samples BC formats (`TEXTURE_COMPRESSION_BC`): block-compressed textures are
+    /// uploaded as blocks in the full tier; otherwise they are decoded to RGBA8.
+    block_compression: bool,
     /// Changes whenever the set of bound views changes.
     pub generation: u64,
 }
@@ -122,7 +176,7 @@ impl TextureStore {
                 view_formats: &[],
             });
             for layer in 0..if layers { 2 } else { 1 } {
-                write_level(queue, &tex, 0, layer, &mip_chain(&white, None)[0]);
+                write_level(queue, &tex, 0, layer, &rgba_levels(&white, None)[0]);
             }
             tex.create_view(&wgpu::TextureViewDescriptor {
                 dimension: Some(if layers {
@@ -139,7 +193,8 @@ impl TextureStore {
             Storage::Arrays { arrays: (0..PORTABLE_ARRAYS).map(|_| None).collect(), default_view: make_default(true) }
         };
         let max_size = device.limits().max_texture_dimension_2d;
-        Self { storage, max_size, limits, generation: 0 }
+        let block_compression = device.features().contains(wgpu::Features::TEXTURE_COMPRESSION_BC);
+        Self { storage, max_size, limits, block_compression, generation: 0 }
     }
 
     /// Bytes of the textures allocated for materials: every bindless texture's mip chain, or
@@ -171,6 +226,8 @@ impl TextureStore {
             needed: needed as u64,
         };
         let mut uploaded_bytes = 0;
+        let mut format = format_for(data.color_space);
+        let block_compression = self.block_compression;
         let reference = match &mut self.storage {
             Storage::Bindless { textures, .. } => {
                 let slot = textures.iter().position(Option::is_none).unwrap_or(textures.len());
@@ -185,7 +242,21 @@ impl TextureStore {
                 }
                 let scale = (f64::from(max_size) / f64::from(data.width.max(data.height))).min(1.0);
                 let target = (scale < 1.0).then(|| (f64::from(data.width.max(data.height)) * scale) as u32);
-                let levels = mip_chain(data, target);
+                if let Some(blocks) = data.compressed.as_deref().filter(|_| block_compression && target.is_none()) {
+                    let (texture, bytes) = upload_blocks(device, queue, &data.label, blocks);
+                    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+                    if slot == textures.len() {
+                        textures.push(None);
+                    }
+                    textures[slot] = Some(BindlessTexture { view, bytes });
+                    self.generation += 1;
+                    let format = blocks.format.wgpu_format();
+                    return Ok(InsertedTexture { reference: slot as u32, uploaded_bytes: bytes, format });
+                }
+                if let Some(blocks) = &data.compressed {
+                    format = format_for(blocks.format.color_space());
+                }
+                let levels = rgba_levels(data, target);
                 let texture = device.create_texture(&wgpu::TextureDescriptor {
                     label: Some(&data.label),
                     size: wgpu::Extent3d {
@@ -196,7 +267,7 @@ impl TextureStore {
                     mip_level_count: levels.len() as u32,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,
-                    format: format_for(data.color_space),
+                    format,
                     usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
                     view_formats: &[],
                 });
@@ -225,7 +296,7 @@ impl TextureStore {
                     let container = "the portable texture array of its size";
                     return Err(refused(container, Limit::TextureArrayLayers, max_layers, needed));
                 }
-                let levels = mip_chain(data, Some(size));
+                let levels = rgba_levels(data, Some(size));
                 let array = arrays[array_index].get_or_insert_with(|| {
                     LayerArray::new(device, size, levels.len() as u32, format_for(data.color_space), 2.min(max_layers))
                 });
@@ -242,7 +313,7 @@ impl TextureStore {
             }
         };
         self.generation += 1;
-        Ok(InsertedTexture { reference, uploaded_bytes })
+        Ok(InsertedTexture { reference, uploaded_bytes, format })
     }
 
     /// Frees a texture's slot or layer; an array left with no layer in use is dropped.
