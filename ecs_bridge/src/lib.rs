@@ -30,6 +30,7 @@ pub mod records;
 pub mod render_settings;
 pub mod scene_file;
 pub mod sync;
+pub mod texture_cache;
 pub mod world;
 
 pub use assets::AssetLibrary;

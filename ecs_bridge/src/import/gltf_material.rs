@@ -11,11 +11,13 @@ use std::collections::HashMap;
 use glam::{Vec2, Vec3, Vec4};
 use gltf::json;
 use json::validation::Checked;
+use renderer::block_texture::TextureRole;
 use renderer::{AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, UvTransform, WrapMode};
 
 use super::gltf::Doc;
 use super::gltf_specgloss;
 use super::images::{self, Encoded, EncodedBytes};
+use super::texture_compress::{self, Cache};
 use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, uri};
 
 /// The extension that marks a material unlit (an empty object).
@@ -43,7 +45,11 @@ pub(super) fn import_materials(
         bakes.extend(bake.map(|b| (index, b)));
         materials.push(imported);
     }
-    let (mut textures, texture_of_use) = load_textures(doc, &uses, stats)?;
+    // Bake inputs keep their pixels: the bake reads texels.
+    let bake_inputs: Vec<usize> =
+        bakes.iter().flat_map(|(_, b)| [b.diffuse, b.spec_gloss]).flatten().map(|r| r.texture).collect();
+    let roles = texture_compress::use_roles(&materials, uses.keys.len(), &bake_inputs);
+    let (mut textures, texture_of_use) = load_textures(doc, &uses, &roles, stats)?;
     let resolve =
         |r: ImportedTextureRef| Some(ImportedTextureRef { texture: *texture_of_use.get(r.texture)?.as_ref()?, ..r });
     for material in &mut materials {
@@ -307,9 +313,13 @@ fn texture_source(texture: &json::Texture) -> Option<usize> {
 
 /// Reads, decodes and makes the textures of `uses`. Returns them and, for each use, its
 /// index among them: `None` where the image is missing or cannot be decoded (a warning).
+/// With compression on, uses with a role are read from the project's cache (their images
+/// are not decoded when every use of them hits) or encoded and cached
+/// ([`texture_compress`]).
 fn load_textures(
     doc: &Doc,
     uses: &TextureUses,
+    roles: &[Option<TextureRole>],
     stats: &mut ImportStats,
 ) -> Result<(Vec<TextureData>, Vec<Option<usize>>), ImportError> {
     let ctx = doc.ctx;
@@ -355,27 +365,85 @@ fn load_textures(
         use_image.push(slot);
         ctx.check_time("reading images")?;
     }
+    let json_sampler = |texture: usize| {
+        doc.root
+            .textures
+            .get(texture)
+            .and_then(|t| t.sampler)
+            .and_then(|s| doc.root.samplers.get(s.value()))
+            .map(sampler_desc)
+            .unwrap_or_default()
+    };
+    // Cache lookups before decoding: an image every use of which hits is not decoded.
+    let cache = Cache::new(ctx);
+    let lookups: Vec<_> = uses
+        .keys
+        .iter()
+        .zip(&use_image)
+        .zip(roles.iter().copied().chain(std::iter::repeat(None)))
+        .map(|((&(texture, space), slot), role)| {
+            let (cache, role, image) = (cache.as_ref()?, role?, encoded.get((*slot)?)?);
+            Some(cache.lookup(image.bytes.as_ref(), role, space, json_sampler(texture).mipmaps, &image.label))
+        })
+        .collect();
+    let mut needed = vec![false; encoded.len()];
+    for (slot, lookup) in use_image.iter().zip(&lookups) {
+        if let Some(n) = slot.and_then(|s| needed.get_mut(s))
+            && lookup.as_ref().is_none_or(|l| l.hit.is_none())
+        {
+            *n = true;
+        }
+    }
+    let wanted: Vec<_> = encoded.iter().zip(&needed).filter(|(_, n)| **n).map(|(e, _)| e.clone()).collect();
+    let mut results = images::decode_all(ctx, &wanted, stats)?.into_iter();
     let mut decoded = Vec::with_capacity(encoded.len());
-    for (result, image) in images::decode_all(ctx, &encoded, stats)?.into_iter().zip(&encoded) {
-        match result {
-            Ok(pixels) => decoded.push(Some(pixels)),
-            Err(e) if e.is_skippable_texture_error() => {
+    for (image, &need) in encoded.iter().zip(&needed) {
+        // `results` holds the wanted images only.
+        match if need { results.next() } else { None } {
+            Some(Ok(pixels)) => decoded.push(Some(pixels)),
+            Some(Err(e)) if e.is_skippable_texture_error() => {
                 warn_skipped(doc, &image.label, &e);
                 decoded.push(None);
             }
-            Err(e) => return Err(e),
+            Some(Err(e)) => return Err(e),
+            None => decoded.push(None),
         }
     }
-    // The last texture using an image takes its pixels; earlier ones copy them.
+    // The last texture using an image's pixels takes them; earlier ones copy them.
     let mut uses_left = vec![0_usize; decoded.len()];
-    for &slot in use_image.iter().flatten() {
-        if let Some(n) = uses_left.get_mut(slot) {
+    for (&slot, lookup) in use_image.iter().zip(&lookups) {
+        if let Some(n) = slot.and_then(|s| uses_left.get_mut(s))
+            && lookup.as_ref().is_none_or(|l| l.hit.is_none())
+        {
             *n += 1;
         }
     }
     let mut textures = Vec::with_capacity(uses.keys.len());
     let mut texture_of_use = Vec::with_capacity(uses.keys.len());
-    for (&(texture, color_space), &slot) in uses.keys.iter().zip(&use_image) {
+    let mut encode_jobs = Vec::new();
+    for ((&(texture, color_space), &slot), lookup) in uses.keys.iter().zip(&use_image).zip(lookups) {
+        let json_texture = doc.root.textures.get(texture);
+        let label = || {
+            json_texture
+                .and_then(|t| t.name.clone())
+                .or_else(|| slot.and_then(|s| encoded.get(s)).map(|e| e.label.clone()))
+                .unwrap_or_else(|| format!("texture {texture}"))
+        };
+        let template = |width, height, rgba8| TextureData {
+            label: label(),
+            width,
+            height,
+            rgba8,
+            color_space,
+            sampler: json_sampler(texture),
+            compressed: None,
+        };
+        if let (Some(cache), Some(blocks)) = (&cache, lookup.as_ref().and_then(|l| l.hit.clone())) {
+            texture_of_use.push(Some(textures.len()));
+            textures.push(cache.hit_texture(blocks, template(0, 0, Vec::new()))?);
+            stats.texture_cache_hits += 1;
+            continue;
+        }
         let (Some(slot), Some(left)) = (slot, slot.and_then(|s| uses_left.get_mut(s))) else {
             texture_of_use.push(None);
             continue;
@@ -394,26 +462,14 @@ fn load_textures(
             texture_of_use.push(None);
             continue;
         };
-        let json_texture = doc.root.textures.get(texture);
-        let label = json_texture
-            .and_then(|t| t.name.clone())
-            .or_else(|| encoded.get(slot).map(|e| e.label.clone()))
-            .unwrap_or_else(|| format!("texture {texture}"));
-        let sampler = json_texture
-            .and_then(|t| t.sampler)
-            .and_then(|s| doc.root.samplers.get(s.value()))
-            .map(sampler_desc)
-            .unwrap_or_default();
+        if let Some(l) = lookup {
+            encode_jobs.push((textures.len(), l.key, l.format));
+        }
         texture_of_use.push(Some(textures.len()));
-        textures.push(TextureData {
-            label,
-            width: image.width,
-            height: image.height,
-            rgba8: image.rgba8,
-            color_space,
-            sampler,
-            compressed: None,
-        });
+        textures.push(template(image.width, image.height, image.rgba8));
+    }
+    if let Some(cache) = &cache {
+        cache.encode_all(&mut textures, encode_jobs, stats)?;
     }
     Ok((textures, texture_of_use))
 }

@@ -13,12 +13,14 @@ use rayon::prelude::*;
 use super::{Ctx, ImportError, ImportStats};
 
 /// An encoded image and a name for messages.
+#[derive(Clone)]
 pub(super) struct Encoded<'a> {
     pub label: String,
     pub bytes: EncodedBytes<'a>,
 }
 
 /// Where an encoded image's bytes are: in a glTF buffer, or a file of their own.
+#[derive(Clone)]
 pub(super) enum EncodedBytes<'a> {
     Borrowed(&'a [u8]),
     File(std::sync::Arc<Vec<u8>>),

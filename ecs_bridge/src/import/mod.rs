@@ -22,6 +22,7 @@ mod meshopt_filters;
 mod obj;
 #[cfg(test)]
 mod tests;
+mod texture_compress;
 mod uri;
 
 use std::path::{Path, PathBuf};
@@ -36,6 +37,7 @@ pub use budget::{
     DEFAULT_MEMORY_BUDGET_BYTES, ImportBudget, MEMORY_BUDGET_ENV, budget_from_env, format_bytes, parse_byte_size,
 };
 pub use error::ImportError;
+pub use texture_compress::{COMPRESSION_ENV, TextureCompression};
 
 /// Upper bounds an import must stay within; checked before allocating.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -53,6 +55,9 @@ pub struct ImportLimits {
     /// Bytes the import may allocate for file data, decoded buffers, geometry and pixels,
     /// summed over the whole import and all its threads ([`ImportBudget`]).
     pub memory_budget_bytes: u64,
+    /// Block compression of textures and its cache folder (none by default: textures stay
+    /// RGBA8; the editor names its project's cache).
+    pub textures: TextureCompression,
 }
 
 impl Default for ImportLimits {
@@ -66,6 +71,7 @@ impl Default for ImportLimits {
             max_total_vertices: 50_000_000,
             time_limit: Duration::from_secs(60),
             memory_budget_bytes: budget_from_env(),
+            textures: TextureCompression::default(),
         }
     }
 }
@@ -81,6 +87,12 @@ pub struct ImportStats {
     pub images_decoded: usize,
     /// Wall-clock time of the (parallel) image decoding step.
     pub image_decode_time: Duration,
+    /// Textures whose blocks came from the project's cache (no image decoded for them).
+    pub texture_cache_hits: usize,
+    /// Textures block-compressed by this import (and written to the cache).
+    pub textures_encoded: usize,
+    /// Wall-clock time of the (parallel) block compression step.
+    pub texture_encode_time: Duration,
     /// Wall-clock time of loading buffers (reading external `.bin` files, decoding `data:` URIs,
     /// decoding EXT_meshopt_compression buffer views).
     pub buffer_load_time: Duration,
