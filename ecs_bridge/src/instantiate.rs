@@ -37,6 +37,11 @@ pub struct ImportSummary {
     pub file_bytes: u64,
     pub duration: Duration,
     pub image_decode: Duration,
+    /// Textures read from the project's texture cache / block-compressed by this import.
+    pub texture_cache_hits: usize,
+    pub textures_encoded: usize,
+    pub images_decoded: usize,
+    pub texture_encode: Duration,
     /// Project-relative path of the copied model.
     pub asset_path: String,
     pub warnings: Vec<String>,
@@ -258,6 +263,10 @@ pub fn finish_import(
         file_bytes: imported.stats.bytes_read,
         duration: started.elapsed(),
         image_decode: imported.stats.image_decode_time,
+        texture_cache_hits: imported.stats.texture_cache_hits,
+        textures_encoded: imported.stats.textures_encoded,
+        images_decoded: imported.stats.images_decoded,
+        texture_encode: imported.stats.texture_encode_time,
         asset_path: asset_path.clone(),
         warnings: imported.warnings.clone(),
     };

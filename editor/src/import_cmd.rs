@@ -24,6 +24,10 @@ pub struct ImportArgs {
     /// environment variable, else 4 GiB).
     #[arg(long, value_name = "SIZE", value_parser = parse_budget)]
     pub memory_budget: Option<u64>,
+    /// Keep textures RGBA8: no BC7/BC5/BC4 encoding into the project's texture cache
+    /// (`.editor/cache/textures`). Default: compressed, unless EDITOR_TEXTURE_COMPRESSION=off.
+    #[arg(long)]
+    pub no_texture_compression: bool,
 }
 
 fn parse_budget(text: &str) -> Result<u64, String> {
@@ -41,6 +45,9 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
     editor.open_project(&args.into, args.scene.as_deref())?;
     if let Some(bytes) = args.memory_budget {
         editor.limits.memory_budget_bytes = bytes;
+    }
+    if args.no_texture_compression {
+        editor.limits.textures.enabled = false;
     }
     let mut failures = Vec::new();
     for file in &args.files {
@@ -63,12 +70,16 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
             continue;
         };
         println!(
-            "{}: {} entities, {} meshes, {} materials, {} textures, {:.1} MB in {:.0} ms (images {:.0} ms){}",
+            "{}: {} entities, {} meshes, {} materials, {} textures ({} from the cache, {} compressed in {:.0} ms), \
+             {:.1} MB in {:.0} ms (images {:.0} ms){}",
             file.display(),
             editor.world.len() - before,
             s.meshes,
             s.materials,
             s.textures,
+            s.texture_cache_hits,
+            s.textures_encoded,
+            s.texture_encode.as_secs_f64() * 1e3,
             s.file_bytes as f64 / 1e6,
             start.elapsed().as_secs_f64() * 1e3,
             s.image_decode.as_secs_f64() * 1e3,

@@ -53,6 +53,8 @@ pub struct Editor {
     /// How many steps the last recorded command added (a merged drag replaces them).
     recorded_last_steps: usize,
     pub last_sync: SyncReport,
+    /// Limits and options of imports; opening a project points the texture cache at its
+    /// `.editor/cache/textures` (`ecs_bridge::texture_cache`).
     pub limits: ImportLimits,
     /// What the last import brought in.
     pub last_import: Option<ecs_bridge::instantiate::ImportSummary>,
@@ -155,6 +157,7 @@ impl Editor {
             self.world.set_material(DEFAULT_MATERIAL, MaterialDef::default());
         }
         self.assets = AssetLibrary::new(&project.root);
+        self.limits.textures.cache_dir = Some(ecs_bridge::texture_cache::cache_dir_of_project(&project.root));
         self.project = Some(project);
         self.scene_name = scene;
         self.selection.clear();
@@ -795,6 +798,7 @@ impl Editor {
         // Asset references are project-relative and every file kept its place: the renderer's
         // meshes and textures stay valid, and later loads resolve inside the new folder.
         self.assets.set_root(&project.root);
+        self.limits.textures.cache_dir = Some(ecs_bridge::texture_cache::cache_dir_of_project(&project.root));
         self.project = Some(project);
         self.undo.mark_saved();
         self.refresh_dirty();
