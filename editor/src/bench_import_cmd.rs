@@ -175,6 +175,21 @@ fn texture_pixels(size: u32, seed: u32, rng: &mut Lcg) -> image::RgbImage {
     })
 }
 
+/// Generates a small-geometry model with `textures` textures of `texture_size` pixels in `dir`
+/// (`editor bench-textures`); returns the glTF's path.
+pub(crate) fn generate_textured_model(dir: &Path, textures: u32, texture_size: u32) -> anyhow::Result<PathBuf> {
+    let args = BenchImportArgs {
+        geometry_mb: 0.2,
+        textures,
+        texture_size,
+        without_tangents: false,
+        runs: 1,
+        dir: None,
+        json: None,
+    };
+    Ok(generate(dir, &args)?.gltf)
+}
+
 fn generate(dir: &Path, args: &BenchImportArgs) -> anyhow::Result<Generated> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut rng = Lcg(0x5eed);

@@ -30,6 +30,8 @@ pub enum Command {
     Bench(crate::bench_cmd::BenchArgs),
     /// Benchmark import throughput on a large generated glTF (geometry and images apart).
     BenchImport(crate::bench_import_cmd::BenchImportArgs),
+    /// Benchmark texture block compression: CPU and GPU encode speed, cached imports, GPU memory.
+    BenchTextures(crate::bench_textures_cmd::BenchTexturesArgs),
     /// Render frames of a project headlessly and write per-pass times as a Chrome trace JSON.
     Profile(crate::profile_cmd::ProfileArgs),
 }
@@ -95,6 +97,7 @@ pub fn main() -> ExitCode {
         Some(Command::Script(args)) => return crate::script_cmd::run(&args),
         Some(Command::Bench(args)) => crate::bench_cmd::run(&args),
         Some(Command::BenchImport(args)) => crate::bench_import_cmd::run(&args),
+        Some(Command::BenchTextures(args)) => crate::bench_textures_cmd::run(&args),
         Some(Command::Profile(args)) => crate::profile_cmd::run(&args),
         None => crate::gui::run(cli.project, cli.shaders),
     };

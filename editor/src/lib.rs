@@ -6,6 +6,7 @@
 
 pub mod bench_cmd;
 pub mod bench_import_cmd;
+pub mod bench_textures_cmd;
 pub mod cli;
 pub mod core;
 pub mod gui;

@@ -168,3 +168,30 @@ fn the_portable_tier_decodes_the_blocks_into_its_arrays() {
     let options = DeviceOptions { force_portable: true, ..DeviceOptions::default() };
     compressed_draws_like_rgba8(options, "portable", false);
 }
+
+/// The GPU encoder (WGSL compute) makes blocks that decode as close to the source as the CPU
+/// encoder's. BC4 and BC5 only: lavapipe takes about 30 s to build the BC7 pipeline (timed
+/// by `editor bench-textures`).
+#[test]
+fn the_gpu_encoder_matches_the_cpu_encoder_in_quality() {
+    let Some(r) = renderer_with(DeviceOptions::default()) else { return };
+    let mut encoder = renderer::block_texture::gpu::GpuEncoder::new(&r.gpu.device, &r.gpu.queue);
+    let normal = normal_image(64);
+    let occlusion = occlusion_image(64);
+    for (format, image, channels) in [(BlockFormat::Bc5, &normal, &[0, 1][..]), (BlockFormat::Bc4, &occlusion, &[0])] {
+        let on_gpu = encoder.encode(image.clone(), format, true).expect("GPU encode");
+        on_gpu.validate().expect("a whole chain");
+        assert_eq!(on_gpu.levels.len(), 7);
+        let on_cpu = cpu::encode(image.clone(), format, true);
+        let quality = |blocks| {
+            renderer::block_texture::compare_channels(image.as_raw(), cpu::decode_level(blocks, 0).as_raw(), channels)
+        };
+        let ((gpu_error, gpu_psnr), (_, cpu_psnr)) = (quality(&on_gpu), quality(&on_cpu));
+        println!("{format:?}: GPU PSNR {gpu_psnr:.1} dB (mean error {gpu_error:.2}), CPU {cpu_psnr:.1} dB");
+        assert!(gpu_psnr > 38.0 && gpu_psnr > cpu_psnr - 2.0, "{format:?}: GPU {gpu_psnr:.1} dB, CPU {cpu_psnr:.1}");
+        // The smallest mips too: the 1x1 level decodes near the image's mean.
+        let last = cpu::decode_level(&on_gpu, 6);
+        let cpu_last = cpu::decode_level(&on_cpu, 6);
+        assert!((i32::from(last.get_pixel(0, 0)[0]) - i32::from(cpu_last.get_pixel(0, 0)[0])).abs() <= 3);
+    }
+}

@@ -61,11 +61,19 @@ fn manifest_eyes(root: &Path) -> BTreeMap<String, Vec3> {
     eyes
 }
 
+/// Imports as the editor does: textures block-compressed into a cache (under `target/`), so
+/// the table measures the BC7/BC5/BC4 path; `EDITOR_TEXTURE_COMPRESSION=off` gives the RGBA8 one.
+fn import_limits() -> ecs_bridge::import::ImportLimits {
+    let mut limits = ecs_bridge::import::ImportLimits::default();
+    limits.textures.cache_dir = Some(artefact_dir("reference-texture-cache"));
+    limits
+}
+
 /// Renders `model` with the reference preset from `eye`, looking at the origin.
 fn render_reference(r: &mut Renderer, model: &Path, eye: Vec3, size: u32) -> RgbaImage {
     r.clear_scene().expect("clear");
     r.settings = Preset::Reference.settings();
-    let loaded = ecs_bridge::model_view::load_model(&mut r.scene, model, &Default::default()).expect("model imports");
+    let loaded = ecs_bridge::model_view::load_model(&mut r.scene, model, &import_limits()).expect("model imports");
     for light in Preset::Reference.lights() {
         r.scene.insert_light(light, Movability::Static);
     }
