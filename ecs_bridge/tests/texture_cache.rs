@@ -148,3 +148,18 @@ fn a_texture_used_as_normal_map_and_colour_is_bc7() {
     assert!(formats(&scene).contains(&Some(BlockFormat::Bc7Srgb)));
     assert!(formats(&scene).contains(&Some(BlockFormat::Bc5)));
 }
+
+#[test]
+fn encoding_time_does_not_count_against_the_import_time_limit() {
+    let dir = temp_dir("time_limit");
+    let model = write_model(&dir);
+    // A 512x512 base colour: BC7 takes over a second here, decoding it a few milliseconds.
+    let noisy = |x: u32, y: u32| image::Rgba([((x * 7) ^ (y * 13)) as u8, (x * y) as u8, (x + y) as u8, 255]);
+    RgbaImage::from_fn(512, 512, noisy).save(dir.join("base.png")).expect("png");
+    let limits = ImportLimits { time_limit: std::time::Duration::from_millis(300), ..limits(&dir.join("cache"), true) };
+    let started = std::time::Instant::now();
+    let scene = import_file(&model, &limits).expect("the import does not time out for its encoding");
+    println!("import took {:?}, encoding {:?}", started.elapsed(), scene.stats.texture_encode_time);
+    assert_eq!(scene.stats.textures_encoded, 3);
+    assert!(scene.stats.texture_encode_time > limits.time_limit, "the test encodes for longer than the limit");
+}

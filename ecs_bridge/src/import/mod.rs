@@ -279,6 +279,9 @@ pub(crate) struct Ctx<'a> {
     pub base_dir: PathBuf,
     pub limits: &'a ImportLimits,
     start: Instant,
+    /// Time not counted against the time limit: block compression, bounded by the pixel count
+    /// (itself bounded by the limits), not by what a malformed file can make the import do.
+    excluded_ns: AtomicU64,
     budget: ImportBudget,
     bytes_read: AtomicU64,
     warnings: Mutex<Vec<String>>,
@@ -310,6 +313,7 @@ impl<'a> Ctx<'a> {
             base_dir,
             limits,
             start: Instant::now(),
+            excluded_ns: AtomicU64::new(0),
             budget: ImportBudget::new(limits.memory_budget_bytes),
             bytes_read: AtomicU64::new(0),
             warnings: Mutex::new(Vec::new()),
@@ -336,7 +340,8 @@ impl<'a> Ctx<'a> {
 
     /// Fails once the time limit has passed; `step` says where the import was.
     pub fn check_time(&self, step: &str) -> Result<(), ImportError> {
-        if self.start.elapsed() > self.limits.time_limit {
+        let excluded = Duration::from_nanos(self.excluded_ns.load(Ordering::Relaxed));
+        if self.start.elapsed().saturating_sub(excluded) > self.limits.time_limit {
             return Err(ImportError::TimedOut {
                 path: self.path.to_owned(),
                 limit: self.limits.time_limit,
@@ -344,6 +349,11 @@ impl<'a> Ctx<'a> {
             });
         }
         Ok(())
+    }
+
+    /// Leaves `spent` out of the time limit (see `excluded_ns`).
+    pub fn exclude_from_time_limit(&self, spent: Duration) {
+        self.excluded_ns.fetch_add(u64::try_from(spent.as_nanos()).unwrap_or(u64::MAX), Ordering::Relaxed);
     }
 
     pub fn malformed(&self, message: impl Into<String>) -> ImportError {

@@ -172,6 +172,9 @@ impl<'a> Cache<'a> {
         });
         stats.textures_encoded += encoded;
         stats.texture_encode_time += started.elapsed();
+        // Encoding costs what the pixels cost (bounded by the limits); a first import of large
+        // textures must not time out for it.
+        self.ctx.exclude_from_time_limit(started.elapsed());
         Ok(())
     }
 }
