@@ -385,6 +385,8 @@ fn texture_data(label: &str, image: Decoded, color_space: ColorSpace, sampler: S
         rgba8: image.rgba8,
         color_space,
         sampler,
+        // FBX textures are not block-compressed yet (see import::texture_compress).
+        compressed: None,
     }
 }
 

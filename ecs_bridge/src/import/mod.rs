@@ -27,6 +27,7 @@ mod obj;
 mod tests;
 #[cfg(test)]
 mod tests_primitive_modes;
+mod texture_compress;
 mod uri;
 
 use std::path::{Path, PathBuf};
@@ -41,6 +42,7 @@ pub use budget::{
     DEFAULT_MEMORY_BUDGET_BYTES, ImportBudget, MEMORY_BUDGET_ENV, budget_from_env, format_bytes, parse_byte_size,
 };
 pub use error::ImportError;
+pub use texture_compress::{COMPRESSION_ENV, TextureCompression};
 
 /// Upper bounds an import must stay within; checked before allocating.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -58,6 +60,9 @@ pub struct ImportLimits {
     /// Bytes the import may allocate for file data, decoded buffers, geometry and pixels,
     /// summed over the whole import and all its threads ([`ImportBudget`]).
     pub memory_budget_bytes: u64,
+    /// Block compression of textures and its cache folder (none by default: textures stay
+    /// RGBA8; the editor names its project's cache).
+    pub textures: TextureCompression,
 }
 
 impl Default for ImportLimits {
@@ -71,6 +76,7 @@ impl Default for ImportLimits {
             max_total_vertices: 50_000_000,
             time_limit: Duration::from_secs(60),
             memory_budget_bytes: budget_from_env(),
+            textures: TextureCompression::default(),
         }
     }
 }
@@ -86,6 +92,12 @@ pub struct ImportStats {
     pub images_decoded: usize,
     /// Wall-clock time of the (parallel) image decoding step.
     pub image_decode_time: Duration,
+    /// Textures whose blocks came from the project's cache (no image decoded for them).
+    pub texture_cache_hits: usize,
+    /// Textures block-compressed by this import (and written to the cache).
+    pub textures_encoded: usize,
+    /// Wall-clock time of the (parallel) block compression step.
+    pub texture_encode_time: Duration,
     /// Wall-clock time of loading buffers (reading external `.bin` files, decoding `data:` URIs,
     /// decoding EXT_meshopt_compression buffer views).
     pub buffer_load_time: Duration,
@@ -294,6 +306,9 @@ pub(crate) struct Ctx<'a> {
     pub base_dir: PathBuf,
     pub limits: &'a ImportLimits,
     start: Instant,
+    /// Time not counted against the time limit: block compression, bounded by the pixel count
+    /// (itself bounded by the limits), not by what a malformed file can make the import do.
+    excluded_ns: AtomicU64,
     budget: ImportBudget,
     bytes_read: AtomicU64,
     warnings: Mutex<Vec<String>>,
@@ -325,6 +340,7 @@ impl<'a> Ctx<'a> {
             base_dir,
             limits,
             start: Instant::now(),
+            excluded_ns: AtomicU64::new(0),
             budget: ImportBudget::new(limits.memory_budget_bytes),
             bytes_read: AtomicU64::new(0),
             warnings: Mutex::new(Vec::new()),
@@ -351,7 +367,8 @@ impl<'a> Ctx<'a> {
 
     /// Fails once the time limit has passed; `step` says where the import was.
     pub fn check_time(&self, step: &str) -> Result<(), ImportError> {
-        if self.start.elapsed() > self.limits.time_limit {
+        let excluded = Duration::from_nanos(self.excluded_ns.load(Ordering::Relaxed));
+        if self.start.elapsed().saturating_sub(excluded) > self.limits.time_limit {
             return Err(ImportError::TimedOut {
                 path: self.path.to_owned(),
                 limit: self.limits.time_limit,
@@ -359,6 +376,11 @@ impl<'a> Ctx<'a> {
             });
         }
         Ok(())
+    }
+
+    /// Leaves `spent` out of the time limit (see `excluded_ns`).
+    pub fn exclude_from_time_limit(&self, spent: Duration) {
+        self.excluded_ns.fetch_add(u64::try_from(spent.as_nanos()).unwrap_or(u64::MAX), Ordering::Relaxed);
     }
 
     pub fn malformed(&self, message: impl Into<String>) -> ImportError {
