@@ -1,4 +1,4 @@
-//! Model importers (glTF 2.0, OBJ/MTL and FBX) that turn a file into renderer-ready CPU data.
+//! Model importers (glTF 2.0, OBJ/MTL, FBX and USD) that turn a file into renderer-ready CPU data.
 //!
 //! Import is bounded in time and memory by [`ImportLimits`], never panics on bad input and
 //! returns an [`ImportError`] that names the file and the problem. Memory is one budget per
@@ -26,6 +26,8 @@ mod obj;
 #[cfg(test)]
 mod tests;
 mod uri;
+mod usd;
+mod usd_material;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -241,7 +243,7 @@ pub struct ImportedCamera {
 /// The model file extensions [`import_file`] reads (lower case; compared case-insensitively):
 /// every list of importable files in the editor (File > Import, the assets panel, drag and
 /// drop, `editor import` and `editor render`) is this one.
-pub const MODEL_EXTENSIONS: [&str; 4] = ["gltf", "glb", "obj", "fbx"];
+pub const MODEL_EXTENSIONS: [&str; 8] = ["gltf", "glb", "obj", "fbx", "usd", "usda", "usdc", "usdz"];
 
 /// Whether `path` has one of the [`MODEL_EXTENSIONS`].
 pub fn is_model_file(path: &Path) -> bool {
@@ -250,13 +252,14 @@ pub fn is_model_file(path: &Path) -> bool {
         .is_some_and(|e| MODEL_EXTENSIONS.iter().any(|m| e.eq_ignore_ascii_case(m)))
 }
 
-/// Imports a `.gltf`, `.glb`, `.obj` or `.fbx` file (extension compared case-insensitively).
+/// Imports a `.gltf`, `.glb`, `.obj`, `.fbx` or `.usda`/`.usdc`/`.usdz` (and `.usd`) file (extension compared case-insensitively).
 pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, ImportError> {
     let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     let format = match extension.as_str() {
         "gltf" | "glb" => Format::Gltf,
         "obj" => Format::Obj,
         "fbx" => Format::Fbx,
+        "usd" | "usda" | "usdc" | "usdz" => Format::Usd,
         _ => {
             return Err(ImportError::UnsupportedFileType { path: path.to_owned(), extension });
         }
@@ -267,6 +270,7 @@ pub fn import_file(path: &Path, limits: &ImportLimits) -> Result<ImportedScene, 
         Format::Gltf => gltf::import(&ctx, &bytes)?,
         Format::Obj => obj::import(&ctx, &bytes)?,
         Format::Fbx => fbx::import(&ctx, &bytes)?,
+        Format::Usd => usd::import(&ctx, &bytes)?,
     };
     scene.warnings = ctx.take_warnings();
     let files = std::mem::take(&mut *ctx.files.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
@@ -282,6 +286,7 @@ enum Format {
     Gltf,
     Obj,
     Fbx,
+    Usd,
 }
 
 /// State shared by the steps of one import: file, limits, clock, memory budget, warnings,
