@@ -231,6 +231,7 @@ impl Walk<'_> {
             colors: None,
             indices: Vec::with_capacity(corners.saturating_mul(3)),
             tangent_uv_set: 0,
+            topology: renderer::Topology::Triangles,
         };
         let mut corner = 0usize;
         for (face, &count) in counts.iter().enumerate() {
