@@ -22,7 +22,7 @@ pub struct Cli {
 pub enum Command {
     /// Render a frame headlessly to a PNG (without a project: the built-in demo scene).
     Render(crate::render_cmd::RenderArgs),
-    /// Import glTF/OBJ files into a project's scene and save it.
+    /// Import glTF, OBJ, FBX or USD files into a project's scene and save it.
     Import(crate::import_cmd::ImportArgs),
     /// Run an editor script headlessly (exit 0 passed, 1 assertion failed, 2 script error).
     Script(crate::script_cmd::ScriptArgs),
