@@ -180,14 +180,15 @@ pub(super) fn complete(raw: RawPrimitive, repairs: &mut Repairs) -> Result<Primi
         let what = if raw.topology == Topology::Lines { "lines" } else { "triangles" };
         return Err(format!("{} indices is not a whole number of {what}", raw.indices.len()));
     }
-    if raw.topology != Topology::Triangles {
-        return Ok(complete_lines_or_points(raw));
-    }
+    // Every topology: the renderer refuses meshes with either (MeshData::validate).
     if let Some(bad) = raw.indices.iter().find(|&&i| i as usize >= n) {
         return Err(format!("index {bad} is out of range ({n} vertices)"));
     }
     if let Some(i) = raw.positions.iter().position(|p| !p.is_finite()) {
         return Err(format!("vertex {i} has a non-finite position"));
+    }
+    if raw.topology != Topology::Triangles {
+        return Ok(complete_lines_or_points(raw));
     }
     let tangent_uv1 = raw.tangent_uv_set == 1 && raw.uv1.is_some();
     let mut prim = match raw.normals {
@@ -574,5 +575,26 @@ mod tests {
         let alone = complete(RawPrimitive { uv1: None, ..two_set_quad(0) }, &mut Repairs::default()).expect("valid");
         let mesh = merge("m".into(), vec![alone]).expect("fits").expect("one primitive");
         assert!(mesh.uv1.is_empty(), "a mesh with one set stores none for set 1");
+    }
+
+    #[test]
+    fn lines_and_points_with_bad_indices_or_positions_are_errors() {
+        for topology in [Topology::Lines, Topology::Points] {
+            let raw = |indices: Vec<u32>, far: f32| RawPrimitive {
+                positions: vec![Vec3::ZERO, Vec3::new(far, 0.0, 0.0)],
+                normals: None,
+                tangents: None,
+                uv0: None,
+                uv1: None,
+                colors: None,
+                indices,
+                tangent_uv_set: 0,
+                topology,
+            };
+            let out_of_range = complete(raw(vec![0, 9], 1.0), &mut Repairs::default());
+            assert!(out_of_range.is_err_and(|e| e.contains("out of range")), "{topology:?}");
+            let infinite = complete(raw(vec![0, 1], f32::INFINITY), &mut Repairs::default());
+            assert!(infinite.is_err_and(|e| e.contains("non-finite")), "{topology:?}");
+        }
     }
 }
