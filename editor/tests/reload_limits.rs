@@ -22,6 +22,7 @@ fn an_undo_reads_the_model_again_with_the_editors_limits() {
 
     ed.execute(EditorCommand::Delete { ids: vec![root] }).expect("delete");
     ed.frame(SIZE).expect("frame");
+    let limits = ed.limits.clone();
     ed.limits.memory_budget_bytes = 1024;
     ed.execute(EditorCommand::Undo).expect("undo");
     ed.frame(SIZE).expect("frame");
@@ -29,7 +30,9 @@ fn an_undo_reads_the_model_again_with_the_editors_limits() {
     assert!(errors.contains("budget of 1.0 KiB"), "the re-read follows the editor's limits: {errors}");
 
     // Limits that fit bring it back in full (what failed under other limits is tried again).
-    ed.limits = Default::default();
+    // The project's own limits: they name its texture cache, so the texture comes back
+    // block-compressed as it was imported (the built-in ones keep RGBA8).
+    ed.limits = limits;
     ed.execute(EditorCommand::Redo).expect("redo the delete");
     ed.execute(EditorCommand::Undo).expect("undo it again");
     ed.frame(SIZE).expect("frame");
