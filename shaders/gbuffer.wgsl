@@ -1,12 +1,16 @@
-// G-buffer: albedo (sRGB), world normal + dielectric F0, occlusion/roughness/metallic, emissive.
+// G-buffer: albedo (sRGB), world normal + dielectric F0 (its largest channel), occlusion/
+// roughness/metallic, emissive, and the layered extensions packed (gbuffer_layers.inc.wgsl).
 #import "common/geometry.inc.wgsl"
 #import "common/material.inc.wgsl"
+#import "common/layers.inc.wgsl"
+#import "common/gbuffer_layers.inc.wgsl"
 
 struct GBufferOut {
     @location(0) albedo: vec4<f32>,
     @location(1) normal_f0: vec4<f32>,
     @location(2) orm: vec4<f32>,
     @location(3) emissive: vec4<f32>,
+    @location(4) layers: vec4<u32>,
 };
 
 fn hash_color(i: u32) -> vec3<f32> {
@@ -37,6 +41,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
         out.normal_f0 = vec4<f32>(shading_normal(in, front, vec3<f32>(0.5, 0.5, 1.0), 1.0, false), 0.04);
         out.orm = vec4<f32>(1.0, 1.0, 0.0, 0.0);
         out.emissive = vec4<f32>(unlit_radiance(base.rgb, frame.camera_position.w), 1.0);
+        out.layers = encode_layers(plain_layers(out.normal_f0.xyz));
         return out;
     }
     let normal_sample = sample_material(mat, 2u, in.uvs, ddx, ddy, vec4<f32>(0.5, 0.5, 1.0, 1.0));
@@ -50,7 +55,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
     if (frame.debug.x == 7u) {
         out.albedo = vec4<f32>(hash_color(in.instance), 1.0);
     }
-    out.normal_f0 = vec4<f32>(n, 0.04);
+    let layers = material_layers(mat, in, front, in.uvs, ddx, ddy, n);
+    out.normal_f0 = vec4<f32>(n, layers_f0_scale(layers));
+    out.layers = encode_layers(layers);
     out.orm = vec4<f32>(1.0 + mat.params.w * (occlusion - 1.0), mat.params.y * mr.g, mat.params.x * mr.b, 1.0);
     out.emissive = vec4<f32>(emissive, 1.0);
     if (is_unlit_line_or_point(in)) {

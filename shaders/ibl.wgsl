@@ -2,8 +2,10 @@
 // the sky (sky-view LUT times the sun's illuminance, no sun disk: the sun is a direct light) by
 // GGX importance sampling for one roughness per mip; `fs_irradiance` convolves it with a cosine
 // lobe (stored divided by pi, so diffuse = irradiance * albedo); `fs_brdf` is the split-sum
-// BRDF LUT (scale, bias of F0) over (n.v, roughness).
+// BRDF LUT (scale, bias of F0) over (n.v, roughness), with the sheen lobe's directional albedo
+// (KHR_materials_sheen's energy the sheen takes from the layers under it) in blue.
 #import "common/fullscreen.inc.wgsl"
+#import "common/brdf.inc.wgsl"
 #import "common/atmosphere.inc.wgsl"
 #import "common/ibl.inc.wgsl"
 
@@ -115,5 +117,18 @@ fn fs_brdf(in: FullscreenOut) -> @location(0) vec4<f32> {
             b = b + fc * g;
         }
     }
-    return vec4<f32>(a / f32(samples), b / f32(samples), 0.0, 1.0);
+    // Sheen: uniform hemisphere samples of D_charlie * V_neubelt * n.l (pdf 1 / 2pi).
+    let sheen = sheen_alpha(roughness);
+    var e = 0.0;
+    for (var i = 0u; i < samples; i = i + 1u) {
+        let xi = hammersley(i, samples);
+        let z = xi.x;
+        let ring = sqrt(max(1.0 - z * z, 0.0));
+        let phi = 6.28318530718 * xi.y;
+        let l = vec3<f32>(ring * cos(phi), ring * sin(phi), z);
+        let h = normalize(v + l);
+        e = e + d_charlie(h.z, sheen) * v_neubelt(n_dot_v, z) * z;
+    }
+    e = e * 2.0 * PI / f32(samples);
+    return vec4<f32>(a / f32(samples), b / f32(samples), clamp(e, 0.0, 1.0), 1.0);
 }

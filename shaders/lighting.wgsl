@@ -10,6 +10,7 @@
 #import "common/shadow.inc.wgsl"
 #import "common/atmosphere.inc.wgsl"
 #import "common/ibl.inc.wgsl"
+#import "common/gbuffer_layers.inc.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -19,8 +20,9 @@
 @group(1) @binding(2) var normal_tex: texture_2d<f32>;
 @group(1) @binding(3) var orm_tex: texture_2d<f32>;
 @group(1) @binding(4) var emissive_tex: texture_2d<f32>;
+@group(1) @binding(5) var layers_tex: texture_2d<u32>;
 // Screen-space ambient occlusion (GTAO), or a 1x1 white texture when the pass is off.
-@group(1) @binding(5) var ao_tex: texture_2d<f32>;
+@group(1) @binding(6) var ao_tex: texture_2d<f32>;
 @group(3) @binding(0) var<uniform> atmosphere: Atmosphere;
 @group(3) @binding(1) var lut_sampler: sampler;
 @group(3) @binding(2) var transmittance_lut: texture_2d<f32>;
@@ -103,6 +105,11 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let ao = orm.r * gtao;
     let roughness = orm.g;
     let metallic = orm.b;
+    let layers = decode_layers(textureLoad(layers_tex, pixel, 0), normal_f0.w);
+    let n_dot_v = max(dot(n, v), 1e-4);
+    // The split-sum LUT's blue channel: the sheen's directional albedo along the view.
+    let sheen_albedo = textureSampleLevel(brdf_lut, lut_sampler, vec2<f32>(n_dot_v, clamp(layers.sheen_roughness, 0.0, 1.0)), 0.0).b;
+    let sheen_scaling = 1.0 - max3(layers.sheen_color) * sheen_albedo;
 
     switch (frame.debug.x) {
         case 1u: { return vec4<f32>(albedo, 1.0); }
@@ -156,32 +163,53 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
             // The sun's illuminance is above the atmosphere: attenuate it toward the sun.
             light_color = light_color * sample_transmittance(atmosphere, transmittance_lut, lut_sampler, atmosphere.radii.z, l.y);
         }
-        radiance = radiance + brdf(n, v, l, albedo, metallic, roughness, normal_f0.w) * light_color * attenuation;
+        radiance = radiance + brdf(n, v, l, albedo, metallic, roughness, layers, sheen_scaling) * light_color * attenuation;
     }
 
-    let n_dot_v = max(dot(n, v), 1e-4);
-    let f0 = mix(vec3<f32>(normal_f0.w), albedo, metallic);
+    // The dielectric's specular lobe scaled by the specular strength, the metal's not.
+    let f0 = mix(layers.f0_dielectric * layers.specular_weight, albedo, metallic);
+    let f90 = mix(layers.specular_weight, 1.0, metallic);
     let r = reflect(-v, n);
     var ambient = vec3<f32>(0.0);
+    let coat_v = max(dot(layers.clearcoat_normal, v), 1e-4);
+    let coat_r = reflect(-v, layers.clearcoat_normal);
     if (atmosphere.config.z != 0u) {
         // Image-based ambient from the sky: irradiance cubemap for diffuse, split-sum
         // specular (prefiltered cubemap by roughness times the BRDF LUT), with specular
         // occlusion derived from the material's ambient occlusion.
         let rough = clamp(roughness, 0.0, 1.0);
         let brdf_ab = textureSampleLevel(brdf_lut, lut_sampler, vec2<f32>(n_dot_v, rough), 0.0).rg;
-        let fresnel = f0 + (max(vec3<f32>(1.0 - rough), f0) - f0) * pow(1.0 - n_dot_v, 5.0);
+        let fresnel = f0 + (max(vec3<f32>(1.0 - rough) * f90, f0) - f0) * pow(1.0 - n_dot_v, 5.0);
         let irradiance = textureSampleLevel(irradiance_cube, lut_sampler, n, 0.0).rgb;
         let prefiltered = textureSampleLevel(specular_cube, lut_sampler, r, rough * (SPECULAR_MIPS - 1.0)).rgb;
         let diffuse = irradiance * albedo * (1.0 - metallic) * (vec3<f32>(1.0) - fresnel);
-        let specular = prefiltered * (f0 * brdf_ab.x + brdf_ab.y);
+        let specular = prefiltered * (f0 * brdf_ab.x + f90 * brdf_ab.y);
         ambient = diffuse * multi_bounce_ao(ao, albedo) + specular * specular_occlusion(n_dot_v, ao, rough);
+        if (max3(layers.sheen_color) > 0.0) {
+            // Sheen from the prefiltered sky at the sheen's roughness (an approximation of a
+            // Charlie-filtered one), times its directional albedo.
+            let sheen_light = textureSampleLevel(specular_cube, lut_sampler, n, clamp(layers.sheen_roughness, 0.0, 1.0) * (SPECULAR_MIPS - 1.0)).rgb;
+            ambient = ambient * sheen_scaling + sheen_light * layers.sheen_color * sheen_albedo * ao;
+        }
+        if (layers.clearcoat > 0.0) {
+            let c_rough = clamp(layers.clearcoat_roughness, 0.0, 1.0);
+            let coat_ab = textureSampleLevel(brdf_lut, lut_sampler, vec2<f32>(coat_v, c_rough), 0.0).rg;
+            let coat_light = textureSampleLevel(specular_cube, lut_sampler, coat_r, c_rough * (SPECULAR_MIPS - 1.0)).rgb;
+            let coat = coat_light * (0.04 * coat_ab.x + coat_ab.y) * specular_occlusion(coat_v, ao, c_rough);
+            ambient = ambient * (1.0 - clearcoat_fresnel(layers, v)) + layers.clearcoat * coat;
+        }
     } else {
         // Hemisphere ambient: diffuse from the sky/ground blend along the normal, a rough
         // specular term from the reflected direction.
-        let fresnel = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_dot_v, 5.0);
+        let fresnel = f0 + (max(vec3<f32>(1.0 - roughness) * f90, f0) - f0) * pow(1.0 - n_dot_v, 5.0);
         let ambient_diffuse = sky_color(n) * albedo * (1.0 - metallic);
         let ambient_specular = mix(sky_color(r), sky_color(n), roughness * roughness) * fresnel;
         ambient = (ambient_diffuse * (vec3<f32>(1.0) - fresnel) + ambient_specular) * ao;
+        ambient = ambient * sheen_scaling + sky_color(n) * layers.sheen_color * sheen_albedo * ao;
+        if (layers.clearcoat > 0.0) {
+            let coat = mix(sky_color(coat_r), sky_color(layers.clearcoat_normal), layers.clearcoat_roughness * layers.clearcoat_roughness);
+            ambient = ambient * (1.0 - clearcoat_fresnel(layers, v)) + coat * clearcoat_fresnel(layers, v) * ao;
+        }
     }
     ambient = ambient * frame.ambient_sky.w;
     if (frame.debug.x == 13u) {

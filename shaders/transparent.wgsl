@@ -1,11 +1,12 @@
 // Transparent pass: blended instances, sorted back to front on the CPU, lit forward (every
-// light with the Cook-Torrance BRDF, hemisphere ambient, emissive; no shadows or image-based
+// light with the layered Cook-Torrance BRDF, hemisphere ambient, emissive; no shadows or image-based
 // light), exposed, tonemapped and encoded per fragment, then blended src-alpha /
 // one-minus-src-alpha onto the encoded output (fs_main: the output's linear Rgba8Unorm view, so
 // blending acts on encoded values; fs_main_srgb: the sRGB view where no other view exists).
 #import "common/geometry.inc.wgsl"
 #import "common/material.inc.wgsl"
 #import "common/brdf.inc.wgsl"
+#import "common/layers.inc.wgsl"
 #import "common/tonemap.inc.wgsl"
 
 @group(2) @binding(0) var<storage, read> lights: array<Light>;
@@ -45,6 +46,11 @@ fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
     let ao = 1.0 + mat.params.w * (occlusion - 1.0);
     let roughness = mat.params.y * mr.g;
     let metallic = mat.params.x * mr.b;
+    let layers = material_layers(mat, in, front, in.uvs, ddx, ddy, n);
+    // No split-sum LUT here: the sheen's directional albedo taken as its mean over views at
+    // mid roughness (an approximation of the deferred path's lookup).
+    let sheen_albedo = 0.2;
+    let sheen_scaling = 1.0 - max3(layers.sheen_color) * sheen_albedo;
 
     // World position from the fragment's clip position.
     let uv = in.clip_position.xy * frame.viewport.zw;
@@ -67,15 +73,22 @@ fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
                 attenuation = attenuation * cone * cone;
             }
         }
-        radiance = radiance + brdf(n, v, l, base.rgb, metallic, roughness, 0.04) * light.color_intensity.rgb * attenuation;
+        radiance = radiance + brdf(n, v, l, base.rgb, metallic, roughness, layers, sheen_scaling) * light.color_intensity.rgb * attenuation;
     }
     let n_dot_v = max(dot(n, v), 1e-4);
-    let f0 = mix(vec3<f32>(0.04), base.rgb, metallic);
-    let fresnel = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_dot_v, 5.0);
+    let f0 = mix(layers.f0_dielectric * layers.specular_weight, base.rgb, metallic);
+    let f90 = mix(layers.specular_weight, 1.0, metallic);
+    let fresnel = f0 + (max(vec3<f32>(1.0 - roughness) * f90, f0) - f0) * pow(1.0 - n_dot_v, 5.0);
     let r = reflect(-v, n);
     let ambient_diffuse = hemisphere(n) * base.rgb * (1.0 - metallic) * (vec3<f32>(1.0) - fresnel);
     let ambient_specular = mix(hemisphere(r), hemisphere(n), roughness * roughness) * fresnel;
-    radiance = radiance + (ambient_diffuse + ambient_specular) * ao * max(frame.ambient_sky.w, 0.0) + emissive;
+    var ambient = (ambient_diffuse + ambient_specular) * sheen_scaling + hemisphere(n) * layers.sheen_color * sheen_albedo;
+    if (layers.clearcoat > 0.0) {
+        let coat_r = reflect(-v, layers.clearcoat_normal);
+        let coat = mix(hemisphere(coat_r), hemisphere(layers.clearcoat_normal), layers.clearcoat_roughness * layers.clearcoat_roughness);
+        ambient = ambient * (1.0 - clearcoat_fresnel(layers, v)) + coat * clearcoat_fresnel(layers, v);
+    }
+    radiance = radiance + ambient * ao * max(frame.ambient_sky.w, 0.0) + emissive;
     let c = tonemap(display, radiance * frame.camera_position.w);
     return vec4<f32>(encode_output(display, c), clamp(base.a, 0.0, 1.0));
 }

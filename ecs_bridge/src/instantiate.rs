@@ -81,6 +81,9 @@ pub fn spawn_imported(
             def.normal_texture = slot(asset_path, &m.normal_texture);
             def.occlusion_texture = slot(asset_path, &m.occlusion_texture);
             def.emissive_texture = slot(asset_path, &m.emissive_texture);
+            for (to, from) in def.layers.texture_slots_mut().into_iter().zip(&m.layer_textures) {
+                *to = slot(asset_path, from);
+            }
             world.set_material(&key, def);
             key
         })

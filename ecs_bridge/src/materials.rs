@@ -1,8 +1,9 @@
-//! Materials as the world stores and saves them: metallic-roughness parameters plus texture
-//! references by asset (not by renderer handle), keyed by name in the world's material table.
+//! Materials as the world stores and saves them: metallic-roughness parameters, the layered
+//! extensions (ior, specular, clear coat, sheen) plus texture references by asset (not by
+//! renderer handle), keyed by name in the world's material table.
 
 use glam::{Vec2, Vec3, Vec4};
-use renderer::{AlphaMode, MaterialDesc, TextureId, TextureRef, UvTransform};
+use renderer::{AlphaMode, MaterialDesc, MaterialLayers, TextureId, TextureRef, UvTransform};
 use serde::{Deserialize, Serialize};
 
 use crate::components::AssetRef;
@@ -85,6 +86,117 @@ pub struct MaterialDef {
     /// KHR_materials_unlit (see `renderer::MaterialDesc::unlit`).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub unlit: bool,
+    /// KHR_materials_ior, _specular, _clearcoat and _sheen; written only when not plain.
+    #[serde(default, skip_serializing_if = "LayersDef::is_plain")]
+    pub layers: LayersDef,
+}
+
+/// The layered extensions in file form (see `renderer::MaterialLayers` for what each means).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LayersDef {
+    pub ior: f32,
+    pub specular: f32,
+    pub specular_color: [f32; 3],
+    pub clearcoat: f32,
+    pub clearcoat_roughness: f32,
+    pub clearcoat_normal_scale: f32,
+    pub sheen_color: [f32; 3],
+    pub sheen_roughness: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub specular_texture: Option<TextureSlot>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub specular_color_texture: Option<TextureSlot>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clearcoat_texture: Option<TextureSlot>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clearcoat_roughness_texture: Option<TextureSlot>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clearcoat_normal_texture: Option<TextureSlot>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sheen_color_texture: Option<TextureSlot>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sheen_roughness_texture: Option<TextureSlot>,
+}
+
+impl Default for LayersDef {
+    fn default() -> Self {
+        Self::from_layers(&MaterialLayers::default())
+    }
+}
+
+impl LayersDef {
+    /// Parameters of renderer layers; texture slots are left empty.
+    pub fn from_layers(l: &MaterialLayers) -> Self {
+        Self {
+            ior: l.ior,
+            specular: l.specular,
+            specular_color: l.specular_color.into(),
+            clearcoat: l.clearcoat,
+            clearcoat_roughness: l.clearcoat_roughness,
+            clearcoat_normal_scale: l.clearcoat_normal_scale,
+            sheen_color: l.sheen_color.into(),
+            sheen_roughness: l.sheen_roughness,
+            specular_texture: None,
+            specular_color_texture: None,
+            clearcoat_texture: None,
+            clearcoat_roughness_texture: None,
+            clearcoat_normal_texture: None,
+            sheen_color_texture: None,
+            sheen_roughness_texture: None,
+        }
+    }
+
+    /// Whether this is a plain metallic-roughness surface (nothing to save).
+    pub fn is_plain(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The texture slots in `renderer::MaterialLayers::texture_slots` order.
+    pub fn texture_slots(&self) -> [&Option<TextureSlot>; 7] {
+        [
+            &self.specular_texture,
+            &self.specular_color_texture,
+            &self.clearcoat_texture,
+            &self.clearcoat_roughness_texture,
+            &self.clearcoat_normal_texture,
+            &self.sheen_color_texture,
+            &self.sheen_roughness_texture,
+        ]
+    }
+
+    /// [`Self::texture_slots`], writable.
+    pub fn texture_slots_mut(&mut self) -> [&mut Option<TextureSlot>; 7] {
+        [
+            &mut self.specular_texture,
+            &mut self.specular_color_texture,
+            &mut self.clearcoat_texture,
+            &mut self.clearcoat_roughness_texture,
+            &mut self.clearcoat_normal_texture,
+            &mut self.sheen_color_texture,
+            &mut self.sheen_roughness_texture,
+        ]
+    }
+
+    fn to_layers(&self, slot: &mut impl FnMut(&Option<TextureSlot>) -> Option<TextureRef>) -> MaterialLayers {
+        MaterialLayers {
+            ior: self.ior,
+            specular: self.specular,
+            specular_texture: slot(&self.specular_texture),
+            specular_color: Vec3::from(self.specular_color),
+            specular_color_texture: slot(&self.specular_color_texture),
+            clearcoat: self.clearcoat,
+            clearcoat_texture: slot(&self.clearcoat_texture),
+            clearcoat_roughness: self.clearcoat_roughness,
+            clearcoat_roughness_texture: slot(&self.clearcoat_roughness_texture),
+            clearcoat_normal_texture: slot(&self.clearcoat_normal_texture),
+            clearcoat_normal_scale: self.clearcoat_normal_scale,
+            sheen_color: Vec3::from(self.sheen_color),
+            sheen_color_texture: slot(&self.sheen_color_texture),
+            sheen_roughness: self.sheen_roughness,
+            sheen_roughness_texture: slot(&self.sheen_roughness_texture),
+        }
+    }
 }
 
 fn one() -> f32 {
@@ -116,6 +228,7 @@ impl MaterialDef {
             },
             double_sided: d.double_sided,
             unlit: d.unlit,
+            layers: LayersDef::from_layers(&d.layers),
             base_color_texture: None,
             metallic_roughness_texture: None,
             normal_texture: None,
@@ -134,6 +247,7 @@ impl MaterialDef {
             &self.emissive_texture,
         ]
         .into_iter()
+        .chain(self.layers.texture_slots())
         .flatten()
         .map(|s| &s.texture)
     }
@@ -162,6 +276,7 @@ impl MaterialDef {
             },
             double_sided: self.double_sided,
             unlit: self.unlit,
+            layers: self.layers.to_layers(&mut slot),
         }
     }
 }
@@ -180,5 +295,25 @@ mod tests {
         let lit = ron::to_string(&MaterialDef::default()).expect("serialise");
         assert!(!lit.contains("unlit"), "lit materials write nothing new: {lit}");
         assert!(!ron::from_str::<MaterialDef>(&lit).expect("parse").unlit);
+    }
+
+    #[test]
+    fn layers_round_trip_through_scene_text_and_plain_materials_write_none() {
+        let mut def = MaterialDef::default();
+        def.layers.ior = 1.33;
+        def.layers.clearcoat = 0.8;
+        def.layers.sheen_color = [0.5, 0.2, 0.1];
+        def.layers.clearcoat_texture = Some(TextureSlot::new(AssetRef::new("assets/car.glb", "texture/0")));
+        let text = ron::to_string(&def).expect("serialise");
+        assert!(text.contains("clearcoat:0.8"), "{text}");
+        assert!(!text.contains("sheen_roughness_texture"), "empty slots are not written: {text}");
+        assert_eq!(ron::from_str::<MaterialDef>(&text).expect("parse"), def);
+        let desc = def.to_desc(|_| Some(TextureId::from_raw(0, 0)));
+        assert_eq!(desc.layers.ior, 1.33);
+        assert_eq!(desc.layers.sheen_color, Vec3::new(0.5, 0.2, 0.1));
+        assert!(desc.layers.clearcoat_texture.is_some(), "the coat's texture reaches the renderer");
+        assert_eq!(def.textures().count(), 1);
+        let plain = ron::to_string(&MaterialDef::default()).expect("serialise");
+        assert!(!plain.contains("layers"), "plain materials write nothing new: {plain}");
     }
 }

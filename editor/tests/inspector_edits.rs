@@ -260,6 +260,33 @@ fn unlit_is_one_undoable_click_in_the_inspector() {
 }
 
 #[test]
+fn a_layer_parameter_is_one_undoable_edit_in_the_inspector() {
+    let Some(mut ed) = editor() else { return };
+    ed.execute(EditorCommand::Create { kind: CreateKind::Cube, parent: None, position: None }).expect("create");
+    let cube = ed.world.entity(ed.selection[0]).expect("alive");
+    let key = ed.world.get::<ecs_bridge::MaterialRef>(cube).expect("material").0[0].clone();
+    let steps_before = ed.undo.len();
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_label("Layers").click();
+    h.run();
+    h.get_by_label("IOR").click();
+    h.run();
+    for key in ["1", ".", "8"] {
+        h.get_by_label("IOR").type_text(key);
+        h.run();
+    }
+    h.key_press(egui::Key::Enter);
+    h.run();
+    let (ed, _) = h.state_mut();
+    let ior = |ed: &Editor| ed.world.material(&key).map(|m| m.layers.ior);
+    assert_eq!(ior(ed), Some(1.8), "Enter commits the typed index of refraction");
+    assert_eq!(ed.undo.len(), steps_before + 1, "one undo step");
+    ed.execute(EditorCommand::Undo).expect("undo");
+    assert_eq!(ior(ed), Some(1.5), "undo restores glass");
+}
+
+#[test]
 fn picking_a_material_variant_switches_the_model_in_one_undoable_step() {
     let Some(mut ed) = editor() else { return };
     let dir = std::env::temp_dir().join(format!("editor-variants-{}", std::process::id()));

@@ -307,6 +307,87 @@ pub struct MaterialDesc {
     /// its alpha) as it is, unlit and unshadowed, whatever the exposure; every other parameter
     /// is ignored.
     pub unlit: bool,
+    /// The layered extensions: index of refraction, specular, clear coat and sheen.
+    pub layers: MaterialLayers,
+}
+
+/// glTF's layered material extensions on top of metallic-roughness: KHR_materials_ior and
+/// KHR_materials_specular (the dielectric's reflectance), KHR_materials_clearcoat (a
+/// smooth dielectric coat) and KHR_materials_sheen (a fabric-like retro-reflective layer).
+/// Factors and textures as the extensions define them (which channel each texture's factor
+/// reads is named on the field); the default is a plain metallic-roughness surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MaterialLayers {
+    /// Index of refraction of the dielectric; its F0 is ((ior - 1) / (ior + 1))^2.
+    pub ior: f32,
+    /// Strength of the dielectric's specular reflection (times the texture's alpha).
+    pub specular: f32,
+    pub specular_texture: Option<TextureRef>,
+    /// Linear tint of the dielectric's F0 (times the sRGB texture's colour).
+    pub specular_color: Vec3,
+    pub specular_color_texture: Option<TextureRef>,
+    /// Coat strength (times the texture's red).
+    pub clearcoat: f32,
+    pub clearcoat_texture: Option<TextureRef>,
+    /// Coat perceptual roughness (times the texture's green).
+    pub clearcoat_roughness: f32,
+    pub clearcoat_roughness_texture: Option<TextureRef>,
+    /// The coat's own normal map; without one the coat follows the surface's normal.
+    pub clearcoat_normal_texture: Option<TextureRef>,
+    pub clearcoat_normal_scale: f32,
+    /// Linear sheen colour (times the sRGB texture's colour); black is no sheen.
+    pub sheen_color: Vec3,
+    pub sheen_color_texture: Option<TextureRef>,
+    /// Sheen perceptual roughness (times the texture's alpha).
+    pub sheen_roughness: f32,
+    pub sheen_roughness_texture: Option<TextureRef>,
+}
+
+impl Default for MaterialLayers {
+    fn default() -> Self {
+        Self {
+            ior: 1.5,
+            specular: 1.0,
+            specular_texture: None,
+            specular_color: Vec3::ONE,
+            specular_color_texture: None,
+            clearcoat: 0.0,
+            clearcoat_texture: None,
+            clearcoat_roughness: 0.0,
+            clearcoat_roughness_texture: None,
+            clearcoat_normal_texture: None,
+            clearcoat_normal_scale: 1.0,
+            sheen_color: Vec3::ZERO,
+            sheen_color_texture: None,
+            sheen_roughness: 0.0,
+            sheen_roughness_texture: None,
+        }
+    }
+}
+
+impl MaterialLayers {
+    /// The texture slots in GPU slot order (slots 5 to 11 of a material, after the five
+    /// metallic-roughness ones).
+    pub fn texture_slots(&self) -> [Option<TextureRef>; 7] {
+        [
+            self.specular_texture,
+            self.specular_color_texture,
+            self.clearcoat_texture,
+            self.clearcoat_roughness_texture,
+            self.clearcoat_normal_texture,
+            self.sheen_color_texture,
+            self.sheen_roughness_texture,
+        ]
+    }
+
+    /// The dielectric's F0 before textures: ((ior - 1) / (ior + 1))^2 times the specular
+    /// colour, at most 1 per channel (KHR_materials_specular). An ior of 0 (allowed: a full
+    /// mirror, F0 1) or at least 1 is used as it is; any other value is taken as 1.5.
+    pub fn dielectric_f0(&self) -> Vec3 {
+        let ior = if self.ior.is_finite() && (self.ior >= 1.0 || self.ior == 0.0) { self.ior } else { 1.5 };
+        let r = (ior - 1.0) / (ior + 1.0);
+        (self.specular_color * r * r).min(Vec3::ONE).max(Vec3::ZERO)
+    }
 }
 
 impl Default for MaterialDesc {
@@ -328,24 +409,39 @@ impl Default for MaterialDesc {
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
             unlit: false,
+            layers: MaterialLayers::default(),
         }
     }
 }
 
 impl MaterialDesc {
-    pub fn textures(&self) -> impl Iterator<Item = TextureId> + '_ {
+    /// Every texture slot in GPU slot order ([`MATERIAL_TEXTURE_SLOTS`] of them).
+    pub fn texture_slots(&self) -> [Option<TextureRef>; MATERIAL_TEXTURE_SLOTS] {
+        let l = self.layers.texture_slots();
         [
             self.base_color_texture,
             self.metallic_roughness_texture,
             self.normal_texture,
             self.occlusion_texture,
             self.emissive_texture,
+            l[0],
+            l[1],
+            l[2],
+            l[3],
+            l[4],
+            l[5],
+            l[6],
         ]
-        .into_iter()
-        .flatten()
-        .map(|t| t.texture)
+    }
+
+    pub fn textures(&self) -> impl Iterator<Item = TextureId> + '_ {
+        self.texture_slots().into_iter().flatten().map(|t| t.texture)
     }
 }
+
+/// Texture slots of a material on the GPU: the five metallic-roughness ones, then the
+/// layers' seven (see [`MaterialLayers::texture_slots`]).
+pub const MATERIAL_TEXTURE_SLOTS: usize = 12;
 
 /// Light types with physical units.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -112,6 +112,8 @@ pub enum DeviceError {
     NoAdapter(String),
     #[error("could not create a device on {adapter}: {source}")]
     RequestDevice { adapter: String, source: wgpu::RequestDeviceError },
+    #[error("{adapter} cannot hold the G-buffer: it needs {needed}, the adapter allows {allowed}")]
+    GBufferTooLarge { adapter: String, needed: String, allowed: String },
 }
 
 /// The wgpu objects every part of the renderer shares.
@@ -236,6 +238,18 @@ impl GpuContext {
         required_limits.max_compute_workgroups_per_dimension = limits.max_compute_workgroups_per_dimension;
         required_limits.max_texture_array_layers = limits.max_texture_array_layers;
         required_limits.max_color_attachment_bytes_per_sample = limits.max_color_attachment_bytes_per_sample;
+        required_limits.max_color_attachments = limits.max_color_attachments;
+        let (targets, bytes) = crate::passes::gbuffer_footprint();
+        if limits.max_color_attachments < targets || limits.max_color_attachment_bytes_per_sample < bytes {
+            return Err(DeviceError::GBufferTooLarge {
+                adapter: info.name.clone(),
+                needed: format!("{targets} colour targets of {bytes} bytes a pixel"),
+                allowed: format!(
+                    "{} of {} bytes",
+                    limits.max_color_attachments, limits.max_color_attachment_bytes_per_sample
+                ),
+            });
+        }
         if full {
             required_limits.max_binding_array_elements_per_shader_stage = MAX_BINDLESS_TEXTURES;
         }

@@ -203,7 +203,7 @@ pub struct GpuTextureSlot {
     pub row1: [f32; 4],
 }
 
-/// Material parameters: 224 bytes.
+/// Material parameters: 512 bytes (`common/scene.inc.wgsl`'s `Material`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct GpuMaterial {
@@ -214,11 +214,18 @@ pub struct GpuMaterial {
     pub params: [f32; 4],
     /// alpha cutoff, double sided (1/0), blended (1/0), alpha-tested (1/0).
     pub alpha: [f32; 4],
-    /// base colour, metallic-roughness, normal, occlusion, emissive.
-    pub textures: [GpuTextureSlot; 5],
+    /// base colour, metallic-roughness, normal, occlusion, emissive, then the layers':
+    /// specular, specular colour, clear coat, clear coat roughness, clear coat normal, sheen
+    /// colour, sheen roughness (`crate::MaterialDesc::texture_slots`).
+    pub textures: [GpuTextureSlot; crate::MATERIAL_TEXTURE_SLOTS],
     /// Shading model (0 lit, 1 unlit), unused x3.
     pub shading: [u32; 4],
-    pub _pad: [f32; 4],
+    /// Dielectric F0 colour (ior and specular colour), specular strength.
+    pub specular: [f32; 4],
+    /// Clear coat strength, clear coat roughness, clear coat normal scale, unused.
+    pub clearcoat: [f32; 4],
+    /// Sheen colour, sheen roughness.
+    pub sheen: [f32; 4],
 }
 
 /// Light record: 64 bytes.
@@ -327,7 +334,7 @@ mod tests {
     fn layouts_match_wgsl() {
         assert_eq!(std::mem::size_of::<GpuInstance>(), 128);
         assert_eq!(std::mem::size_of::<PackedVertex>(), 40);
-        assert_eq!(std::mem::size_of::<GpuMaterial>(), 256);
+        assert_eq!(std::mem::size_of::<GpuMaterial>(), 512);
         assert_eq!(std::mem::size_of::<GpuLight>(), 64);
         assert_eq!(std::mem::size_of::<GpuSection>(), 16);
         assert_eq!(std::mem::size_of::<GpuFrame>() % 16, 0);

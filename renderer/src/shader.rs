@@ -16,6 +16,8 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("common/scene.inc.wgsl", include_str!("../../shaders/common/scene.inc.wgsl")),
     ("common/material.inc.wgsl", include_str!("../../shaders/common/material.inc.wgsl")),
     ("common/brdf.inc.wgsl", include_str!("../../shaders/common/brdf.inc.wgsl")),
+    ("common/layers.inc.wgsl", include_str!("../../shaders/common/layers.inc.wgsl")),
+    ("common/gbuffer_layers.inc.wgsl", include_str!("../../shaders/common/gbuffer_layers.inc.wgsl")),
     ("common/fullscreen.inc.wgsl", include_str!("../../shaders/common/fullscreen.inc.wgsl")),
     ("common/shadow.inc.wgsl", include_str!("../../shaders/common/shadow.inc.wgsl")),
     ("common/atmosphere.inc.wgsl", include_str!("../../shaders/common/atmosphere.inc.wgsl")),

@@ -40,8 +40,9 @@ mod tests {
     use crate::scene::PORTABLE_ARRAYS;
     use crate::shader::ShaderSource;
 
-    /// Texture slots of a material (base colour, metallic-roughness, normal, occlusion, emissive).
-    const MATERIAL_SLOTS: usize = 5;
+    /// Texture slots of a material (base colour, metallic-roughness, normal, occlusion,
+    /// emissive and the layers' seven).
+    const MATERIAL_SLOTS: usize = crate::MATERIAL_TEXTURE_SLOTS;
 
     fn samples(shader: &str, defines: &[&str]) -> usize {
         let pre = ShaderSource::embedded().validated(shader, defines).expect("shader validates");

@@ -36,10 +36,18 @@ struct Material {
     params: vec4<f32>,
     // alpha cutoff, double sided (1/0), blended (1/0), alpha-tested (1/0).
     alpha: vec4<f32>,
-    textures: array<TextureSlot, 5>,
+    // Slots 0-4: base colour, metallic-roughness, normal, occlusion, emissive; 5-11 the
+    // layers': specular (a), specular colour, clear coat (r), clear coat roughness (g), clear
+    // coat normal, sheen colour, sheen roughness (a).
+    textures: array<TextureSlot, 12>,
     // x: shading model, SHADING_LIT or SHADING_UNLIT (KHR_materials_unlit); yzw unused.
     shading: vec4<u32>,
-    pad: vec4<f32>,
+    // rgb: the dielectric's F0 (ior times specular colour); a: specular strength.
+    specular: vec4<f32>,
+    // Clear coat strength, roughness, normal scale; w unused.
+    clearcoat: vec4<f32>,
+    // Sheen colour (rgb) and roughness (a).
+    sheen: vec4<f32>,
 };
 
 const SHADING_LIT: u32 = 0u;

@@ -31,6 +31,10 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     gltf_variants::EXTENSION,
     gltf_meshopt::EXTENSION,
     gltf_material::WEBP_EXTENSION,
+    super::gltf_material_layers::IOR,
+    super::gltf_material_layers::SPECULAR,
+    super::gltf_material_layers::CLEARCOAT,
+    super::gltf_material_layers::SHEEN,
 ];
 
 /// A parsed document with its buffers loaded and its compressed buffer views decoded.
@@ -121,6 +125,7 @@ fn default_material_for_unassigned(materials: &mut Vec<super::ImportedMaterial>,
         normal_texture: None,
         occlusion_texture: None,
         emissive_texture: None,
+        layer_textures: [None; 7],
     });
 }
 

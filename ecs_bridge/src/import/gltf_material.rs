@@ -1,6 +1,6 @@
 //! glTF materials, textures, samplers and images (KHR_texture_transform,
-//! KHR_materials_emissive_strength, KHR_materials_unlit and EXT_texture_webp included); images
-//! are decoded in parallel.
+//! KHR_materials_emissive_strength, KHR_materials_unlit, the layered extensions of
+//! [`gltf_material_layers`] and EXT_texture_webp included); images are decoded in parallel.
 //!
 //! A glTF texture used both as colour and as data becomes two textures (sRGB and linear).
 //! An image that is missing or cannot be decoded is left out with a warning: the material
@@ -15,10 +15,10 @@ use renderer::block_texture::TextureRole;
 use renderer::{AlphaMode, ColorSpace, MaterialDesc, SamplerDesc, TextureData, UvTransform, WrapMode};
 
 use super::gltf::Doc;
-use super::gltf_specgloss;
 use super::images::{self, Encoded, EncodedBytes};
 use super::texture_compress::{self, Cache};
 use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, uri};
+use super::{gltf_material_layers, gltf_specgloss};
 
 /// The extension that marks a material unlit (an empty object).
 pub(super) const UNLIT_EXTENSION: &str = "KHR_materials_unlit";
@@ -158,6 +158,8 @@ fn import_material(
         unlit: m.extensions.as_ref().is_some_and(|e| e.others.contains_key(UNLIT_EXTENSION)),
         ..MaterialDesc::default()
     };
+    let layers = gltf_material_layers::read(m, index, |w| ctx.warn(w));
+    let desc = MaterialDesc { layers: layers.factors, ..desc };
     let spec_gloss = gltf_specgloss::read(m);
     let desc = match &spec_gloss {
         Some(sg) => {
@@ -227,6 +229,12 @@ fn import_material(
         let transform = t.extensions.as_ref().and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")));
         out.occlusion_texture = texture_ref(doc, uses, t.index.value(), t.tex_coord, transform, ColorSpace::Linear)?;
     }
+    for (slot, t) in out.layer_textures.iter_mut().zip(layers.textures) {
+        if let Some(t) = t {
+            let space = if t.srgb { ColorSpace::Srgb } else { ColorSpace::Linear };
+            *slot = texture_ref(doc, uses, t.index, t.tex_coord, t.transform, space)?;
+        }
+    }
     Ok((out, bake))
 }
 
@@ -235,8 +243,8 @@ pub(super) fn normal_transform(t: &json::material::NormalTexture) -> Option<(UvT
     t.extensions.as_ref().and_then(|e| transform_from_value(e.others.get("KHR_texture_transform")))
 }
 
-/// KHR_texture_transform read from raw JSON (normal and occlusion texture infos).
-fn transform_from_value(value: Option<&json::Value>) -> Option<(UvTransform, Option<u32>)> {
+/// KHR_texture_transform read from raw JSON (normal, occlusion and layer texture infos).
+pub(super) fn transform_from_value(value: Option<&json::Value>) -> Option<(UvTransform, Option<u32>)> {
     let object = value?.as_object()?;
     let pair = |key: &str, default: Vec2| {
         object

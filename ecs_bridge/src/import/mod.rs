@@ -16,6 +16,7 @@ mod gltf;
 mod gltf_accessor;
 mod gltf_instancing;
 mod gltf_material;
+mod gltf_material_layers;
 mod gltf_meshopt;
 mod gltf_scene;
 mod gltf_specgloss;
@@ -152,6 +153,8 @@ pub struct ImportedMaterial {
     pub normal_texture: Option<ImportedTextureRef>,
     pub occlusion_texture: Option<ImportedTextureRef>,
     pub emissive_texture: Option<ImportedTextureRef>,
+    /// The layers' textures, in `renderer::MaterialLayers::texture_slots` order.
+    pub layer_textures: [Option<ImportedTextureRef>; 7],
 }
 
 impl ImportedMaterial {
@@ -167,18 +170,30 @@ impl ImportedMaterial {
                 })
             })
         };
+        let [specular, specular_color, clearcoat, clearcoat_roughness, clearcoat_normal, sheen_color, sheen_roughness] =
+            self.layer_textures.each_ref().map(resolve);
         MaterialDesc {
             base_color_texture: resolve(&self.base_color_texture),
             metallic_roughness_texture: resolve(&self.metallic_roughness_texture),
             normal_texture: resolve(&self.normal_texture),
             occlusion_texture: resolve(&self.occlusion_texture),
             emissive_texture: resolve(&self.emissive_texture),
+            layers: renderer::MaterialLayers {
+                specular_texture: specular,
+                specular_color_texture: specular_color,
+                clearcoat_texture: clearcoat,
+                clearcoat_roughness_texture: clearcoat_roughness,
+                clearcoat_normal_texture: clearcoat_normal,
+                sheen_color_texture: sheen_color,
+                sheen_roughness_texture: sheen_roughness,
+                ..self.desc.layers
+            },
             ..self.desc.clone()
         }
     }
 
-    /// The five texture slots, for rewriting their texture indices.
-    fn texture_slots_mut(&mut self) -> [&mut Option<ImportedTextureRef>; 5] {
+    /// Every texture slot, for rewriting their texture indices.
+    fn texture_slots_mut(&mut self) -> impl Iterator<Item = &mut Option<ImportedTextureRef>> {
         [
             &mut self.base_color_texture,
             &mut self.metallic_roughness_texture,
@@ -186,6 +201,8 @@ impl ImportedMaterial {
             &mut self.occlusion_texture,
             &mut self.emissive_texture,
         ]
+        .into_iter()
+        .chain(self.layer_textures.iter_mut())
     }
 
     fn from_desc(desc: MaterialDesc) -> Self {
@@ -196,6 +213,7 @@ impl ImportedMaterial {
             normal_texture: None,
             occlusion_texture: None,
             emissive_texture: None,
+            layer_textures: [None; 7],
         }
     }
 }

@@ -58,12 +58,23 @@ pub(super) fn use_roles(materials: &[ImportedMaterial], uses: usize, keep: &[usi
     // Per use: (used as normal map, as occlusion, as anything else).
     let mut seen = vec![(false, false, false); uses];
     for m in materials {
+        // The layers' textures read several channels (clear coat red, its roughness green,
+        // specular and sheen roughness alpha) except the coat's normal map.
+        let [specular, specular_color, clearcoat, clearcoat_roughness, clearcoat_normal, sheen_color, sheen_roughness] =
+            m.layer_textures;
         let slots = [
             (m.base_color_texture, 2),
             (m.metallic_roughness_texture, 2),
             (m.emissive_texture, 2),
             (m.normal_texture, 0),
             (m.occlusion_texture, 1),
+            (specular, 2),
+            (specular_color, 2),
+            (clearcoat, 2),
+            (clearcoat_roughness, 2),
+            (clearcoat_normal, 0),
+            (sheen_color, 2),
+            (sheen_roughness, 2),
         ];
         for (slot, kind) in slots {
             if let Some(entry) = slot.and_then(|r| seen.get_mut(r.texture)) {

@@ -1,11 +1,11 @@
 //! Material parameters in the Inspector: base colour, metallic, roughness, emissive, alpha,
-//! unlit and the texture slots (their UV set editable, the texture shown but not yet
-//! reassignable), plus the edit tracker the Inspector uses to merge one drag into one undo step
+//! unlit, the layered extensions (ior, specular, clear coat, sheen) and the texture slots
+//! (their UV set editable, the texture shown but not yet reassignable), plus the edit tracker the Inspector uses to merge one drag into one undo step
 //! and the value widgets that write only what the user changed (showing a value never writes
 //! it).
 
 use ecs_bridge::MaterialDef;
-use ecs_bridge::materials::{AlphaModeDef, TextureSlot};
+use ecs_bridge::materials::{AlphaModeDef, LayersDef, TextureSlot};
 use egui::{DragValue, Response, SliderClamping};
 
 /// Whether the widgets of this frame changed a value and whether the interaction ended.
@@ -139,5 +139,56 @@ pub fn material_ui(ui: &mut egui::Ui, t: &mut Tracker, key: &str, def: &mut Mate
         slot_ui(ui, t, "Normal tex", def.normal_texture.as_mut());
         slot_ui(ui, t, "Occlusion tex", def.occlusion_texture.as_mut());
         slot_ui(ui, t, "Emissive tex", def.emissive_texture.as_mut());
+    });
+    layers_ui(ui, t, key, &mut def.layers);
+}
+
+/// The layered extensions: index of refraction and specular (the dielectric's reflection),
+/// clear coat and sheen, each with its texture slots.
+fn layers_ui(ui: &mut egui::Ui, t: &mut Tracker, key: &str, l: &mut LayersDef) {
+    let header = if l.is_plain() { "Layers" } else { "Layers (in use)" };
+    egui::CollapsingHeader::new(header).id_salt(("layers", key)).show(ui, |ui| {
+        egui::Grid::new(("material layers", key)).num_columns(2).show(ui, |ui| {
+            ui.label("IOR");
+            let ior = number(&mut l.ior, 1.0..=4.0).speed(0.01);
+            t.track(
+                &ui.add(ior)
+                    .on_hover_text("Index of refraction (KHR_materials_ior); 1.5 is glass")
+                    .accessible_name("IOR"),
+            );
+            ui.end_row();
+            ui.label("Specular");
+            ui.horizontal(|ui| {
+                t.track(&ui.add(unit_slider(&mut l.specular)).accessible_name("Specular"));
+                t.track(&color_rgb_ui(ui, &mut l.specular_color).accessible_name("Specular colour"));
+            });
+            ui.end_row();
+            ui.label("Clear coat");
+            t.track(&ui.add(unit_slider(&mut l.clearcoat)).accessible_name("Clear coat"));
+            ui.end_row();
+            ui.label("Coat roughness");
+            t.track(&ui.add(unit_slider(&mut l.clearcoat_roughness)).accessible_name("Clear coat roughness"));
+            ui.end_row();
+            ui.label("Sheen");
+            t.track(&color_rgb_ui(ui, &mut l.sheen_color).accessible_name("Sheen colour"));
+            ui.end_row();
+            ui.label("Sheen roughness");
+            t.track(&ui.add(unit_slider(&mut l.sheen_roughness)).accessible_name("Sheen roughness"));
+            ui.end_row();
+            let names = [
+                "Specular tex",
+                "Specular colour tex",
+                "Clear coat tex",
+                "Coat roughness tex",
+                "Coat normal tex",
+                "Sheen colour tex",
+                "Sheen roughness tex",
+            ];
+            for (name, slot) in names.into_iter().zip(l.texture_slots_mut()) {
+                if slot.is_some() {
+                    slot_ui(ui, t, name, slot.as_mut());
+                }
+            }
+        });
     });
 }

@@ -1,4 +1,6 @@
-//! G-buffer pass: albedo (sRGB), world normal + F0, occlusion/roughness/metallic and emissive.
+//! G-buffer pass: albedo (sRGB), world normal + F0, occlusion/roughness/metallic, emissive and
+//! the material layers (specular tint and strength, clear coat, sheen: packed integers, see
+//! `shaders/common/gbuffer_layers.inc.wgsl`).
 //! Depth is tested GreaterEqual against the prepass; when the prepass is disabled this pass
 //! clears depth and writes it itself.
 
@@ -6,7 +8,8 @@ use super::{GBUFFER_FORMATS, GeometryBindings, geometry_pipelines, shader_module
 use crate::graph::{PassContext, PrepareContext, RenderPass};
 use crate::reloadable::Reloadable;
 
-pub const GBUFFER_TARGETS: [&str; 4] = ["gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive"];
+pub const GBUFFER_TARGETS: [&str; 5] =
+    ["gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive", "gbuffer_layers"];
 
 #[derive(Default)]
 pub struct GBufferPass {
@@ -24,7 +27,7 @@ impl RenderPass for GBufferPass {
     }
 
     fn writes(&self) -> &'static [&'static str] {
-        &["gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive", "depth"]
+        &["gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive", "gbuffer_layers", "depth"]
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) {

@@ -61,8 +61,12 @@ impl LightingPass {
         let unfilterable = wgpu::TextureSampleType::Float { filterable: false };
         let d2 = wgpu::TextureViewDimension::D2;
         let mut entries = vec![texture_entry(0, unfilterable, d2)];
-        for i in 0..GBUFFER_FORMATS.len() as u32 {
-            entries.push(texture_entry(1 + i, unfilterable, d2));
+        for (i, format) in (0u32..).zip(GBUFFER_FORMATS) {
+            let sample_type = match format.sample_type(None, None) {
+                Some(uint @ wgpu::TextureSampleType::Uint) => uint,
+                _ => unfilterable,
+            };
+            entries.push(texture_entry(1 + i, sample_type, d2));
         }
         // The GTAO result (or the white fallback).
         entries.push(texture_entry(1 + GBUFFER_FORMATS.len() as u32, unfilterable, d2));
@@ -135,7 +139,16 @@ impl RenderPass for LightingPass {
     }
 
     fn reads(&self) -> &'static [&'static str] {
-        &["frame", "scene", "depth", "gbuffer_albedo", "gbuffer_normal", "gbuffer_orm", "gbuffer_emissive"]
+        &[
+            "frame",
+            "scene",
+            "depth",
+            "gbuffer_albedo",
+            "gbuffer_normal",
+            "gbuffer_orm",
+            "gbuffer_emissive",
+            "gbuffer_layers",
+        ]
     }
 
     fn writes(&self) -> &'static [&'static str] {

@@ -28,12 +28,25 @@ pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The viewport image: sRGB-encoded, with a linear view for egui.
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-pub const GBUFFER_FORMATS: [wgpu::TextureFormat; 4] = [
+/// In `gbuffer::GBUFFER_TARGETS` order; 48 bytes a pixel (every supported adapter allows at
+/// least 64 of `max_color_attachment_bytes_per_sample`).
+pub const GBUFFER_FORMATS: [wgpu::TextureFormat; 5] = [
     wgpu::TextureFormat::Rgba8UnormSrgb,
     wgpu::TextureFormat::Rgba16Float,
     wgpu::TextureFormat::Rgba8Unorm,
     wgpu::TextureFormat::Rgba16Float,
+    wgpu::TextureFormat::Rgba32Uint,
 ];
+
+/// The G-buffer's colour targets and their bytes a pixel, as wgpu counts them against
+/// `max_color_attachments` and `max_color_attachment_bytes_per_sample`.
+pub fn gbuffer_footprint() -> (u32, u32) {
+    let bytes = GBUFFER_FORMATS.iter().fold(0u32, |total, f| {
+        let align = f.target_component_alignment().unwrap_or(1);
+        total.next_multiple_of(align) + f.target_pixel_byte_cost().unwrap_or(0)
+    });
+    (GBUFFER_FORMATS.len() as u32, bytes)
+}
 
 pub fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {

@@ -199,6 +199,11 @@ fn instance_usage() -> wgpu::BufferUsages {
     wgpu::BufferUsages::STORAGE
 }
 
+/// `v` clamped to [0, 1], or `default` when it is not finite.
+fn finite_unit(v: f32, default: f32) -> f32 {
+    if v.is_finite() { v.clamp(0.0, 1.0) } else { default }
+}
+
 /// Bit 8 of a texture slot's flags: the slot reads the second UV set. Sets past 1 read set 0.
 fn uv_set_bit(tex_coord: u32) -> u32 {
     u32::from(tex_coord == 1) << 8
@@ -436,8 +441,9 @@ impl Scene {
 
     fn pack_material_static(desc: &MaterialDesc, refs: &[Option<(u32, u32, TextureRef)>]) -> GpuMaterial {
         let mut textures =
-            [GpuTextureSlot { row0: [1.0, 0.0, 0.0, f32::from_bits(NO_TEXTURE)], row1: [0.0, 1.0, 0.0, 0.0] }; 5];
-        for (slot, entry) in refs.iter().enumerate().take(5) {
+            [GpuTextureSlot { row0: [1.0, 0.0, 0.0, f32::from_bits(NO_TEXTURE)], row1: [0.0, 1.0, 0.0, 0.0] };
+                crate::MATERIAL_TEXTURE_SLOTS];
+        for (slot, entry) in refs.iter().enumerate().take(crate::MATERIAL_TEXTURE_SLOTS) {
             if let Some((reference, wrap, tex)) = entry {
                 let t = tex.transform;
                 let (s, c) = t.rotation_rad.sin_cos();
@@ -453,6 +459,7 @@ impl Scene {
                 };
             }
         }
+        let layers = &desc.layers;
         let cutoff = match desc.alpha_mode {
             AlphaMode::Opaque => 0.0,
             AlphaMode::Mask { cutoff } => cutoff,
@@ -471,19 +478,22 @@ impl Scene {
             ],
             textures,
             shading: [u32::from(desc.unlit), 0, 0, 0],
-            _pad: [0.0; 4],
+            specular: layers.dielectric_f0().extend(finite_unit(layers.specular, 1.0)).into(),
+            clearcoat: [
+                finite_unit(layers.clearcoat, 0.0),
+                finite_unit(layers.clearcoat_roughness, 0.0),
+                if layers.clearcoat_normal_scale.is_finite() { layers.clearcoat_normal_scale } else { 1.0 },
+                0.0,
+            ],
+            sheen: (layers.sheen_color.max(glam::Vec3::ZERO).min(glam::Vec3::ONE))
+                .extend(finite_unit(layers.sheen_roughness, 0.0))
+                .into(),
         }
     }
 
     fn pack_material(&self, desc: &MaterialDesc) -> Result<GpuMaterial, SceneError> {
-        let slots = [
-            desc.base_color_texture,
-            desc.metallic_roughness_texture,
-            desc.normal_texture,
-            desc.occlusion_texture,
-            desc.emissive_texture,
-        ];
-        let mut refs = [None; 5];
+        let slots = desc.texture_slots();
+        let mut refs = [None; crate::MATERIAL_TEXTURE_SLOTS];
         for (i, slot) in slots.iter().enumerate() {
             if let Some(tex) = slot {
                 let record = self.textures_by_id.get(tex.texture)?;
