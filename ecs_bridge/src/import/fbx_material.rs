@@ -416,7 +416,7 @@ fn pack_metal_rough(
             rgba8.extend([255, red(rough, x, y), red(metal, x, y), 255]);
         }
     }
-    Ok(Some(Decoded { width, height, rgba8 }))
+    Ok(Some(Decoded { width, height, rgba8, blocks: None }))
 }
 
 #[cfg(test)]
@@ -432,8 +432,8 @@ mod tests {
 
     #[test]
     fn metal_and_roughness_pack_into_blue_and_green() {
-        let metal = Decoded { width: 1, height: 1, rgba8: vec![10, 0, 0, 255] };
-        let rough = Decoded { width: 2, height: 1, rgba8: vec![20, 0, 0, 255, 30, 0, 0, 255] };
+        let metal = Decoded { width: 1, height: 1, rgba8: vec![10, 0, 0, 255], blocks: None };
+        let rough = Decoded { width: 2, height: 1, rgba8: vec![20, 0, 0, 255, 30, 0, 0, 255], blocks: None };
         let limits = super::super::ImportLimits::default();
         let ctx = Ctx::new(std::path::Path::new("x.fbx"), &limits).expect("context");
         let packed = pack_metal_rough(&ctx, Some(&metal), Some(&rough)).expect("fits").expect("an image");

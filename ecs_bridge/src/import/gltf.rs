@@ -31,6 +31,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     gltf_variants::EXTENSION,
     gltf_meshopt::EXTENSION,
     gltf_material::WEBP_EXTENSION,
+    gltf_material::BASISU_EXTENSION,
 ];
 
 /// A parsed document with its buffers loaded and its compressed buffer views decoded.

@@ -1,12 +1,13 @@
 //! glTF materials, textures, samplers and images (KHR_texture_transform,
-//! KHR_materials_emissive_strength, KHR_materials_unlit and EXT_texture_webp included); images
-//! are decoded in parallel.
+//! KHR_materials_emissive_strength, KHR_materials_unlit, EXT_texture_webp and KHR_texture_basisu
+//! included); images are decoded in parallel.
 //!
 //! A glTF texture used both as colour and as data becomes two textures (sRGB and linear).
 //! An image that is missing or cannot be decoded is left out with a warning: the material
 //! slots using it stay empty and the rest of the model imports.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3, Vec4};
 use gltf::json;
@@ -18,13 +19,16 @@ use super::gltf::Doc;
 use super::gltf_specgloss;
 use super::images::{self, Encoded, EncodedBytes};
 use super::texture_compress::{self, Cache};
-use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, uri};
+use super::{ImportError, ImportStats, ImportedMaterial, ImportedTextureRef, ktx2_image, uri};
 
 /// The extension that marks a material unlit (an empty object).
 pub(super) const UNLIT_EXTENSION: &str = "KHR_materials_unlit";
 
 /// The extension that gives a texture a WebP image.
 pub(super) const WEBP_EXTENSION: &str = "EXT_texture_webp";
+
+/// The extension that gives a texture a KTX2 image (Basis Universal; BC payloads are read too).
+pub(super) const BASISU_EXTENSION: &str = "KHR_texture_basisu";
 
 /// glTF textures in use, keyed by (texture index, colour space), in first-use order.
 #[derive(Default)]
@@ -270,7 +274,7 @@ fn texture_ref(
         .ok_or_else(|| ctx.malformed(format!("a material uses texture {texture}, which does not exist")))?;
     let Some(image) = texture_source(json_texture) else {
         // `source` may be absent when an extension this importer lacks (KTX2...) provides the image.
-        ctx.warn(format!("texture {texture} has no PNG, JPEG or WebP source; materials do without it"));
+        ctx.warn(format!("texture {texture} has no PNG, JPEG, WebP or KTX2 source; materials do without it"));
         return Ok(None);
     };
     if image >= doc.root.images.len() {
@@ -302,13 +306,18 @@ fn texture_ref(
     Ok(Some(ImportedTextureRef { texture: index, tex_coord, transform }))
 }
 
-/// The image a texture reads: its EXT_texture_webp source where it has one (WebP decodes
-/// here, and the plain `source` is then the fallback for viewers that cannot), else `source`.
+/// The image a texture reads: its KHR_texture_basisu (KTX2) or EXT_texture_webp source where it
+/// has one (both decode here, and the plain `source` is then the fallback for viewers that
+/// cannot), else `source`.
 fn texture_source(texture: &json::Texture) -> Option<usize> {
-    let webp = texture.extensions.as_ref().and_then(|e| e.others.get(WEBP_EXTENSION));
-    let webp = webp.and_then(|w| w.get("source")).and_then(json::Value::as_u64).and_then(|s| usize::try_from(s).ok());
+    let extension_source = |name: &str| {
+        let extension = texture.extensions.as_ref().and_then(|e| e.others.get(name))?;
+        extension.get("source").and_then(json::Value::as_u64).and_then(|s| usize::try_from(s).ok())
+    };
     let source = texture.source.value();
-    webp.or((source != u32::MAX as usize).then_some(source))
+    extension_source(BASISU_EXTENSION)
+        .or_else(|| extension_source(WEBP_EXTENSION))
+        .or((source != u32::MAX as usize).then_some(source))
 }
 
 /// Reads, decodes and makes the textures of `uses`. Returns them and, for each use, its
@@ -383,7 +392,7 @@ fn load_textures(
         .zip(roles.iter().copied().chain(std::iter::repeat(None)))
         .map(|((&(texture, space), slot), role)| {
             let (cache, role, image) = (cache.as_ref()?, role?, encoded.get((*slot)?)?);
-            Some(cache.lookup(image.bytes.as_ref(), role, space, json_sampler(texture).mipmaps, &image.label))
+            cache.lookup(image.bytes.as_ref(), role, space, json_sampler(texture).mipmaps, &image.label)
         })
         .collect();
     let mut needed = vec![false; encoded.len()];
@@ -395,7 +404,7 @@ fn load_textures(
         }
     }
     let wanted: Vec<_> = encoded.iter().zip(&needed).filter(|(_, n)| **n).map(|(e, _)| e.clone()).collect();
-    let mut results = images::decode_all(ctx, &wanted, stats)?.into_iter();
+    let mut results = images::decode_all_keeping_blocks(ctx, &wanted, stats)?.into_iter();
     let mut decoded = Vec::with_capacity(encoded.len());
     for (image, &need) in encoded.iter().zip(&needed) {
         // `results` holds the wanted images only.
@@ -453,7 +462,7 @@ fn load_textures(
         let image = match decoded.get_mut(slot) {
             Some(entry) if last_use => entry.take(),
             Some(Some(image)) => {
-                ctx.reserve(image.rgba8.len() as u64, || format!("a second copy of image {}", texture))?;
+                ctx.reserve(image.byte_len(), || format!("a second copy of image {}", texture))?;
                 Some(image.clone())
             }
             _ => None,
@@ -466,7 +475,9 @@ fn load_textures(
             encode_jobs.push((textures.len(), l.key, l.format));
         }
         texture_of_use.push(Some(textures.len()));
-        textures.push(template(image.width, image.height, image.rgba8));
+        // A KTX2 image's blocks are used as they are (no cache lookup was made for them).
+        let blocks = image.blocks.map(|b| Arc::new(ktx2_image::in_color_space(b, color_space)));
+        textures.push(TextureData { compressed: blocks, ..template(image.width, image.height, image.rgba8) });
     }
     if let Some(cache) = &cache {
         cache.encode_all(&mut textures, encode_jobs, stats)?;

@@ -1,4 +1,5 @@
-//! Parallel, bounded decoding of PNG, JPEG and WebP images to RGBA8 for both importers.
+//! Parallel, bounded decoding of PNG, JPEG and WebP images to RGBA8 for the importers, and of
+//! KTX2 images ([`super::ktx2_image`]), whose blocks glTF keeps as they are.
 //!
 //! The header is read first: the decoded size is reserved from the import's memory budget
 //! and an image over `max_image_pixels` is refused before its pixels are allocated; the
@@ -10,7 +11,9 @@ use std::time::Instant;
 use image::ImageDecoder as _;
 use rayon::prelude::*;
 
-use super::{Ctx, ImportError, ImportStats};
+use renderer::block_texture::{self, BlockTexture};
+
+use super::{Ctx, ImportError, ImportStats, ktx2_image};
 
 /// An encoded image and a name for messages.
 #[derive(Clone)]
@@ -39,13 +42,42 @@ impl AsRef<[u8]> for EncodedBytes<'_> {
 pub(super) struct Decoded {
     pub width: u32,
     pub height: u32,
+    /// Empty when the image is `blocks`.
     pub rgba8: Vec<u8>,
+    /// A KTX2 image's BC blocks with their mips, used as they are (glTF only: see
+    /// [`decode_all_keeping_blocks`]).
+    pub blocks: Option<BlockTexture>,
+}
+
+impl Decoded {
+    /// Bytes of the pixels or blocks (what a copy costs).
+    pub fn byte_len(&self) -> u64 {
+        self.rgba8.len() as u64 + self.blocks.as_ref().map_or(0, BlockTexture::byte_len)
+    }
 }
 
 /// Decodes all images in parallel, one result per input, in order.
 /// Images that cannot be decoded are `Err`s among the results. The memory budget is checked
 /// for all images together (from their headers) before any is decoded: the outer `Err`.
 pub(super) fn decode_all(
+    ctx: &Ctx,
+    images: &[Encoded],
+    stats: &mut ImportStats,
+) -> Result<Vec<Result<Decoded, ImportError>>, ImportError> {
+    let mut results = decode_all_keeping_blocks(ctx, images, stats)?;
+    for decoded in results.iter_mut().flatten() {
+        if let Some(blocks) = decoded.blocks.take() {
+            let rgba = block_texture::cpu::decode_level(&blocks, 0);
+            ctx.reserve(rgba.as_raw().len() as u64, || "decoding KTX2 blocks to pixels".to_owned())?;
+            decoded.rgba8 = rgba.into_raw();
+        }
+    }
+    Ok(results)
+}
+
+/// [`decode_all`], except that KTX2 images with BC blocks (or transcoded to BC7) keep them
+/// in [`Decoded::blocks`] with no pixels.
+pub(super) fn decode_all_keeping_blocks(
     ctx: &Ctx,
     images: &[Encoded],
     stats: &mut ImportStats,
@@ -62,6 +94,9 @@ pub(super) fn decode_all(
 /// The bytes decoding `image` reserves, from its header; `None` if the header is unreadable
 /// or the image is over the pixel limit (an error of its own).
 fn planned_bytes(ctx: &Ctx, image: &Encoded) -> Option<u64> {
+    if ktx2_image::is_ktx2(image.bytes.as_ref()) {
+        return ktx2_image::planned_bytes(image.bytes.as_ref());
+    }
     let reader = image::ImageReader::new(Cursor::new(image.bytes.as_ref())).with_guessed_format().ok()?;
     let decoder = header(ctx, reader).ok()?;
     let (width, height) = decoder.dimensions();
@@ -90,12 +125,15 @@ fn decoded_bytes(decoder: &impl image::ImageDecoder) -> u64 {
 }
 
 fn decode(ctx: &Ctx, image: &Encoded) -> Result<Decoded, ImportError> {
+    if ktx2_image::is_ktx2(image.bytes.as_ref()) {
+        return ktx2_image::decode(ctx, &image.label, image.bytes.as_ref());
+    }
     let fail = |message: String| ImportError::Image { path: ctx.path.to_owned(), image: image.label.clone(), message };
     let reader = image::ImageReader::new(Cursor::new(image.bytes.as_ref()))
         .with_guessed_format()
         .map_err(|e| fail(format!("cannot read: {e}")))?;
     let Some(format) = reader.format() else {
-        return Err(fail("unknown image format (PNG, JPEG and WebP are supported)".into()));
+        return Err(fail("unknown image format (PNG, JPEG, WebP and KTX2 are supported)".into()));
     };
     if !matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg | image::ImageFormat::WebP) {
         return Err(fail(format!("{format:?} images are not supported (PNG, JPEG and WebP are)")));
@@ -117,5 +155,5 @@ fn decode(ctx: &Ctx, image: &Encoded) -> Result<Decoded, ImportError> {
     let decoded =
         image::DynamicImage::from_decoder(decoder).map_err(|e| fail(format!("cannot decode {format:?}: {e}")))?;
     let rgba = decoded.into_rgba8();
-    Ok(Decoded { width: rgba.width(), height: rgba.height(), rgba8: rgba.into_raw() })
+    Ok(Decoded { width: rgba.width(), height: rgba.height(), rgba8: rgba.into_raw(), blocks: None })
 }

@@ -21,6 +21,7 @@ mod gltf_scene;
 mod gltf_specgloss;
 mod gltf_variants;
 mod images;
+mod ktx2_image;
 mod meshopt_filters;
 mod obj;
 #[cfg(test)]

@@ -111,8 +111,20 @@ impl<'a> Cache<'a> {
         Some(Self { ctx, dir: ctx.limits.textures.active_dir()? })
     }
 
-    /// Looks a use up; a damaged entry is a warning (and a miss: it is encoded again).
-    pub fn lookup(&self, source: &[u8], role: TextureRole, space: ColorSpace, mipmaps: bool, label: &str) -> Lookup {
+    /// Looks a use up; a damaged entry is a warning (and a miss: it is encoded again). `None`
+    /// for a KTX2 image that is blocks already ([`super::ktx2_image::keeps_blocks`]): those are
+    /// used as they are, never encoded or cached.
+    pub fn lookup(
+        &self,
+        source: &[u8],
+        role: TextureRole,
+        space: ColorSpace,
+        mipmaps: bool,
+        label: &str,
+    ) -> Option<Lookup> {
+        if super::ktx2_image::keeps_blocks(source) {
+            return None;
+        }
         let format = BlockFormat::for_role(role, space);
         let key = CacheKey::new(source, format, space, mipmaps);
         let hit = match texture_cache::load(self.dir, key) {
@@ -122,7 +134,7 @@ impl<'a> Cache<'a> {
                 None
             }
         };
-        Lookup { key, format, hit }
+        Some(Lookup { key, format, hit })
     }
 
     /// The texture of a cache hit: blocks, no pixels.

@@ -1,6 +1,6 @@
-//! Block-compressed (BC4, BC5, BC7) material textures: formats, the encoded mip chain, and the
-//! CPU ([`cpu`]) and GPU ([`gpu`]) encoders of the `block_compression` crate (a port of Intel's
-//! ISPC kernels).
+//! Block-compressed (BC4, BC5, BC7; BC1 and BC3 as read from KTX2 files) material textures:
+//! formats, the encoded mip chain, and the CPU ([`cpu`]) and GPU ([`gpu`]) encoders of the
+//! `block_compression` crate (a port of Intel's ISPC kernels).
 //!
 //! A texture's role picks its format ([`BlockFormat::for_role`]): a normal map keeps two
 //! channels in BC5 (the shader rebuilds z, flag bit 9 of its texture slot), an occlusion map
@@ -31,7 +31,7 @@ pub enum TextureRole {
     Occlusion,
 }
 
-/// The block formats the editor encodes.
+/// The block formats the editor encodes (BC7, BC5, BC4) or reads from KTX2 files (all).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BlockFormat {
     Bc7Srgb,
@@ -40,10 +40,17 @@ pub enum BlockFormat {
     Bc5,
     /// One channel (occlusion).
     Bc4,
+    /// BC1 (DXT1) colour with 1-bit alpha, sRGB.
+    Bc1Srgb,
+    Bc1,
+    /// BC3 (DXT5) colour plus a BC4-style alpha block, sRGB.
+    Bc3Srgb,
+    Bc3,
 }
 
 impl BlockFormat {
-    pub const ALL: [Self; 4] = [Self::Bc7Srgb, Self::Bc7, Self::Bc5, Self::Bc4];
+    pub const ALL: [Self; 8] =
+        [Self::Bc7Srgb, Self::Bc7, Self::Bc5, Self::Bc4, Self::Bc1Srgb, Self::Bc1, Self::Bc3Srgb, Self::Bc3];
 
     pub fn for_role(role: TextureRole, color_space: ColorSpace) -> Self {
         match (role, color_space) {
@@ -60,17 +67,55 @@ impl BlockFormat {
             Self::Bc7 => wgpu::TextureFormat::Bc7RgbaUnorm,
             Self::Bc5 => wgpu::TextureFormat::Bc5RgUnorm,
             Self::Bc4 => wgpu::TextureFormat::Bc4RUnorm,
+            Self::Bc1Srgb => wgpu::TextureFormat::Bc1RgbaUnormSrgb,
+            Self::Bc1 => wgpu::TextureFormat::Bc1RgbaUnorm,
+            Self::Bc3Srgb => wgpu::TextureFormat::Bc3RgbaUnormSrgb,
+            Self::Bc3 => wgpu::TextureFormat::Bc3RgbaUnorm,
+        }
+    }
+
+    /// The same blocks read in `color_space` where the format has both flavours (BC7, BC1,
+    /// BC3; their bits are the same); BC4 and BC5 stay linear.
+    pub fn in_color_space(self, color_space: ColorSpace) -> Self {
+        let srgb = color_space == ColorSpace::Srgb;
+        match self {
+            Self::Bc7Srgb | Self::Bc7 => {
+                if srgb {
+                    Self::Bc7Srgb
+                } else {
+                    Self::Bc7
+                }
+            }
+            Self::Bc1Srgb | Self::Bc1 => {
+                if srgb {
+                    Self::Bc1Srgb
+                } else {
+                    Self::Bc1
+                }
+            }
+            Self::Bc3Srgb | Self::Bc3 => {
+                if srgb {
+                    Self::Bc3Srgb
+                } else {
+                    Self::Bc3
+                }
+            }
+            Self::Bc5 | Self::Bc4 => self,
         }
     }
 
     /// The colour space an RGBA8 copy of the decoded blocks is sampled in.
     pub fn color_space(self) -> ColorSpace {
-        if self == Self::Bc7Srgb { ColorSpace::Srgb } else { ColorSpace::Linear }
+        if matches!(self, Self::Bc7Srgb | Self::Bc1Srgb | Self::Bc3Srgb) {
+            ColorSpace::Srgb
+        } else {
+            ColorSpace::Linear
+        }
     }
 
     /// Bytes of one 4x4 block.
     pub fn block_bytes(self) -> u32 {
-        if self == Self::Bc4 { 8 } else { 16 }
+        if matches!(self, Self::Bc4 | Self::Bc1 | Self::Bc1Srgb) { 8 } else { 16 }
     }
 
     /// A stable number for files.
@@ -80,6 +125,10 @@ impl BlockFormat {
             Self::Bc7 => 2,
             Self::Bc5 => 3,
             Self::Bc4 => 4,
+            Self::Bc1Srgb => 5,
+            Self::Bc1 => 6,
+            Self::Bc3Srgb => 7,
+            Self::Bc3 => 8,
         }
     }
 
@@ -99,6 +148,8 @@ impl BlockFormat {
             Self::Bc7Srgb | Self::Bc7 => CompressionVariant::BC7(BC7Settings::opaque_fast()),
             Self::Bc5 => CompressionVariant::BC5,
             Self::Bc4 => CompressionVariant::BC4,
+            Self::Bc1Srgb | Self::Bc1 => CompressionVariant::BC1,
+            Self::Bc3Srgb | Self::Bc3 => CompressionVariant::BC3,
         }
     }
 
