@@ -31,14 +31,17 @@ pub(crate) fn normal_image(size: u32) -> RgbaImage {
 fn every_format_decodes_close_to_its_source() {
     let colour = test_image(64);
     let normal = normal_image(64);
-    // (format, source, channels compared, least PSNR in dB)
+    // (format, source, channels compared, least PSNR in dB, largest mean error)
     let cases = [
-        (BlockFormat::Bc7Srgb, &colour, &[0, 1, 2][..], 38.0),
-        (BlockFormat::Bc7, &colour, &[0, 1, 2], 38.0),
-        (BlockFormat::Bc5, &normal, &[0, 1], 40.0),
-        (BlockFormat::Bc4, &colour, &[0], 40.0),
+        (BlockFormat::Bc7Srgb, &colour, &[0, 1, 2][..], 38.0, 3.0),
+        (BlockFormat::Bc7, &colour, &[0, 1, 2], 38.0, 3.0),
+        (BlockFormat::Bc5, &normal, &[0, 1], 40.0, 3.0),
+        (BlockFormat::Bc4, &colour, &[0], 40.0, 3.0),
+        // Read from KTX2 files, not chosen by the importer: BC1/BC3 colour is 565.
+        (BlockFormat::Bc1Srgb, &colour, &[0, 1, 2], 33.0, 4.5),
+        (BlockFormat::Bc3, &colour, &[0, 1, 2, 3], 33.0, 4.5),
     ];
-    for (format, source, channels, least_psnr) in cases {
+    for (format, source, channels, least_psnr, most_error) in cases {
         let blocks = encode(source.clone(), format, true);
         blocks.validate().expect("a valid chain");
         assert_eq!(blocks.levels.len(), 7, "{format:?}: 64 down to 1");
@@ -46,7 +49,7 @@ fn every_format_decodes_close_to_its_source() {
         let (mean_error, psnr) = compare_channels(source.as_raw(), decoded.as_raw(), channels);
         println!("{format:?}: mean error {mean_error:.2}, PSNR {psnr:.1} dB");
         assert!(psnr >= least_psnr, "{format:?}: PSNR {psnr:.1} dB under {least_psnr}");
-        assert!(mean_error < 3.0, "{format:?}: mean error {mean_error:.2}");
+        assert!(mean_error < most_error, "{format:?}: mean error {mean_error:.2}");
     }
 }
 
@@ -78,4 +81,21 @@ fn a_damaged_chain_is_refused() {
     assert!(blocks.validate().is_err());
     blocks.levels.truncate(0);
     assert!(blocks.validate().is_err());
+}
+
+#[test]
+fn formats_have_distinct_codes_and_switch_colour_space_only_where_they_can() {
+    use crate::assets::ColorSpace;
+    for format in BlockFormat::ALL {
+        assert_eq!(BlockFormat::from_code(format.code()), Some(format));
+        let srgb = format.in_color_space(ColorSpace::Srgb);
+        let linear = format.in_color_space(ColorSpace::Linear);
+        assert_eq!((srgb.block_bytes(), linear.block_bytes()), (format.block_bytes(), format.block_bytes()));
+        assert_eq!(linear.color_space(), ColorSpace::Linear, "{format:?}");
+    }
+    assert_eq!(BlockFormat::Bc1.in_color_space(ColorSpace::Srgb), BlockFormat::Bc1Srgb);
+    assert_eq!(BlockFormat::Bc7Srgb.in_color_space(ColorSpace::Linear), BlockFormat::Bc7);
+    assert_eq!(BlockFormat::Bc5.in_color_space(ColorSpace::Srgb), BlockFormat::Bc5, "BC5 has no sRGB flavour");
+    assert_eq!(BlockFormat::Bc1.block_bytes(), 8);
+    assert_eq!(BlockFormat::Bc3Srgb.block_bytes(), 16);
 }
