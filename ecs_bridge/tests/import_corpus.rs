@@ -371,8 +371,9 @@ fn crafted_bad_files_give_clear_errors() {
 
     expect_err(&dir.write("junk.gltf", b"{ not json"), "JSON");
     expect_err(&dir.write("model.3ds", b"x"), "unsupported file type");
-    let required = r#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"]}"#;
-    let e = expect_err(&dir.write("draco.gltf", required.as_bytes()), "KHR_draco_mesh_compression");
+    // (KHR_draco_mesh_compression, once the example here, is supported now.)
+    let required = r#"{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_gaussian_splatting"]}"#;
+    let e = expect_err(&dir.write("splats.gltf", required.as_bytes()), "KHR_gaussian_splatting");
     assert!(matches!(e, ImportError::UnsupportedExtension { .. }));
     expect_err(&dir.write("bad.obj", b"v 1 2\nf 1 2 3\n"), "OBJ");
     let mtl_escape = dir.write("escape.obj", b"mtllib ../../../etc/passwd\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");

@@ -17,7 +17,7 @@ use renderer::Topology;
 use super::geometry::{self, RawPrimitive, Repairs};
 use super::gltf_meshopt::{self, DecodedView};
 use super::gltf_variants::{self, SectionMaterials};
-use super::{Ctx, ImportError, ImportStats, ImportedScene, glb, gltf_material, gltf_scene, uri};
+use super::{Ctx, ImportError, ImportStats, ImportedScene, glb, gltf_draco, gltf_material, gltf_scene, uri};
 
 /// Extensions this importer implements (or, for quantization, reads without special handling).
 const SUPPORTED_EXTENSIONS: &[&str] = &[
@@ -32,6 +32,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     gltf_meshopt::EXTENSION,
     gltf_material::WEBP_EXTENSION,
     gltf_material::BASISU_EXTENSION,
+    gltf_draco::EXTENSION,
 ];
 
 /// A parsed document with its buffers loaded and its compressed buffer views decoded.
@@ -177,6 +178,7 @@ fn check_version_and_extensions(ctx: &Ctx, root: &json::Root) -> Result<(), Impo
 fn used_views(root: &json::Root) -> Vec<usize> {
     let mut views = Vec::new();
     for prim in root.meshes.iter().flat_map(|m| &m.primitives) {
+        views.extend(gltf_draco::buffer_view(prim));
         let accessors = prim.attributes.values().chain(&prim.indices);
         for accessor in accessors.filter_map(|a| root.accessors.get(a.value())) {
             views.extend(accessor.buffer_view.map(|v| v.value()));
@@ -429,10 +431,24 @@ fn read_primitive(
             )));
         }
     }
+    // A KHR_draco_mesh_compression primitive's attributes and indices come from its stream.
+    let draco = gltf_draco::decode(doc, prim, what)?;
     // Each attribute's values are copied once more into vectors: reserved with them.
     let floats = |accessor: usize, name: &str, types: &[Type]| -> Result<(usize, Vec<f32>), ImportError> {
         let what = format!("{what} {name}");
-        let (components, flat) = doc.read_floats(accessor, &what, types)?;
+        let (components, flat) = match draco.as_ref().and_then(|d| d.floats(accessor)) {
+            Some((components, flat)) => {
+                let count = usize::try_from(vertex_count).unwrap_or(usize::MAX);
+                if !types.iter().any(|t| t.multiplicity() == components) || flat.len() != count * components {
+                    return Err(ctx.malformed(format!(
+                        "{what}: the Draco stream holds {} values of {components} components for {count} vertices",
+                        flat.len() / components.max(1)
+                    )));
+                }
+                (components, flat)
+            }
+            None => doc.read_floats(accessor, &what, types)?,
+        };
         ctx.reserve_array::<f32>(flat.len(), || what.clone())?;
         Ok((components, flat))
     };
@@ -461,6 +477,7 @@ fn read_primitive(
         None => None,
     };
     let indices = match prim.indices {
+        _ if draco.is_some() => draco.map(|d| d.indices).unwrap_or_default(),
         Some(a) => doc.read_indices(a.value(), &format!("{what} indices"))?,
         None => {
             let n = u32::try_from(positions.len()).map_err(|_| ctx.limit(format!("{what} has too many vertices")))?;

@@ -14,6 +14,7 @@ mod geometry;
 mod glb;
 mod gltf;
 mod gltf_accessor;
+mod gltf_draco;
 mod gltf_instancing;
 mod gltf_material;
 mod gltf_meshopt;

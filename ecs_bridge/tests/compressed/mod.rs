@@ -11,6 +11,8 @@ use gltf::json::Value;
 
 use super::{TempDir, expect_err, glb, import_ok, testdata};
 
+mod draco;
+
 fn data(name: &str) -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data")).join(name)
 }
