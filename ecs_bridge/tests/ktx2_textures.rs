@@ -14,8 +14,7 @@ use image::RgbaImage;
 use renderer::block_texture::{BlockFormat, cpu};
 use renderer::image_diff::{Tolerance, compare};
 use renderer::{
-    AdapterPreference, Camera, ColorSpace, DeviceOptions, GpuContext, Movability, ObjectDesc, Renderer, SamplerDesc,
-    TextureData,
+    AdapterPreference, Camera, ColorSpace, DeviceOptions, GpuContext, Movability, ObjectDesc, Renderer, TextureData,
 };
 
 const RED: [u8; 4] = [255, 1, 1, 255];
@@ -289,18 +288,14 @@ fn draw_quad(r: &mut Renderer, scene: &ImportedScene, texture: &TextureData) -> 
     (image, format)
 }
 
-/// The 16x16 quadrant image as an RGBA8 texture (the PNG twin of the hand-made files).
+/// The quadrant image as an RGBA8 texture of `like`'s size (the PNG twin of the KTX2 files):
+/// the portable tier resamples both the same way.
 fn rgba8_twin(like: &TextureData) -> TextureData {
-    let quadrant = |x: u32, y: u32| image::Rgba([[RED, GREEN], [BLUE, WHITE]][(y / 8) as usize][(x / 8) as usize]);
-    let image = RgbaImage::from_fn(16, 16, quadrant);
-    TextureData {
-        width: 16,
-        height: 16,
-        rgba8: image.into_raw(),
-        compressed: None,
-        sampler: SamplerDesc { mipmaps: false, ..like.sampler },
-        ..like.clone()
-    }
+    let half = like.width / 2;
+    let quadrant =
+        |x: u32, y: u32| image::Rgba([[RED, GREEN], [BLUE, WHITE]][usize::from(y >= half)][usize::from(x >= half)]);
+    let image = RgbaImage::from_fn(like.width, like.height, quadrant);
+    TextureData { rgba8: image.into_raw(), compressed: None, ..like.clone() }
 }
 
 #[test]
