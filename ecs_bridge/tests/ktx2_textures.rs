@@ -145,6 +145,28 @@ fn uastc_is_chosen_over_its_png_fallback_and_transcodes_to_bc7() {
     assert_eq!(scene.files_read.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).count(), 0);
 }
 
+#[test]
+fn a_ktx2_specular_glossiness_diffuse_is_baked_from_its_blocks() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("ktx2_specgloss");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::copy(data("bc7_srgb.ktx2"), dir.join("bc7_srgb.ktx2")).expect("copy");
+    // A black specular: a dielectric whose base colour is the diffuse texture.
+    let text = std::fs::read_to_string(data("quad_bc7.gltf")).expect("gltf");
+    let mut json: gltf::json::Value = gltf::json::deserialize::from_str(&text).expect("JSON");
+    json["materials"][0]["extensions"] = gltf::json::deserialize::from_str(
+        r#"{"KHR_materials_pbrSpecularGlossiness": {"diffuseTexture": {"index": 0}, "specularFactor": [0, 0, 0]}}"#,
+    )
+    .expect("extension JSON");
+    let gltf = gltf::json::serialize::to_string(&json).expect("JSON");
+    std::fs::write(dir.join("specgloss.gltf"), gltf).expect("write");
+    let scene = import_file(&dir.join("specgloss.gltf"), &plain_limits()).expect("import");
+    let base = scene.materials[0].base_color_texture.expect("a baked base colour");
+    let baked = &scene.textures[base.texture];
+    let image = RgbaImage::from_raw(baked.width, baked.height, baked.rgba8.clone()).expect("baked pixels");
+    assert_quadrants("baked from KTX2 blocks", &image, 2);
+}
+
 /// Writes `gltf_name` (a copy of quad_bc7.gltf) beside a KTX2 file holding `bytes`, imports it
 /// and returns the warnings; the import itself must succeed without the texture.
 fn import_damaged(dir: &Path, name: &str, bytes: &[u8]) -> Vec<String> {

@@ -133,6 +133,15 @@ pub(super) fn bake(
     diffuse: Option<&TextureData>,
     specular_glossiness: Option<&TextureData>,
 ) -> (TextureData, TextureData) {
+    // A KTX2 input may be blocks without pixels: its level 0 is decoded to be read.
+    let pixels_of = |t: Option<&TextureData>| {
+        let t = t.filter(|t| t.rgba8.is_empty())?;
+        let rgba8 = renderer::block_texture::cpu::decode_level(t.compressed.as_deref()?, 0).into_raw();
+        Some(TextureData { rgba8, compressed: None, ..t.clone() })
+    };
+    let (diffuse_pixels, specular_glossiness_pixels) = (pixels_of(diffuse), pixels_of(specular_glossiness));
+    let diffuse = diffuse_pixels.as_ref().or(diffuse);
+    let specular_glossiness = specular_glossiness_pixels.as_ref().or(specular_glossiness);
     let size = |t: Option<&TextureData>| t.map_or((1, 1), |t| (t.width, t.height));
     let ((dw, dh), (sw, sh)) = (size(diffuse), size(specular_glossiness));
     let (width, height) = (dw.max(sw), dh.max(sh));
