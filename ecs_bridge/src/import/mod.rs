@@ -14,6 +14,7 @@ mod geometry;
 mod glb;
 mod gltf;
 mod gltf_accessor;
+mod gltf_draco;
 mod gltf_instancing;
 mod gltf_material;
 mod gltf_material_layers;
@@ -22,6 +23,7 @@ mod gltf_scene;
 mod gltf_specgloss;
 mod gltf_variants;
 mod images;
+mod ktx2_image;
 mod meshopt_filters;
 mod obj;
 #[cfg(test)]
