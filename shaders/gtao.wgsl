@@ -13,7 +13,8 @@ struct Ao {
     view_from_clip: mat4x4<f32>,
     world_from_clip: mat4x4<f32>,
     prev_clip_from_world: mat4x4<f32>,
-    // radius (m), intensity (exponent), pixels per metre at 1 m depth, unused.
+    // radius (m), intensity (exponent), pixels per metre at 1 m depth (orthographic: at every
+    // depth), 1 for an orthographic view.
     params: vec4<f32>,
     // slices, steps per side, temporal (0/1), frames averaged at most.
     config: vec4<u32>,
@@ -96,11 +97,14 @@ fn fs_gtao(in: FullscreenOut) -> @location(0) vec4<f32> {
     }
     let pos = view_position(q, depth);
     let linear_depth = -pos.z;
-    let view_vec = normalize(-pos);
+    // Orthographic views look along -z everywhere, and a metre covers the same pixels at any depth.
+    let orthographic = ao.params.w > 0.5;
+    let view_vec = select(normalize(-pos), vec3<f32>(0.0, 0.0, 1.0), orthographic);
     let world_n = textureLoad(normal_tex, q, 0).xyz;
     let n_view = normalize((ao.view_from_world * vec4<f32>(world_n, 0.0)).xyz);
     let radius_m = ao.params.x;
-    let radius_px = min(radius_m * ao.params.z / max(linear_depth, 1e-4), f32(full_size().y) * 0.25);
+    let depth_scale = select(max(linear_depth, 1e-4), 1.0, orthographic);
+    let radius_px = min(radius_m * ao.params.z / depth_scale, f32(full_size().y) * 0.25);
     if (radius_px < 1.5) {
         return vec4<f32>(1.0, linear_depth, 0.0, 0.0);
     }

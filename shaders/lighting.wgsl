@@ -80,7 +80,7 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let pixel = vec2<i32>(in.position.xy);
     let depth = textureLoad(depth_tex, pixel, 0).r;
     let world = world_from_screen(frame, in.uv, max(depth, 1e-7));
-    let v = normalize(frame.camera_position.xyz - world);
+    let v = to_viewer(frame, world);
     if (frame.debug.x == 12u) {
         return vec4<f32>(sky_luts_debug(in.uv), 1.0);
     }

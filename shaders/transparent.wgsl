@@ -49,7 +49,7 @@ fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
     // World position from the fragment's clip position.
     let uv = in.clip_position.xy * frame.viewport.zw;
     let world = world_from_screen(frame, uv, in.clip_position.z);
-    let v = normalize(frame.camera_position.xyz - world);
+    let v = to_viewer(frame, world);
     var radiance = vec3<f32>(0.0);
     for (var i = 0u; i < frame.counts.w; i = i + 1u) {
         let light = lights[i];

@@ -121,11 +121,54 @@ impl MaterialVariants {
     }
 }
 
-/// A camera kept from an import (the viewport can look through it).
+/// A camera kept from an import (the viewport can look through it). It looks along the
+/// entity's -Z.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraComponent {
-    pub yfov_rad: f32,
+    pub projection: CameraProjection,
     pub znear_m: f32,
+}
+
+/// A camera's projection as glTF describes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CameraProjection {
+    Perspective {
+        yfov_rad: f32,
+        /// Width over height the camera was made for; `None`: the viewport's. The viewport
+        /// keeps `yfov_rad` and takes its own aspect ratio either way (see
+        /// [`CameraComponent::renderer_camera`]).
+        aspect_ratio: Option<f32>,
+        /// `None`: an infinite far plane.
+        zfar_m: Option<f32>,
+    },
+    /// Half the view's width and height in metres (glTF `xmag`, `ymag`).
+    Orthographic { xmag_m: f32, ymag_m: f32, zfar_m: f32 },
+}
+
+impl CameraComponent {
+    /// A perspective camera with an infinite far plane.
+    pub fn perspective(yfov_rad: f32, znear_m: f32) -> Self {
+        Self { projection: CameraProjection::Perspective { yfov_rad, aspect_ratio: None, zfar_m: None }, znear_m }
+    }
+
+    /// The renderer camera seen from `position` towards `target`. The viewport's aspect ratio
+    /// replaces the camera's own (glTF: `aspectRatio` undefined means the viewport's; where it
+    /// is defined and differs we keep `yfov`/`ymag` and widen or narrow the view instead of
+    /// letterboxing).
+    pub fn renderer_camera(&self, position: Vec3, target: Vec3, up: Vec3) -> renderer::Camera {
+        let base = renderer::Camera { position, target, up, near_m: self.znear_m, ..renderer::Camera::default() };
+        match self.projection {
+            CameraProjection::Perspective { yfov_rad, zfar_m, .. } => {
+                let fov_y_rad = yfov_rad.clamp(1e-3, std::f32::consts::PI - 1e-3);
+                renderer::Camera { fov_y_rad, far_m: zfar_m, ..base }
+            }
+            CameraProjection::Orthographic { ymag_m, zfar_m, .. } => renderer::Camera {
+                far_m: Some(zfar_m),
+                projection: renderer::Projection::Orthographic { half_height_m: ymag_m },
+                ..base
+            },
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -121,7 +121,7 @@ pub fn spawn_imported(
         r.light = node
             .light
             .map(|l| LightRecord::from(&Light { kind: l.kind, color: l.color, casts_shadows: l.casts_shadows }));
-        r.camera = node.camera.map(|c| CameraRecord { yfov_deg: c.yfov_rad.to_degrees(), znear_m: c.znear });
+        r.camera = node.camera.as_ref().map(CameraRecord::from);
         let e = world.spawn(r)?;
         ids.push(world.id_of(e).unwrap_or_default());
     }

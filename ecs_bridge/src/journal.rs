@@ -28,6 +28,8 @@ impl ChangeKind {
     pub const GROUPS: Self = Self(1 << 8);
     pub const VISIBLE: Self = Self(1 << 9);
     pub const NAME: Self = Self(1 << 10);
+    /// The camera component (the renderer draws nothing for it; the editor reads it).
+    pub const CAMERA: Self = Self(1 << 11);
 
     pub fn contains(self, other: Self) -> bool {
         self.0 & other.0 == other.0

@@ -37,7 +37,7 @@ pub use assets::AssetLibrary;
 pub use components::*;
 pub use materials::MaterialDef;
 pub use project::Project;
-pub use records::{EntityRecord, LightKindDef, LightRecord, MovabilityDef};
+pub use records::{CameraRecord, EntityRecord, LightKindDef, LightRecord, MovabilityDef, OrthographicRecord};
 pub use render_settings::RenderSettingsDef;
 pub use scene_file::{FileError, SceneFile};
 pub use sync::{SyncReport, SyncSystem};

@@ -1,5 +1,6 @@
 //! A model file shown without a project: import it, spawn it into a fresh world and sync that
-//! into the renderer's scene, and report its bounds for framing. Used by `editor render
+//! into the renderer's scene, and report its bounds for framing (or the view of one of its
+//! cameras). Used by `editor render
 //! MODEL.gltf` and by the conformance tests, so both draw a model the same way.
 
 use std::path::Path;
@@ -10,7 +11,7 @@ use renderer::Scene;
 
 use crate::import::{ImportError, ImportLimits, import_file};
 use crate::instantiate::spawn_imported;
-use crate::{AssetLibrary, MeshRef, SyncSystem, TrackedWorld};
+use crate::{AssetLibrary, CameraComponent, MeshRef, SyncSystem, TrackedWorld};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
@@ -48,6 +49,21 @@ pub fn load_model(scene: &mut Scene, path: &Path, limits: &ImportLimits) -> Resu
     warnings.extend(report.errors);
     let bounds = world_bounds(&world, &assets, world.hierarchy_order(), None);
     Ok(LoadedModel { world, assets, sync, warnings, bounds })
+}
+
+/// The view through the camera entity named `name` (the first in hierarchy order): its world
+/// position, -Z as forward and +Y as up, with its projection; `None` if there is none.
+pub fn named_camera(world: &TrackedWorld, name: &str) -> Option<renderer::Camera> {
+    let (e, camera) = world
+        .hierarchy_order()
+        .into_iter()
+        .filter(|e| world.name(*e) == name)
+        .find_map(|e| Some((e, world.get::<CameraComponent>(e)?)))?;
+    let m = world.compute_world_transform(e);
+    let eye = m.transform_point3(Vec3::ZERO);
+    let forward = m.transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z);
+    let up = m.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
+    Some(camera.renderer_camera(eye, eye + forward, up))
 }
 
 /// World-space box around the bounding spheres of `entities` (from the assets' mesh bounds);

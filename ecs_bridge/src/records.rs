@@ -6,7 +6,7 @@ use glam::{Quat, Vec3};
 use renderer::{LightKind, Movability};
 use serde::{Deserialize, Serialize};
 
-use crate::components::{AssetRef, CameraComponent, Light, MaterialVariants, Transform};
+use crate::components::{AssetRef, CameraComponent, CameraProjection, Light, MaterialVariants, Transform};
 
 /// The largest entity id: 2^53 - 1, so an id survives a round trip through an f64 (JSON,
 /// scripts) and allocating after the largest id in a file can never overflow a `u64`.
@@ -88,21 +88,70 @@ impl From<&LightRecord> for Light {
     }
 }
 
+/// A camera in a scene file. Files written before orthographic cameras hold only `yfov_deg`
+/// and `znear_m` and still load: a perspective camera with an infinite far plane.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CameraRecord {
+    /// Perspective: the vertical field of view. An orthographic camera writes 0.
     pub yfov_deg: f32,
     pub znear_m: f32,
+    /// Perspective: the aspect ratio (width / height) it was made for; `None`: the viewport's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aspect_ratio: Option<f32>,
+    /// The far plane; `None`: infinite (an orthographic camera always writes one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zfar_m: Option<f32>,
+    /// Set for an orthographic camera.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orthographic: Option<OrthographicRecord>,
+}
+
+/// Half the width and height of an orthographic camera's view (glTF `xmag`, `ymag`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OrthographicRecord {
+    pub xmag_m: f32,
+    pub ymag_m: f32,
+}
+
+impl CameraRecord {
+    /// A perspective camera with an infinite far plane and the viewport's aspect ratio.
+    pub fn perspective(yfov_deg: f32, znear_m: f32) -> Self {
+        Self { yfov_deg, znear_m, aspect_ratio: None, zfar_m: None, orthographic: None }
+    }
 }
 
 impl From<&CameraComponent> for CameraRecord {
     fn from(c: &CameraComponent) -> Self {
-        Self { yfov_deg: c.yfov_rad.to_degrees(), znear_m: c.znear_m }
+        match c.projection {
+            CameraProjection::Perspective { yfov_rad, aspect_ratio, zfar_m } => {
+                Self { yfov_deg: yfov_rad.to_degrees(), znear_m: c.znear_m, aspect_ratio, zfar_m, orthographic: None }
+            }
+            CameraProjection::Orthographic { xmag_m, ymag_m, zfar_m } => Self {
+                yfov_deg: 0.0,
+                znear_m: c.znear_m,
+                aspect_ratio: None,
+                zfar_m: Some(zfar_m),
+                orthographic: Some(OrthographicRecord { xmag_m, ymag_m }),
+            },
+        }
     }
 }
 
 impl From<&CameraRecord> for CameraComponent {
     fn from(c: &CameraRecord) -> Self {
-        Self { yfov_rad: c.yfov_deg.to_radians(), znear_m: c.znear_m }
+        let projection = match c.orthographic {
+            None => CameraProjection::Perspective {
+                yfov_rad: c.yfov_deg.to_radians(),
+                aspect_ratio: c.aspect_ratio,
+                zfar_m: c.zfar_m,
+            },
+            Some(o) => CameraProjection::Orthographic {
+                xmag_m: o.xmag_m,
+                ymag_m: o.ymag_m,
+                zfar_m: c.zfar_m.unwrap_or(c.znear_m + renderer::ORTHOGRAPHIC_DEFAULT_DEPTH_M),
+            },
+        };
+        Self { projection, znear_m: c.znear_m }
     }
 }
 

@@ -20,6 +20,9 @@ pub struct Viewpoint {
     pub eye: [f32; 3],
     pub target: [f32; 3],
     pub fov_y_deg: f32,
+    /// Half the view's height in metres when it was orthographic (older files: perspective).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ortho_half_height_m: Option<f32>,
 }
 
 /// A named visibility group (a bit of the `Groups` mask).
@@ -413,6 +416,20 @@ impl TrackedWorld {
         Ok(())
     }
 
+    pub fn set_camera(&mut self, e: hecs::Entity, camera: Option<CameraComponent>) -> Result<(), WorldError> {
+        self.exists(e)?;
+        match camera {
+            Some(c) => {
+                let _ = self.world.insert_one(e, c);
+            }
+            None => {
+                let _ = self.world.remove_one::<CameraComponent>(e);
+            }
+        }
+        self.record(e, ChangeKind::CAMERA);
+        Ok(())
+    }
+
     pub fn set_movability(&mut self, e: hecs::Entity, m: renderer::Movability) -> Result<(), WorldError> {
         self.set_component(e, MovabilityComponent(m), ChangeKind::MOVABILITY)
     }
@@ -494,6 +511,10 @@ impl TrackedWorld {
         let light = record.light.as_ref().map(Light::from);
         if self.get::<Light>(e) != light {
             self.set_light(e, light)?;
+        }
+        let camera = record.camera.as_ref().map(CameraComponent::from);
+        if self.get::<CameraComponent>(e) != camera {
+            self.set_camera(e, camera)?;
         }
         if self.get::<MovabilityComponent>(e).map(|m| m.0) != Some(record.movability.into()) {
             self.set_movability(e, record.movability.into())?;

@@ -26,7 +26,9 @@ pub struct RenderArgs {
     /// Scene of the project (default: the project's default scene).
     #[arg(long)]
     pub scene: Option<String>,
-    /// Name of a camera entity to look through (default: frame the whole scene).
+    /// Name of a camera to look through, in the project's scene or the model file: its
+    /// projection (perspective or orthographic) and clip planes at the image's aspect ratio
+    /// (default: frame the whole scene).
     #[arg(long)]
     pub camera: Option<String>,
     /// Camera position as X,Y,Z (looking at --camera-target).
@@ -223,7 +225,14 @@ fn render_model(args: &RenderArgs, path: &Path, size: (u32, u32)) -> anyhow::Res
         let sun = renderer::LightDesc::directional(Vec3::new(-0.4, -1.0, -0.6), Vec3::new(1.0, 0.97, 0.92), 4.0);
         renderer.scene.insert_light(sun, Movability::Static);
     }
-    let camera = args.explicit_camera().unwrap_or_else(|| {
+    let through = match &args.camera {
+        Some(name) => Some(
+            ecs_bridge::model_view::named_camera(&model.world, name)
+                .ok_or_else(|| anyhow!("no camera named '{name}' in {}", path.display()))?,
+        ),
+        None => None,
+    };
+    let camera = args.explicit_camera().or(through).unwrap_or_else(|| {
         let fov = renderer.settings.view.fov_y_deg.unwrap_or(50.0).to_radians();
         let (eye, target) = model
             .bounds

@@ -117,7 +117,12 @@ fn build_demo(ed: &mut Editor, dir: &Path) {
     let spot = create(ed, CreateKind::SpotLight, "Spot", None, [4.5, 4.0, 2.5]);
     set(ed, spot, "light.color", "(0.4, 1.0, 0.35)");
     set(ed, spot, "rotation", &quat_ron(glam::Quat::from_rotation_x(-1.05)));
-    ed.camera.set_viewpoint(&ecs_bridge::Viewpoint { eye: [0.0, 5.5, 11.0], target: [0.0, 0.6, 0.0], fov_y_deg: 50.0 });
+    ed.camera.set_viewpoint(&ecs_bridge::Viewpoint {
+        eye: [0.0, 5.5, 11.0],
+        target: [0.0, 0.6, 0.0],
+        fov_y_deg: 50.0,
+        ortho_half_height_m: None,
+    });
     ed.execute(EditorCommand::Save).expect("save");
 }
 

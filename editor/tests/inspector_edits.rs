@@ -294,7 +294,7 @@ fn look_through_puts_the_viewport_where_an_imported_camera_is() {
     let Some(mut ed) = editor() else { return };
     let mut record = ecs_bridge::EntityRecord::named(0, "Shot camera");
     record.translation = [0.0, 2.0, 10.0];
-    record.camera = Some(ecs_bridge::records::CameraRecord { yfov_deg: 30.0, znear_m: 0.1 });
+    record.camera = Some(ecs_bridge::records::CameraRecord::perspective(30.0, 0.1));
     let camera = ed.world.spawn(record).expect("camera entity");
     ed.selection = vec![ed.world.id_of(camera).expect("id")];
     let mut h = inspector_harness(ed);
@@ -305,4 +305,57 @@ fn look_through_puts_the_viewport_where_an_imported_camera_is() {
     assert!((ed.camera.fov_y_rad - 30f32.to_radians()).abs() < 1e-5, "the camera's field of view");
     let eye = ed.camera.eye();
     assert!((eye - glam::Vec3::new(0.0, 2.0, 10.0)).length() < 1e-3, "the viewport eye is at the camera: {eye}");
+}
+
+fn orthographic_camera_record() -> ecs_bridge::EntityRecord {
+    let mut record = ecs_bridge::EntityRecord::named(0, "Plan camera");
+    record.translation = [0.0, 10.0, 0.0];
+    record.rotation = glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2).to_array();
+    record.camera = Some(ecs_bridge::CameraRecord {
+        yfov_deg: 0.0,
+        znear_m: 0.5,
+        aspect_ratio: None,
+        zfar_m: Some(50.0),
+        orthographic: Some(ecs_bridge::OrthographicRecord { xmag_m: 3.0, ymag_m: 2.0 }),
+    });
+    record
+}
+
+#[test]
+fn an_orthographic_cameras_height_is_one_undoable_edit_and_looking_through_keeps_it() {
+    let Some(mut ed) = editor() else { return };
+    let camera = ed.world.spawn(orthographic_camera_record()).expect("camera entity");
+    ed.selection = vec![ed.world.id_of(camera).expect("id")];
+    let steps_before = ed.undo.len();
+    let mut h = inspector_harness(ed);
+    h.run();
+    h.get_by_label("Half height (ymag)").click();
+    h.run();
+    h.get_by_label("Half height (ymag)").type_text("5");
+    h.run();
+    h.key_press(egui::Key::Enter);
+    h.run();
+    let ymag = |ed: &Editor| match ed.world.get::<ecs_bridge::CameraComponent>(camera).expect("camera").projection {
+        ecs_bridge::CameraProjection::Orthographic { ymag_m, .. } => ymag_m,
+        other => panic!("still orthographic: {other:?}"),
+    };
+    assert_eq!(ymag(&h.state().0), 5.0, "Enter commits the typed height");
+    assert_eq!(h.state().0.undo.len(), steps_before + 1, "one undo step");
+    h.state_mut().0.execute(EditorCommand::Undo).expect("undo");
+    h.run();
+    assert_eq!(ymag(&h.state().0), 2.0, "undo restores the camera");
+    h.get_by_label("Look through").click();
+    h.run();
+    let (ed, _) = h.state_mut();
+    assert_eq!(ed.camera.ortho_half_height_m, Some(2.0), "the viewport is orthographic with the camera's ymag");
+    assert_eq!(ed.camera.clip_planes_m, Some((0.5, Some(50.0))), "and its clip planes");
+    let view = ed.camera.camera();
+    assert!((view.forward() - glam::Vec3::NEG_Y).length() < 1e-4, "looking down: {}", view.forward());
+    // Navigation keeps the projection: zooming scales the orthographic height.
+    ed.camera.orbit(0.3, 0.1);
+    ed.camera.zoom_towards(0.5, None);
+    assert_eq!(ed.camera.ortho_half_height_m, Some(1.0));
+    assert!(
+        matches!(ed.camera.camera().projection, renderer::Projection::Orthographic { half_height_m } if half_height_m == 1.0)
+    );
 }

@@ -86,6 +86,52 @@ fn render_command_draws_a_model_file_with_the_reference_preset() {
 }
 
 #[test]
+fn render_command_looks_through_a_models_orthographic_camera() {
+    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../ecs_bridge/tests/data/cameras.gltf");
+    if GpuContext::new_headless(AdapterPreference::Cpu).is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI needs a GPU adapter (lavapipe)");
+        return;
+    }
+    let render = |camera: &str, size: &str| {
+        let out = std::env::temp_dir().join(format!("editor-render-camera-{camera}-{}.png", std::process::id()));
+        let output = Command::new(env!("CARGO_BIN_EXE_editor"))
+            .env("RENDERER_ADAPTER", "cpu")
+            .args(["render"])
+            .arg(&model)
+            .args(["--preset", "reference", "--aa", "false", "--camera", camera, "--size", size, "--out"])
+            .arg(&out)
+            .output()
+            .expect("run editor");
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        let image = image::open(&out).expect("a PNG").to_rgb8();
+        let _ = std::fs::remove_file(out);
+        image
+    };
+    // The white 1 m floor quad under "Plan" (orthographic, ymag 2 m): 1/4 of the image height
+    // wide and tall at any image size, and the aspect ratio widens the view (ymag is kept).
+    for (size, (w, h)) in [("64x64", (64u32, 64u32)), ("128x64", (128, 64))] {
+        let image = render("Plan", size);
+        assert_eq!(image.dimensions(), (w, h));
+        let white: Vec<(u32, u32)> =
+            image.enumerate_pixels().filter(|(_, _, p)| p.0.iter().all(|&c| c > 200)).map(|(x, y, _)| (x, y)).collect();
+        let (xs, ys): (Vec<u32>, Vec<u32>) = white.iter().copied().unzip();
+        let span = |v: &[u32]| v.iter().max().zip(v.iter().min()).map_or(0, |(hi, lo)| hi - lo + 1);
+        assert_eq!((span(&xs), span(&ys)), (h / 4, h / 4), "{size}: the quad is a square of ymag/4 of the height");
+        assert_eq!(white.len() as u32, (h / 4) * (h / 4), "{size}: and a full one");
+    }
+    let missing = Command::new(env!("CARGO_BIN_EXE_editor"))
+        .env("RENDERER_ADAPTER", "cpu")
+        .args(["render"])
+        .arg(&model)
+        .args(["--camera", "Nowhere", "--out"])
+        .arg(std::env::temp_dir().join("editor-render-camera-missing.png"))
+        .output()
+        .expect("run editor");
+    assert!(!missing.status.success());
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("no camera named 'Nowhere'"));
+}
+
+#[test]
 fn the_panel_applies_a_preset_and_edits_a_setting() {
     use egui_kittest::Harness;
     use egui_kittest::kittest::Queryable;

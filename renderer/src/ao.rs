@@ -76,7 +76,8 @@ pub struct GpuAo {
     pub world_from_clip: [[f32; 4]; 4],
     /// The previous frame's `clip_from_world`, for reprojecting the history.
     pub prev_clip_from_world: [[f32; 4]; 4],
-    /// radius (m), intensity, pixels per metre at 1 m of depth (full resolution), unused.
+    /// radius (m), intensity, pixels per metre at 1 m of depth (full resolution; orthographic:
+    /// at every depth), 1 for an orthographic view.
     pub params: [f32; 4],
     /// slices, steps per side, temporal (0/1), frames averaged at most.
     pub config: [u32; 4],
@@ -96,13 +97,21 @@ pub fn ao_uniform(settings: &AoSettings, camera: &Camera, viewport: (u32, u32), 
     let clip_from_view = camera.clip_from_view(aspect);
     let view_from_world = camera.view_from_world();
     let size = ao_size(viewport, settings.resolution);
-    let pixels_per_m = 0.5 * viewport.1 as f32 / (camera.fov_y_rad * 0.5).tan();
+    // Perspective: pixels per metre at 1 m of depth (the shader divides by the depth);
+    // orthographic: at every depth.
+    let orthographic = camera.orthographic_half_height_m();
+    let pixels_per_m = 0.5 * viewport.1 as f32 / orthographic.unwrap_or_else(|| (camera.fov_y_rad * 0.5).tan());
     GpuAo {
         view_from_world: view_from_world.to_cols_array_2d(),
         view_from_clip: clip_from_view.inverse().to_cols_array_2d(),
         world_from_clip: (clip_from_view * view_from_world).inverse().to_cols_array_2d(),
         prev_clip_from_world: prev_clip_from_world.to_cols_array_2d(),
-        params: [settings.radius_m.max(0.01), settings.intensity.max(0.0), pixels_per_m, 0.0],
+        params: [
+            settings.radius_m.max(0.01),
+            settings.intensity.max(0.0),
+            pixels_per_m,
+            if orthographic.is_some() { 1.0 } else { 0.0 },
+        ],
         config: [
             settings.slices.clamp(1, 8),
             settings.steps.clamp(1, 32),

@@ -251,7 +251,7 @@ pub struct GpuFrame {
     /// Hemisphere sky radiance, w ambient intensity.
     pub ambient_sky: [f32; 4],
     pub ambient_ground: [f32; 4],
-    /// Debug view index, tier (1 full), unused, unused.
+    /// Debug view index, tier (1 full), section capacity, projection (1 orthographic).
     pub debug: [u32; 4],
     /// Soloed group mask lo/hi, 1 when any group is soloed (then it overrides the hidden mask), unused.
     pub solo: [u32; 4],

@@ -80,7 +80,7 @@ pub mod transparent;
 
 pub use ao::{AoResolution, AoSettings};
 pub use assets::*;
-pub use camera::Camera;
+pub use camera::{Camera, ORTHOGRAPHIC_DEFAULT_DEPTH_M, Projection};
 pub use device::{AdapterPreference, Capabilities, DeviceOptions, GpuContext, Tier};
 pub use handles::{LightId, MaterialId, MeshId, ObjectId, StaleHandle, TextureId};
 pub use output::{DisplaySettings, OutputEncoding, Tonemapper, ViewSettings};

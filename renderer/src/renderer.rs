@@ -361,7 +361,8 @@ impl Renderer {
                 u32::from(self.gpu.caps.bindless_textures),
                 // The culling shader and the draws must agree on where double-sided commands start.
                 self.frame.section_capacity,
-                0,
+                // The projection (`view_is_orthographic` in camera.inc.wgsl): 1 orthographic.
+                u32::from(camera.orthographic_half_height_m().is_some()),
             ],
             solo: [solo as u32, (solo >> 32) as u32, u32::from(solo != 0), 0],
         }
@@ -429,7 +430,13 @@ impl Renderer {
             uniform_writes += 1;
         }
         let list_generation = self.frame.transparent.generation;
-        let list_bytes = self.frame.transparent.update(&device, &queue, &self.scene, camera.position);
+        let list_bytes = self.frame.transparent.update(
+            &device,
+            &queue,
+            &self.scene,
+            camera.position,
+            camera.orthographic_half_height_m().map(|_| camera.forward()),
+        );
         if self.frame.transparent.generation != list_generation {
             // The list buffer was replaced: bind groups that read it are rebuilt.
             self.frame.generation += 1;

@@ -115,6 +115,8 @@ fn light_from_world_rotation(direction: Vec3) -> Mat4 {
 }
 
 /// Fits the cascades of `camera` (at `aspect`) for a light travelling along `direction`.
+/// Splits are view-space depths for either projection; an orthographic camera's slices are
+/// boxes instead of frustum pieces.
 ///
 /// Each slice of the view frustum is enclosed by a sphere computed in view space, so its radius
 /// does not depend on the camera's position or rotation; the sphere's centre is then snapped to
@@ -135,11 +137,21 @@ pub fn fit_cascades(camera: &Camera, aspect: f32, direction: Vec3, settings: &Sh
         near = far;
         // Sphere through the slice in view space (-z forward): centre on the axis at distance
         // `c` minimises the larger of the near- and far-corner distances.
-        let k2 = tan_x * tan_x + tan_y * tan_y;
         let (n, f) = (slice_near, far);
-        let c = ((f + n) * 0.5 * (1.0 + k2)).min(f);
-        let radius_sq = |d: f32| (d - c) * (d - c) + d * d * k2;
-        let radius = radius_sq(n).max(radius_sq(f)).sqrt();
+        let (c, radius) = match camera.orthographic_half_height_m() {
+            // An orthographic slice is a box: the sphere through its corners, centred in it.
+            Some(half_height) => {
+                let half_width = half_height * aspect.max(1e-4);
+                let half_depth = (f - n) * 0.5;
+                ((f + n) * 0.5, (half_depth * half_depth + half_width * half_width + half_height * half_height).sqrt())
+            }
+            None => {
+                let k2 = tan_x * tan_x + tan_y * tan_y;
+                let c = ((f + n) * 0.5 * (1.0 + k2)).min(f);
+                let radius_sq = |d: f32| (d - c) * (d - c) + d * d * k2;
+                (c, radius_sq(n).max(radius_sq(f)).sqrt())
+            }
+        };
         // Quantise so float noise cannot change the cascade size from frame to frame.
         let radius = (radius * 16.0).ceil() / 16.0;
         let centre_world = world_from_view.transform_point3(Vec3::new(0.0, 0.0, -c));
@@ -244,6 +256,32 @@ mod tests {
                 (texels.x - texels.x.round()).abs() < 1e-2 && (texels.y - texels.y.round()).abs() < 1e-2,
                 "moved by {texels} texels"
             );
+        }
+    }
+
+    #[test]
+    fn orthographic_cascades_contain_the_corners_of_their_box_slice() {
+        let settings = ShadowSettings::default();
+        let camera = Camera {
+            near_m: 0.5,
+            far_m: Some(200.0),
+            projection: crate::Projection::Orthographic { half_height_m: 4.0 },
+            ..Camera::look_at(Vec3::new(0.0, 3.0, 8.0), Vec3::ZERO)
+        };
+        let aspect = 1.5;
+        let cascades = fit_cascades(&camera, aspect, Vec3::new(-0.4, -1.0, -0.5), &settings);
+        let world_from_view = camera.view_from_world().inverse();
+        let mut near = camera.near_m;
+        for c in &cascades {
+            // Every corner of the slice's box (the full half extents at both depths) is inside.
+            for (sx, sy, depth) in
+                [(-1.0, -1.0, near), (1.0, 1.0, near), (-1.0, 1.0, c.split_distance_m), (1.0, -1.0, c.split_distance_m)]
+            {
+                let corner = world_from_view.transform_point3(Vec3::new(sx * 4.0 * aspect, sy * 4.0, -depth));
+                let p = c.light_clip_from_world.project_point3(corner);
+                assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0 && (0.0..=1.0).contains(&p.z), "{p}");
+            }
+            near = c.split_distance_m;
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Blended instances of a frame: the scene keeps the set of instance slots whose material
 //! blends; each frame they are sorted back to front by the distance from the camera to their
-//! bounding sphere's centre (the centroid), the sorted slots are written to a small list
+//! bounding sphere's centre (the centroid; orthographic views: its depth along the view axis), the sorted slots are written to a small list
 //! buffer, and the transparent pass draws them one by one with `draw_indexed`. Cost is
 //! proportional to the number of blended instances, not to the scene.
 
@@ -36,8 +36,16 @@ impl TransparentDraws {
     }
 
     /// Sorts the scene's blended instances back to front from `eye` and uploads the list when
-    /// it changed; returns the bytes written.
-    pub fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, eye: Vec3) -> u64 {
+    /// it changed; returns the bytes written. `orthographic_forward` (the view axis of an
+    /// orthographic camera) sorts by depth along it instead: parallel rays have no eye point.
+    pub fn update(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        eye: Vec3,
+        orthographic_forward: Option<Vec3>,
+    ) -> u64 {
         let mut sorted: Vec<(f32, u32, TransparentDraw)> = scene
             .blended_instances()
             .iter()
@@ -59,7 +67,11 @@ impl TransparentDraws {
                     list_index: 0,
                     list: crate::frame::draw_list(inst.bucket, crate::Topology::from_gpu_code(section.topology)),
                 };
-                Some((centre.distance_squared(eye), slot, draw))
+                let farness = match orthographic_forward {
+                    Some(forward) => (centre - eye).dot(forward),
+                    None => centre.distance_squared(eye),
+                };
+                Some((farness, slot, draw))
             })
             .collect();
         // Farthest first; ties by slot so the order is stable.

@@ -12,7 +12,7 @@ struct Frame {
     // hemisphere sky radiance, w ambient intensity.
     ambient_sky: vec4<f32>,
     ambient_ground: vec4<f32>,
-    // debug view, tier, unused, unused.
+    // debug view, tier, section capacity, projection (0 perspective, 1 orthographic).
     debug: vec4<u32>,
     // soloed groups lo, hi, 1 when any is soloed (it overrides the hidden mask), unused.
     solo: vec4<u32>,
@@ -27,7 +27,21 @@ fn groups_shown(groups_lo: u32, groups_hi: u32, hidden: vec2<u32>, solo: vec4<u3
     return (groups_lo & hidden.x) == 0u && (groups_hi & hidden.y) == 0u;
 }
 
-// Reverse-Z: depth 1 at the near plane, 0 at infinity.
+// Whether the view is orthographic: every view ray is parallel to the camera's forward axis.
+fn view_is_orthographic(frame: Frame) -> bool {
+    return frame.debug.w == 1u;
+}
+
+// Unit vector from `world` towards the viewer. Orthographic: minus the forward axis, the third
+// column of world_from_clip (the near-plane point minus the far-plane one of a pixel: w is 1).
+fn to_viewer(frame: Frame, world: vec3<f32>) -> vec3<f32> {
+    if (view_is_orthographic(frame)) {
+        return normalize(frame.world_from_clip[2].xyz);
+    }
+    return normalize(frame.camera_position.xyz - world);
+}
+
+// Reverse-Z: depth 1 at the near plane, 0 at infinity (orthographic: at the far plane).
 fn world_from_screen(frame: Frame, uv: vec2<f32>, depth: f32) -> vec3<f32> {
     let ndc = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, depth, 1.0);
     let world = frame.world_from_clip * ndc;

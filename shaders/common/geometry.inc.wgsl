@@ -70,7 +70,10 @@ fn surface_normal(in: VertexOut) -> vec3<f32> {
         return in.world_normal * inverseSqrt(dot(in.world_normal, in.world_normal));
     }
     let world = world_from_screen(frame, in.clip_position.xy * frame.viewport.zw, in.clip_position.z);
-    let to_camera = frame.camera_position.xyz - world;
+    var to_camera = frame.camera_position.xyz - world;
+    if (view_is_orthographic(frame)) {
+        to_camera = frame.world_from_clip[2].xyz;
+    }
     return select(vec3<f32>(0.0, 0.0, 1.0), normalize(to_camera), dot(to_camera, to_camera) > 1e-12);
 }
 

@@ -14,6 +14,7 @@ use renderer::LightKind;
 use super::gltf::{Doc, MeshMap};
 use super::gltf_instancing;
 use super::{ImportError, ImportedCamera, ImportedLight, ImportedNode};
+use crate::components::CameraProjection;
 
 /// Illuminance (lux) below which a light without a range no longer matters: a point or spot
 /// light of intensity I candela gets range sqrt(I / MIN_ILLUMINANCE_LUX), so 1 cd reaches 10 m.
@@ -148,10 +149,12 @@ fn import_node(doc: &Doc, index: usize, node: &json::Node, mesh_map: &MeshMap) -
         ctx.warn("skins are not supported; skinned meshes are imported in their bind pose");
     }
     if let Some(camera) = node.camera {
-        let camera = doc.root.cameras.get(camera.value()).ok_or_else(|| {
-            ctx.malformed(format!("node {index} uses camera {}, which does not exist", camera.value()))
-        })?;
-        out.camera = import_camera(doc, camera);
+        let camera_index = camera.value();
+        let camera =
+            doc.root.cameras.get(camera_index).ok_or_else(|| {
+                ctx.malformed(format!("node {index} uses camera {camera_index}, which does not exist"))
+            })?;
+        out.camera = import_camera(doc, camera_index, camera);
     }
     let light = node.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map(|l| l.light.value());
     if let Some(light) = light {
@@ -164,23 +167,80 @@ fn import_node(doc: &Doc, index: usize, node: &json::Node, mesh_map: &MeshMap) -
     Ok(out)
 }
 
-fn import_camera(doc: &Doc, camera: &json::Camera) -> Option<ImportedCamera> {
-    match (camera.type_, &camera.perspective) {
-        (Checked::Valid(CameraType::Perspective), Some(p)) => {
-            let positive = |v: f32| (v.is_finite() && v > 0.0).then_some(v);
+/// A camera's projection, with every value glTF forbids replaced by a default and named in a
+/// warning (a camera without its `perspective` or `orthographic` object is dropped).
+fn import_camera(doc: &Doc, index: usize, camera: &json::Camera) -> Option<ImportedCamera> {
+    let label = match &camera.name {
+        Some(name) => format!("camera {index} ('{name}')"),
+        None => format!("camera {index}"),
+    };
+    let warn = |what: &str, fallback: &str| doc.ctx.warn(format!("{label} has {what}; {fallback}"));
+    let finite_positive = |v: f32| v.is_finite() && v > 0.0;
+    match (&camera.type_, &camera.perspective, &camera.orthographic) {
+        (Checked::Valid(CameraType::Perspective), Some(p), _) => {
+            let yfov_rad = if finite_positive(p.yfov) && p.yfov < std::f32::consts::PI {
+                p.yfov
+            } else {
+                warn(&format!("an invalid yfov ({})", p.yfov), "45 degrees is used");
+                std::f32::consts::FRAC_PI_4
+            };
+            let znear_m = if finite_positive(p.znear) {
+                p.znear
+            } else {
+                warn(&format!("an invalid znear ({})", p.znear), "0.01 m is used");
+                0.01
+            };
+            let zfar_m = p.zfar.and_then(|far| {
+                let valid = far.is_finite() && far > znear_m;
+                if !valid {
+                    warn(&format!("a zfar ({far}) not beyond znear ({znear_m})"), "an infinite far plane is used");
+                }
+                valid.then_some(far)
+            });
+            let aspect_ratio = p.aspect_ratio.and_then(|a| {
+                if !finite_positive(a) {
+                    warn(&format!("an invalid aspectRatio ({a})"), "the viewport's is used");
+                }
+                finite_positive(a).then_some(a)
+            });
             Some(ImportedCamera {
-                yfov_rad: positive(p.yfov).unwrap_or(std::f32::consts::FRAC_PI_4),
-                znear: positive(p.znear).unwrap_or(0.01),
-                zfar: p.zfar.and_then(positive),
-                aspect: p.aspect_ratio.and_then(positive),
+                projection: CameraProjection::Perspective { yfov_rad, aspect_ratio, zfar_m },
+                znear_m,
             })
         }
-        (Checked::Valid(CameraType::Orthographic), _) => {
-            doc.ctx.warn("orthographic cameras are not supported; their nodes are kept without a camera");
-            None
+        (Checked::Valid(CameraType::Orthographic), _, Some(o)) => {
+            // glTF: xmag and ymag MUST NOT be zero and SHOULD NOT be negative (a negative one
+            // would mirror the view; its magnitude is kept).
+            let magnitude = |name: &str, v: f32| {
+                if v.is_finite() && v != 0.0 {
+                    if v < 0.0 {
+                        warn(&format!("a negative {name} ({v})"), "its magnitude is used");
+                    }
+                    v.abs()
+                } else {
+                    warn(&format!("an invalid {name} ({v})"), "1 m is used");
+                    1.0
+                }
+            };
+            let xmag_m = magnitude("xmag", o.xmag);
+            let ymag_m = magnitude("ymag", o.ymag);
+            let znear_m = if o.znear.is_finite() && o.znear >= 0.0 {
+                o.znear
+            } else {
+                warn(&format!("an invalid znear ({})", o.znear), "0 m is used");
+                0.0
+            };
+            let zfar_m = if o.zfar.is_finite() && o.zfar > znear_m {
+                o.zfar
+            } else {
+                let fallback = znear_m + renderer::ORTHOGRAPHIC_DEFAULT_DEPTH_M;
+                warn(&format!("a zfar ({}) not beyond znear ({znear_m})", o.zfar), &format!("{fallback} m is used"));
+                fallback
+            };
+            Some(ImportedCamera { projection: CameraProjection::Orthographic { xmag_m, ymag_m, zfar_m }, znear_m })
         }
         _ => {
-            doc.ctx.warn("a camera is invalid; its node is kept without a camera");
+            warn("no valid type with its projection", "its node is kept without a camera");
             None
         }
     }

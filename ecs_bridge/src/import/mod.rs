@@ -245,14 +245,8 @@ pub struct ImportedLight {
     pub casts_shadows: bool,
 }
 
-/// A perspective camera looking along the node's -Z.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ImportedCamera {
-    pub yfov_rad: f32,
-    pub znear: f32,
-    pub zfar: Option<f32>,
-    pub aspect: Option<f32>,
-}
+/// A camera looking along the node's -Z: the component the entity will carry.
+pub type ImportedCamera = crate::components::CameraComponent;
 
 /// The model file extensions [`import_file`] reads (lower case; compared case-insensitively):
 /// every list of importable files in the editor (File > Import, the assets panel, drag and

@@ -67,7 +67,12 @@ fn embedded_gltf_features_are_imported() {
         other => panic!("expected a point light, got {other:?}"),
     }
     let camera = scene.nodes.iter().find_map(|n| n.camera).expect("a camera");
-    assert!((camera.yfov_rad - 0.7).abs() < 1e-6 && camera.zfar.is_none());
+    match camera.projection {
+        crate::CameraProjection::Perspective { yfov_rad, zfar_m, .. } => {
+            assert!((yfov_rad - 0.7).abs() < 1e-6 && zfar_m.is_none());
+        }
+        other => panic!("expected a perspective camera, got {other:?}"),
+    }
     let materials = scene.nodes.first().map(|n| n.materials.clone()).unwrap_or_default();
     assert_eq!((materials.len(), materials.first()), (2, Some(&Some(0))), "one per section");
 }
@@ -223,4 +228,41 @@ fn khr_materials_unlit_marks_the_material_and_is_accepted_when_required() {
     assert!((scene.materials[0].desc.base_color.y - 0.4).abs() < 1e-6);
     let lit = import_text("lit.gltf", &two_uv_set_document(r#"{"pbrMetallicRoughness": {}}"#));
     assert!(!lit.materials[0].desc.unlit);
+}
+
+#[test]
+fn invalid_camera_values_are_replaced_and_named_in_warnings() {
+    use crate::CameraProjection;
+    // glTF-Validator's camera cases: zero and negative magnitudes, zfar before znear.
+    let json = r#"{"asset": {"version": "2.0"}, "scenes": [{"nodes": [0, 1, 2, 3]}], "scene": 0,
+        "nodes": [{"camera": 0}, {"camera": 1}, {"camera": 2}, {"camera": 3}],
+        "cameras": [
+            {"type": "orthographic", "orthographic": {"xmag": 0, "ymag": -2, "znear": 1, "zfar": 2}},
+            {"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 10, "zfar": 1}},
+            {"name": "Bad lens", "type": "perspective", "perspective": {"yfov": 0, "znear": -1, "zfar": 0.001, "aspectRatio": 0}},
+            {"type": "orthographic"}
+        ]}"#;
+    let scene = import_text("bad_cameras.gltf", json);
+    let cameras: Vec<_> = scene.nodes.iter().map(|n| n.camera.map(|c| (c.projection, c.znear_m))).collect();
+    assert_eq!(cameras[0], Some((CameraProjection::Orthographic { xmag_m: 1.0, ymag_m: 2.0, zfar_m: 2.0 }, 1.0)));
+    let far = 10.0 + renderer::ORTHOGRAPHIC_DEFAULT_DEPTH_M;
+    assert_eq!(cameras[1], Some((CameraProjection::Orthographic { xmag_m: 1.0, ymag_m: 1.0, zfar_m: far }, 10.0)));
+    let yfov_rad = std::f32::consts::FRAC_PI_4;
+    let lens = CameraProjection::Perspective { yfov_rad, aspect_ratio: None, zfar_m: None };
+    assert_eq!(cameras[2], Some((lens, 0.01)), "defaults for every invalid value");
+    assert_eq!(cameras[3], None, "no orthographic object: no camera");
+    let w = &scene.warnings;
+    let has = |s: &str| w.iter().any(|x| x.contains(s));
+    assert!(has("camera 0 has an invalid xmag (0); 1 m is used"), "{w:?}");
+    assert!(has("camera 0 has a negative ymag (-2); its magnitude is used"), "{w:?}");
+    assert!(has("camera 1 has a zfar (1) not beyond znear (10)"), "{w:?}");
+    for what in [
+        "an invalid yfov (0)",
+        "an invalid znear (-1)",
+        "a zfar (0.001) not beyond znear (0.01)",
+        "an invalid aspectRatio (0)",
+    ] {
+        assert!(has(&format!("camera 2 ('Bad lens') has {what}")), "{what}: {w:?}");
+    }
+    assert!(has("camera 3 has no valid type with its projection"), "{w:?}");
 }

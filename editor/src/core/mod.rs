@@ -362,8 +362,10 @@ impl Editor {
         self.look_through_entity(e)
     }
 
-    /// Puts the viewport camera where camera entity `e` is, with its field of view; `None` if
-    /// `e` has no camera.
+    /// Puts the viewport camera where camera entity `e` is, with its projection (field of view
+    /// or orthographic height) and clip planes; `None` if `e` has no camera. The viewport keeps
+    /// its own aspect ratio (see [`ecs_bridge::CameraComponent::renderer_camera`]) and the
+    /// projection stays through navigation (see [`OrbitCamera`]).
     pub fn look_through_entity(&mut self, e: hecs::Entity) -> Option<()> {
         let camera = self.world.get::<ecs_bridge::CameraComponent>(e)?;
         let m = self.world.compute_world_transform(e);
@@ -373,7 +375,19 @@ impl Editor {
         self.camera.target = eye + forward * self.camera.distance_m;
         self.camera.yaw_rad = (-forward.x).atan2(-forward.z);
         self.camera.pitch_rad = (-forward.y).asin();
-        self.camera.fov_y_rad = camera.yfov_rad;
+        let far_m = match camera.projection {
+            ecs_bridge::CameraProjection::Perspective { yfov_rad, zfar_m, .. } => {
+                self.camera.fov_y_rad = yfov_rad.clamp(1e-3, std::f32::consts::PI - 1e-3);
+                self.camera.ortho_half_height_m = None;
+                zfar_m
+            }
+            ecs_bridge::CameraProjection::Orthographic { ymag_m, zfar_m, .. } => {
+                self.camera.ortho_half_height_m = Some(ymag_m.abs().max(1e-6));
+                Some(zfar_m)
+            }
+        };
+        self.camera.clip_planes_m = Some((camera.znear_m, far_m));
+        self.camera.through = self.world.id_of(e);
         Some(())
     }
 

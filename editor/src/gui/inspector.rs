@@ -1,5 +1,5 @@
 //! The Inspector panel: every component of the selection (Name, Transform with Euler degrees,
-//! Mesh and Materials, Light, Movability, Groups, Visible), edited with drags and text fields.
+//! Mesh and Materials, Light, Camera, Movability, Groups, Visible), edited with drags and text fields.
 //! Edits go to all selected entities as one `Edit` command, merged per drag into one undo step;
 //! a typed number is one command when it is committed (Enter or focus loss).
 
@@ -97,6 +97,9 @@ fn apply_diff(original: &EntityRecord, edited: &EntityRecord, target: &EntityRec
     }
     if edited.light != original.light {
         out.light = edited.light;
+    }
+    if edited.camera != original.camera {
+        out.camera = edited.camera;
     }
     if edited.movability != original.movability {
         out.movability = edited.movability;
@@ -262,11 +265,9 @@ fn components_ui(
         }
         ui.separator();
     }
-    if let Some(camera) = &r.camera {
+    if let Some(camera) = &mut r.camera {
         ui.strong("Camera");
-        ui.label(format!("vertical fov {:.1}°, near {:.3} m", camera.yfov_deg, camera.znear_m));
-        let look = ui.button("Look through").on_hover_text("Puts the viewport camera where this camera is");
-        if look.clicked() {
+        if super::camera_ui::camera_ui(ui, t, camera) {
             state.look_through = Some(r.id);
         }
         ui.separator();

@@ -4,6 +4,7 @@
 
 pub mod app;
 pub mod assets_panel;
+pub mod camera_ui;
 pub mod console;
 pub mod dock;
 pub mod file_browser;

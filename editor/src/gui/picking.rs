@@ -23,6 +23,8 @@ pub struct ViewProjection {
     pub up: Vec3,
     pub tan_half_fov_y: f32,
     pub aspect: f32,
+    /// Half the view height in metres for an orthographic view (rays are parallel).
+    pub ortho_half_height_m: Option<f32>,
 }
 
 impl ViewProjection {
@@ -38,7 +40,13 @@ impl ViewProjection {
             up,
             tan_half_fov_y: (camera.fov_y_rad * 0.5).tan(),
             aspect: (rect.width() / rect.height().max(1.0)).max(1e-3),
+            ortho_half_height_m: camera.ortho_half_height_m,
         }
+    }
+
+    /// Half the view height (metres) at `z` metres along the view axis.
+    fn half_height_at(&self, z: f32) -> f32 {
+        self.ortho_half_height_m.unwrap_or(z * self.tan_half_fov_y)
     }
 
     /// Screen position of a world point; `None` behind the camera.
@@ -48,8 +56,9 @@ impl ViewProjection {
         if z <= 1e-4 {
             return None;
         }
-        let x = d.dot(self.right) / (z * self.tan_half_fov_y * self.aspect);
-        let y = d.dot(self.up) / (z * self.tan_half_fov_y);
+        let half_height = self.half_height_at(z);
+        let x = d.dot(self.right) / (half_height * self.aspect);
+        let y = d.dot(self.up) / half_height;
         let c = self.rect.center();
         Some(pos2(c.x + x * self.rect.width() * 0.5, c.y - y * self.rect.height() * 0.5))
     }
@@ -59,6 +68,10 @@ impl ViewProjection {
         let c = self.rect.center();
         let nx = (pos.x - c.x) / (self.rect.width() * 0.5);
         let ny = -(pos.y - c.y) / (self.rect.height() * 0.5);
+        if let Some(h) = self.ortho_half_height_m {
+            // Parallel rays from the eye's plane.
+            return (self.eye + self.right * nx * h * self.aspect + self.up * ny * h, self.forward);
+        }
         let dir =
             self.forward + self.right * nx * self.tan_half_fov_y * self.aspect + self.up * ny * self.tan_half_fov_y;
         (self.eye, dir.normalize_or(self.forward))
@@ -77,7 +90,7 @@ impl ViewProjection {
     /// World length of one screen pixel at the depth of `p`.
     pub fn pixel_size_at(&self, p: Vec3) -> f32 {
         let z = (p - self.eye).dot(self.forward).max(1e-3);
-        2.0 * z * self.tan_half_fov_y / self.rect.height().max(1.0)
+        2.0 * self.half_height_at(z) / self.rect.height().max(1.0)
     }
 }
 
@@ -213,5 +226,24 @@ mod tests {
         assert!(closest.distance(p) < 1e-3);
         let t = ray_box(o, d, Mat4::from_translation(p), Vec3::splat(-0.1), Vec3::splat(0.1));
         assert!(t.is_some_and(|t| (t - (p - o).length()).abs() < 0.2));
+    }
+
+    #[test]
+    fn orthographic_rays_are_parallel_and_match_the_renderer() {
+        let mut cam = OrbitCamera::default();
+        cam.set_orthographic(true);
+        let rect = Rect::from_min_size(pos2(0.0, 0.0), [800.0, 600.0].into());
+        let vp = ViewProjection::new(&cam, rect);
+        let near = Vec3::new(0.7, 0.2, -0.3);
+        let far = near + cam.forward() * 5.0;
+        let (a, b) = (vp.project(near).expect("in front"), vp.project(far).expect("in front"));
+        assert!(a.distance(b) < 1e-3, "same place on screen at any depth");
+        let (o, d) = vp.ray(a);
+        assert!((d - cam.forward()).length() < 1e-6 && (o + d * (near - o).dot(d)).distance(near) < 1e-3);
+        // The renderer's projection puts the point at the same pixel.
+        let ndc = cam.camera().clip_from_world(800.0 / 600.0).project_point3(near);
+        let px = pos2((ndc.x * 0.5 + 0.5) * 800.0, (0.5 - ndc.y * 0.5) * 600.0);
+        assert!(px.distance(a) < 0.05, "{px:?} vs {a:?}");
+        assert!((vp.pixel_size_at(near) - vp.pixel_size_at(far)).abs() < 1e-6);
     }
 }

@@ -229,6 +229,26 @@ fn quality_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState)
         .on_hover_text("Render quality: shadow filtering and resolution, ambient occlusion");
 }
 
+/// The view's projection: "Perspective" or "Orthographic", and the camera it was taken from
+/// while looking through one. Clicking switches projection (keeping the framing at the target)
+/// and leaves the looked-through camera's clip planes.
+fn projection_ui(ui: &mut egui::Ui, editor: &mut Editor) {
+    let orthographic = editor.camera.ortho_half_height_m.is_some();
+    let label = if orthographic { "Orthographic" } else { "Perspective" };
+    let hover = if orthographic {
+        "Orthographic view: zooming scales it. Click for perspective"
+    } else {
+        "Perspective view. Click for orthographic"
+    };
+    if ui.button(label).on_hover_text(hover).clicked() {
+        editor.camera.set_orthographic(!orthographic);
+    }
+    let through = editor.camera.through.and_then(|id| editor.world.entity(id));
+    if let Some(e) = through {
+        ui.weak(format!("through '{}'", editor.world.name(e)));
+    }
+}
+
 fn toolbar_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState) {
     ui.horizontal(|ui| {
         ui.selectable_value(&mut state.gizmo.mode, GizmoMode::Translate, "Move (W)");
@@ -240,6 +260,8 @@ fn toolbar_ui(ui: &mut egui::Ui, editor: &mut Editor, state: &mut ViewportState)
             state.gizmo.local = !state.gizmo.local;
         }
         ui.checkbox(&mut state.show_grid, "Grid");
+        ui.separator();
+        projection_ui(ui, editor);
         ui.separator();
         quality_ui(ui, editor, state);
         ui.separator();
