@@ -329,9 +329,9 @@ fn an_orthographic_cameras_height_is_one_undoable_edit_and_looking_through_keeps
     let steps_before = ed.undo.len();
     let mut h = inspector_harness(ed);
     h.run();
-    h.get_by_label("Half height (ymag)").click();
+    h.get_by_label("Camera Half height (ymag)").click();
     h.run();
-    h.get_by_label("Half height (ymag)").type_text("5");
+    h.get_by_label("Camera Half height (ymag)").type_text("5");
     h.run();
     h.key_press(egui::Key::Enter);
     h.run();

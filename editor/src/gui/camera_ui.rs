@@ -13,7 +13,8 @@ pub fn camera_ui(ui: &mut egui::Ui, t: &mut Tracker, camera: &mut CameraRecord) 
             |ui: &mut egui::Ui, label: &str, v: &mut f32, range: std::ops::RangeInclusive<f32>, suffix: &str| {
                 ui.label(label);
                 let r = ui.add(number(v, range).speed(0.01).suffix(suffix));
-                t.track(&r.accessible_name(label));
+                // Not the grid label's text: a query by name finds the field alone.
+                t.track(&r.accessible_name(format!("Camera {label}")));
                 ui.end_row();
             };
         ui.label("Projection");
@@ -33,14 +34,17 @@ pub fn camera_ui(ui: &mut egui::Ui, t: &mut Tracker, camera: &mut CameraRecord) 
                 ui.label("Far");
                 ui.horizontal(|ui| {
                     let mut finite = camera.zfar_m.is_some();
-                    let toggled = ui.checkbox(&mut finite, "").on_hover_text("Off: an infinite far plane");
-                    t.track(&toggled.accessible_name("Finite far plane"));
+                    let toggled = ui
+                        .checkbox(&mut finite, "")
+                        .on_hover_text("Off: an infinite far plane")
+                        .accessible_name("Finite far plane");
+                    t.track(&toggled);
                     if toggled.changed() {
                         camera.zfar_m = finite.then_some((camera.znear_m * 1000.0).max(100.0));
                     }
                     if let Some(far) = &mut camera.zfar_m {
                         let r = ui.add(number(far, 0.001..=1.0e7).speed(0.1).suffix(" m"));
-                        t.track(&r.accessible_name("Far"));
+                        t.track(&r.accessible_name("Camera Far"));
                     } else {
                         ui.weak("infinite");
                     }
