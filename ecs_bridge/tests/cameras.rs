@@ -7,7 +7,7 @@ use std::path::Path;
 
 use ecs_bridge::import::{ImportLimits, import_file};
 use ecs_bridge::instantiate::spawn_imported;
-use ecs_bridge::{CameraComponent, CameraProjection, CameraRecord, EntityRecord, SceneFile, TrackedWorld};
+use ecs_bridge::{CameraComponent, CameraProjection, SceneFile, TrackedWorld};
 
 fn data(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
