@@ -55,7 +55,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GBufferO
     if (frame.debug.x == 7u) {
         out.albedo = vec4<f32>(hash_color(in.instance), 1.0);
     }
-    let layers = material_layers(mat, in, front, in.uvs, ddx, ddy, n);
+    let layers = material_layers(mat, in, front, in.uvs, ddx, ddy);
     out.normal_f0 = vec4<f32>(n, layers_f0_scale(layers));
     out.layers = encode_layers(layers);
     out.orm = vec4<f32>(1.0 + mat.params.w * (occlusion - 1.0), mat.params.y * mr.g, mat.params.x * mr.b, 1.0);

@@ -107,8 +107,12 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
     let metallic = orm.b;
     let layers = decode_layers(textureLoad(layers_tex, pixel, 0), normal_f0.w);
     let n_dot_v = max(dot(n, v), 1e-4);
-    // The split-sum LUT's blue channel: the sheen's directional albedo along the view.
-    let sheen_albedo = textureSampleLevel(brdf_lut, lut_sampler, vec2<f32>(n_dot_v, clamp(layers.sheen_roughness, 0.0, 1.0)), 0.0).b;
+    // The split-sum LUT's blue channel: the sheen's directional albedo along the view. The LUT
+    // is drawn by the image-based ambient pass; without it, the forward pass's mean value.
+    var sheen_albedo = 0.2;
+    if (atmosphere.config.z != 0u) {
+        sheen_albedo = textureSampleLevel(brdf_lut, lut_sampler, vec2<f32>(n_dot_v, clamp(layers.sheen_roughness, 0.0, 1.0)), 0.0).b;
+    }
     let sheen_scaling = 1.0 - max3(layers.sheen_color) * sheen_albedo;
 
     switch (frame.debug.x) {
@@ -226,5 +230,6 @@ fn fs_main(in: FullscreenOut) -> @location(0) vec4<f32> {
             vec3<f32>(1.0, 1.0, 0.3), vec3<f32>(1.0));
         return vec4<f32>(tints[min(cascade, 4u)] * (0.25 + 0.75 * shadow_debug) * (albedo * 0.5 + 0.5), 1.0);
     }
-    return vec4<f32>(radiance + emissive, 1.0);
+    // The coat dims the emission under it too.
+    return vec4<f32>(radiance + emissive * (1.0 - clearcoat_fresnel(layers, v)), 1.0);
 }

@@ -46,7 +46,7 @@ fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
     let ao = 1.0 + mat.params.w * (occlusion - 1.0);
     let roughness = mat.params.y * mr.g;
     let metallic = mat.params.x * mr.b;
-    let layers = material_layers(mat, in, front, in.uvs, ddx, ddy, n);
+    let layers = material_layers(mat, in, front, in.uvs, ddx, ddy);
     // No split-sum LUT here: the sheen's directional albedo taken as its mean over views at
     // mid roughness (an approximation of the deferred path's lookup).
     let sheen_albedo = 0.2;
@@ -88,7 +88,8 @@ fn shade(in: VertexOut, front_facing: bool) -> vec4<f32> {
         let coat = mix(hemisphere(coat_r), hemisphere(layers.clearcoat_normal), layers.clearcoat_roughness * layers.clearcoat_roughness);
         ambient = ambient * (1.0 - clearcoat_fresnel(layers, v)) + coat * clearcoat_fresnel(layers, v);
     }
-    radiance = radiance + ambient * ao * max(frame.ambient_sky.w, 0.0) + emissive;
+    // The coat dims the emission under it too.
+    radiance = radiance + ambient * ao * max(frame.ambient_sky.w, 0.0) + emissive * (1.0 - clearcoat_fresnel(layers, v));
     let c = tonemap(display, radiance * frame.camera_position.w);
     return vec4<f32>(encode_output(display, c), clamp(base.a, 0.0, 1.0));
 }

@@ -381,12 +381,14 @@ impl MaterialLayers {
     }
 
     /// The dielectric's F0 before textures: ((ior - 1) / (ior + 1))^2 times the specular
-    /// colour, at most 1 per channel (KHR_materials_specular). An ior of 0 (allowed: a full
-    /// mirror, F0 1) or at least 1 is used as it is; any other value is taken as 1.5.
+    /// colour factor, not yet clamped (KHR_materials_specular clamps to 1 after the colour
+    /// texture's multiply, which the shader does). An ior of 0 (allowed: a full mirror, F0 1)
+    /// or at least 1 is used as it is; any other value is taken as 1.5.
     pub fn dielectric_f0(&self) -> Vec3 {
         let ior = if self.ior.is_finite() && (self.ior >= 1.0 || self.ior == 0.0) { self.ior } else { 1.5 };
         let r = (ior - 1.0) / (ior + 1.0);
-        (self.specular_color * r * r).min(Vec3::ONE).max(Vec3::ZERO)
+        let f0 = self.specular_color * r * r;
+        if f0.is_finite() { f0.max(Vec3::ZERO) } else { Vec3::splat(0.04) }
     }
 }
 

@@ -8,9 +8,10 @@ fn has_texture(mat: Material, slot: u32) -> bool {
     return bitcast<u32>(mat.textures[slot].row0.w) != NO_TEXTURE;
 }
 
-// `n` is the surface's shading normal (the coat's normal when it has no map of its own).
-fn material_layers(mat: Material, in: VertexOut, front: bool, uvs: vec4<f32>, ddx: vec4<f32>, ddy: vec4<f32>, n: vec3<f32>) -> Layers {
-    var layers = plain_layers(n);
+// Without a map of its own the coat has the surface's normal before normal mapping, as the
+// extension says (a bumpy base under a smooth coat).
+fn material_layers(mat: Material, in: VertexOut, front: bool, uvs: vec4<f32>, ddx: vec4<f32>, ddy: vec4<f32>) -> Layers {
+    var layers = plain_layers(shading_normal(in, front, vec3<f32>(0.5, 0.5, 1.0), 1.0, false));
     let white = vec4<f32>(1.0);
     layers.specular_weight = mat.specular.a * sample_material(mat, 5u, uvs, ddx, ddy, white).a;
     layers.f0_dielectric = min(mat.specular.rgb * sample_material(mat, 6u, uvs, ddx, ddy, white).rgb, vec3<f32>(1.0));

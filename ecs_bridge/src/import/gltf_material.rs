@@ -95,7 +95,7 @@ pub(super) fn import_materials(
 fn drop_unreferenced(materials: &mut [ImportedMaterial], textures: Vec<TextureData>) -> Vec<TextureData> {
     let mut referenced = vec![false; textures.len()];
     for material in materials.iter_mut() {
-        for slot in material.texture_slots_mut().into_iter().flatten() {
+        for slot in material.texture_slots_mut().flatten() {
             if let Some(r) = referenced.get_mut(slot.texture) {
                 *r = true;
             }

@@ -28,8 +28,9 @@ pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The viewport image: sRGB-encoded, with a linear view for egui.
 pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-/// In `gbuffer::GBUFFER_TARGETS` order; 48 bytes a pixel (every supported adapter allows at
-/// least 64 of `max_color_attachment_bytes_per_sample`).
+/// In `gbuffer::GBUFFER_TARGETS` order: five targets, 48 bytes a pixel. Desktop Vulkan, DX12,
+/// Metal (Apple4 and later) and desktop GL allow that; adapters that allow less (GLES with four
+/// draw buffers, Apple2/3) are refused at device creation with `DeviceError::GBufferTooLarge`.
 pub const GBUFFER_FORMATS: [wgpu::TextureFormat; 5] = [
     wgpu::TextureFormat::Rgba8UnormSrgb,
     wgpu::TextureFormat::Rgba16Float,

@@ -46,6 +46,10 @@ pub enum Movability {
 
 /// Something the scene can hold.
 #[derive(Clone, Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "an actor is built for one insert and moved in; none are kept in bulk, so boxing the material only adds an allocation"
+)]
 pub enum SceneActor {
     Mesh(MeshData),
     Material(MaterialDesc),
