@@ -270,10 +270,10 @@ fn a_layer_parameter_is_one_undoable_edit_in_the_inspector() {
     h.run();
     h.get_by_label("Layers").click();
     h.run();
-    h.get_by_label("IOR").click();
+    h.get_by_label("Index of refraction").click();
     h.run();
     for key in ["1", ".", "8"] {
-        h.get_by_label("IOR").type_text(key);
+        h.get_by_label("Index of refraction").type_text(key);
         h.run();
     }
     h.key_press(egui::Key::Enter);

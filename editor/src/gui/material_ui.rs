@@ -154,7 +154,7 @@ fn layers_ui(ui: &mut egui::Ui, t: &mut Tracker, key: &str, l: &mut LayersDef) {
             t.track(
                 &ui.add(ior)
                     .on_hover_text("Index of refraction (KHR_materials_ior); 1.5 is glass")
-                    .accessible_name("IOR"),
+                    .accessible_name("Index of refraction"),
             );
             ui.end_row();
             ui.label("Specular");
