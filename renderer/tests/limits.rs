@@ -163,40 +163,41 @@ fn texture_array_layers_past_the_cap_are_refused_and_the_rest_draws() {
 
 #[test]
 fn instances_past_the_table_are_refused_and_the_rest_draws() {
-    // 768 B hold six 128-byte instances, two mesh sections and three materials.
-    let limits = SceneLimits { storage_binding_bytes: 768, ..unlimited() };
+    // 1 KiB holds eight 128-byte instances, three mesh sections and two 512-byte materials.
+    let limits = SceneLimits { storage_binding_bytes: 1024, ..unlimited() };
     let Some(mut r) = renderer(false, limits) else { return };
-    assert_eq!(r.scene.limits().max_instances(), 6);
+    assert_eq!(r.scene.limits().max_instances(), 8);
     let mesh = r.scene.insert_mesh(&primitives::cube(0.6)).expect("mesh");
     let red = r.scene.insert_material(glowing(Vec3::X, None)).expect("material");
-    let placed: Vec<Result<ObjectId, SceneError>> = (0..7).map(|i| place(&mut r, mesh, red, position(i, 7))).collect();
-    assert!(placed[..6].iter().all(Result::is_ok), "six fit: {placed:?}");
-    let Err(SceneError::Limit(refused)) = &placed[6] else {
-        panic!("the seventh object is refused, got {:?}", placed[6]);
+    let placed: Vec<Result<ObjectId, SceneError>> = (0..9).map(|i| place(&mut r, mesh, red, position(i, 9))).collect();
+    assert!(placed[..8].iter().all(Result::is_ok), "eight fit: {placed:?}");
+    let Err(SceneError::Limit(refused)) = &placed[8] else {
+        panic!("the ninth object is refused, got {:?}", placed[8]);
     };
-    assert_eq!((refused.limit, refused.value), (Limit::StorageBindingSize, 768));
+    assert_eq!((refused.limit, refused.value), (Limit::StorageBindingSize, 1024));
     assert!(refused.to_string().contains("the instance table"), "{refused}");
-    assert_eq!(r.scene.instance_count(), 6);
+    assert_eq!(r.scene.instance_count(), 8);
 
     let image = render(&mut r);
-    for i in 0..6 {
-        assert_eq!(colour_at(&image, position(i, 7)), [255, 0, 0], "object {i} draws");
+    for i in 0..8 {
+        assert_eq!(colour_at(&image, position(i, 9)), [255, 0, 0], "object {i} draws");
     }
-    assert_eq!(colour_at(&image, position(6, 7)), [0; 3], "the refused object is not drawn");
+    assert_eq!(colour_at(&image, position(8, 9)), [0; 3], "the refused object is not drawn");
 
-    // The material table (three slots, one the default) and the sections (two) refuse too.
-    r.scene.insert_material(glowing(Vec3::Y, None)).expect("third material slot");
+    // The material table (two slots, one the default) and the sections (three) refuse too.
     assert!(matches!(r.scene.insert_material(glowing(Vec3::Z, None)), Err(SceneError::Limit(_))));
+    assert_eq!(r.scene.limits().max_sections(), 3);
     r.scene.insert_mesh(&primitives::cube(0.3)).expect("second section");
-    assert!(matches!(r.scene.insert_mesh(&primitives::cube(0.2)), Err(SceneError::Limit(_))));
+    r.scene.insert_mesh(&primitives::cube(0.2)).expect("third section");
+    assert!(matches!(r.scene.insert_mesh(&primitives::cube(0.1)), Err(SceneError::Limit(_))));
 
     // A removed object's slot is recycled.
     let first = placed[0].as_ref().copied().expect("first");
     r.scene.remove_object(first).expect("remove");
-    place(&mut r, mesh, red, position(6, 7)).expect("the freed slot takes the seventh");
+    place(&mut r, mesh, red, position(8, 9)).expect("the freed slot takes the ninth");
     let image = render(&mut r);
-    assert_eq!(colour_at(&image, position(0, 7)), [0; 3]);
-    assert_eq!(colour_at(&image, position(6, 7)), [255, 0, 0]);
+    assert_eq!(colour_at(&image, position(0, 9)), [0; 3]);
+    assert_eq!(colour_at(&image, position(8, 9)), [255, 0, 0]);
     assert_no_wgpu_errors(&r);
 }
 
