@@ -26,7 +26,8 @@ pub struct RenderArgs {
     /// Scene of the project (default: the project's default scene).
     #[arg(long)]
     pub scene: Option<String>,
-    /// Name of a camera to look through, in the project's scene or the model file: its
+    /// Name of the node (entity) holding the camera to look through, in the project's scene or
+    /// the model file (glTF: the node's name, not the camera's): its
     /// projection (perspective or orthographic) and clip planes at the image's aspect ratio
     /// (default: frame the whole scene).
     #[arg(long)]
@@ -245,8 +246,18 @@ fn render_model(args: &RenderArgs, path: &Path, size: (u32, u32)) -> anyhow::Res
 }
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
-    // Fail on an unwritable path before spending time on the GPU.
-    let file = std::fs::File::create(&args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
+    // Fail on an unwritable path before spending time on the GPU, without truncating a file
+    // that is there (a render that fails later must not leave it empty) or leaving one behind.
+    let existed = args.out.exists();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&args.out)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    if !existed {
+        let _ = std::fs::remove_file(&args.out);
+    }
     let size = (args.size.width, args.size.height);
     let (image, stats) = match &args.project {
         Some(path) if ecs_bridge::import::is_model_file(path) => {
@@ -299,9 +310,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             (image, editor.ensure_renderer()?.stats())
         }
     };
-    let mut writer = std::io::BufWriter::new(file);
-    image
-        .write_to(&mut writer, image::ImageFormat::Png)
+    // Encoded in memory and written atomically: the old image or the new one, never half.
+    let mut png = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut png, image::ImageFormat::Png).context("cannot encode the PNG")?;
+    ecs_bridge::atomic_file::write_atomic(&args.out, png.get_ref())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     println!(
         "wrote {} ({}x{}, {} instances, {} visible, {} draws)",

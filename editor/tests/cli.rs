@@ -50,6 +50,27 @@ fn unwritable_path_is_one_clear_line() {
 }
 
 #[test]
+fn a_failed_render_leaves_the_output_as_it_was() {
+    if !has_adapter() {
+        eprintln!("skipping: no GPU adapter");
+        return;
+    }
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../ecs_bridge/tests/data/cameras.gltf");
+    let dir = std::env::temp_dir().join(format!("editor-cli-failed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let (absent, present) = (dir.join("absent.png"), dir.join("present.png"));
+    std::fs::write(&present, b"an earlier image").expect("write");
+    for out in [&absent, &present] {
+        let output = editor().args(["render", model, "--camera", "Nope", "--out"]).arg(out).output().expect("run");
+        assert_eq!(output.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&output.stderr).contains("no camera named 'Nope'"));
+    }
+    assert!(!absent.exists(), "no empty file is left behind");
+    assert_eq!(std::fs::read(&present).expect("read"), b"an earlier image", "the earlier file is untouched");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn render_takes_a_quality_preset() {
     let output = editor().args(["render", "--quality", "extreme", "--out", "/tmp/x.png"]).output().expect("run editor");
     assert!(!output.status.success());
