@@ -13,9 +13,7 @@ use glam::{Mat4, Vec3};
 use image::RgbaImage;
 use renderer::block_texture::{BlockFormat, cpu};
 use renderer::image_diff::{Tolerance, compare};
-use renderer::{
-    AdapterPreference, Camera, ColorSpace, DeviceOptions, GpuContext, Movability, ObjectDesc, Renderer, TextureData,
-};
+use renderer::{Camera, ColorSpace, DeviceOptions, Movability, ObjectDesc, Renderer, TextureData};
 
 const RED: [u8; 4] = [255, 1, 1, 255];
 const GREEN: [u8; 4] = [1, 255, 1, 255];
@@ -273,14 +271,7 @@ fn damaged_basis_payloads_never_panic_the_import() {
 /// A renderer on the CPU adapter; `no_bc` hides TEXTURE_COMPRESSION_BC (blocks are decoded).
 fn renderer(no_bc: bool) -> Option<Renderer> {
     let options = DeviceOptions { force_no_bc: no_bc, ..DeviceOptions::default() };
-    let gpu = match GpuContext::new_headless_with_options(AdapterPreference::Cpu, options) {
-        Ok(gpu) => gpu,
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping GPU test: no adapter ({e})");
-            return None;
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    };
+    let gpu = renderer::headless::test_gpu(options)?;
     let mut r = Renderer::new(gpu).expect("the renderer starts on the CPU adapter");
     r.settings.ao.enabled = false;
     r.settings.sky.enabled = false;

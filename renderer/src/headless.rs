@@ -55,14 +55,8 @@ pub fn read_texture(
 /// `RENDERER_TIER=portable` asked for that tier for the whole run. Otherwise a "full tier"
 /// golden would quietly compare a portable image.
 pub fn test_renderer(force_portable: bool) -> Option<crate::Renderer> {
-    let gpu = match crate::GpuContext::new_headless_with_tier(crate::AdapterPreference::Cpu, force_portable) {
-        Ok(gpu) => gpu,
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping GPU test: no adapter ({e})");
-            return None;
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    };
+    let options = crate::DeviceOptions { force_portable, ..crate::DeviceOptions::default() };
+    let gpu = test_gpu(options)?;
     let info = gpu.adapter.get_info();
     let adapter = format!("{} ({:?}, driver {} {})", info.name, info.backend, info.driver, info.driver_info);
     if let Err(reason) = check_claimed_tier(force_portable, gpu.caps.tier, portable_requested(), &adapter) {
@@ -71,6 +65,20 @@ pub fn test_renderer(force_portable: bool) -> Option<crate::Renderer> {
     match crate::Renderer::new(gpu) {
         Ok(renderer) => Some(renderer),
         Err(e) => panic!("the renderer does not start on the CPU adapter: {e}"),
+    }
+}
+
+/// A GPU context on the CPU adapter with `options` for a test, or `None` (with the reason
+/// printed) where this machine has no adapter; under CI (`CI` set) a missing adapter panics.
+/// Unlike [`test_renderer`] it checks no tier claim (the options may drop features on purpose).
+pub fn test_gpu(options: crate::DeviceOptions) -> Option<crate::GpuContext> {
+    match crate::GpuContext::new_headless_with_options(crate::AdapterPreference::Cpu, options) {
+        Ok(gpu) => Some(gpu),
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping GPU test: no adapter ({e})");
+            None
+        }
+        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
     }
 }
 

@@ -10,19 +10,12 @@ use image::RgbaImage;
 use renderer::block_texture::{BlockFormat, cpu};
 use renderer::image_diff::{Tolerance, compare};
 use renderer::{
-    AdapterPreference, Camera, ColorSpace, DeviceOptions, GpuContext, LightDesc, MaterialDesc, Movability, ObjectDesc,
-    Renderer, SamplerDesc, TextureData, TextureRef, primitives,
+    Camera, ColorSpace, DeviceOptions, LightDesc, MaterialDesc, Movability, ObjectDesc, Renderer, SamplerDesc,
+    TextureData, TextureRef, primitives,
 };
 
 fn renderer_with(options: DeviceOptions) -> Option<Renderer> {
-    let gpu = match GpuContext::new_headless_with_options(AdapterPreference::Cpu, options) {
-        Ok(gpu) => gpu,
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping GPU test: no adapter ({e})");
-            return None;
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    };
+    let gpu = renderer::headless::test_gpu(options)?;
     let mut r = Renderer::new(gpu).expect("the renderer starts on the CPU adapter");
     r.settings.ao.enabled = false;
     r.settings.sky.enabled = false;

@@ -6,21 +6,14 @@ use glam::{Mat4, Quat, Vec3, Vec4};
 use renderer::device::DeviceOptions;
 use renderer::image_diff::{Tolerance, compare};
 use renderer::{
-    AdapterPreference, AlphaMode, Camera, ColorSpace, DebugView, GpuContext, LightDesc, MaterialDesc, MaterialId,
-    MeshId, Movability, ObjectDesc, Renderer, SceneActor, TextureData, TextureRef, primitives,
+    AlphaMode, Camera, ColorSpace, DebugView, LightDesc, MaterialDesc, MaterialId, MeshId, Movability, ObjectDesc,
+    Renderer, SceneActor, TextureData, TextureRef, primitives,
 };
 
 /// A renderer on the CPU adapter with `options`, or `None` (with the reason) where this machine
 /// has none; under CI a missing adapter fails instead.
 fn renderer_with(options: DeviceOptions) -> Option<Renderer> {
-    let gpu = match GpuContext::new_headless_with_options(AdapterPreference::Cpu, options) {
-        Ok(gpu) => gpu,
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping GPU test: no adapter ({e})");
-            return None;
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    };
+    let gpu = renderer::headless::test_gpu(options)?;
     let mut r = Renderer::new(gpu).expect("the renderer starts on the CPU adapter");
     // Stable, cheap images: no temporal AO, no sky.
     r.settings.ao.enabled = false;

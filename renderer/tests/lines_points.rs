@@ -7,21 +7,14 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use renderer::device::DeviceOptions;
 use renderer::preset::Preset;
 use renderer::{
-    AdapterPreference, Camera, GpuContext, MaterialDesc, MeshData, MeshSection, Movability, ObjectDesc, ObjectId,
-    Renderer, Topology, ViewSettings, primitives,
+    Camera, MaterialDesc, MeshData, MeshSection, Movability, ObjectDesc, ObjectId, Renderer, Topology, ViewSettings,
+    primitives,
 };
 
 const SIZE: (u32, u32) = (96, 96);
 
 fn renderer_with(options: DeviceOptions) -> Option<Renderer> {
-    let gpu = match GpuContext::new_headless_with_options(AdapterPreference::Cpu, options) {
-        Ok(gpu) => gpu,
-        Err(e) if std::env::var_os("CI").is_none() => {
-            eprintln!("skipping GPU test: no adapter ({e})");
-            return None;
-        }
-        Err(e) => panic!("CI needs a GPU adapter (lavapipe): {e}"),
-    };
+    let gpu = renderer::headless::test_gpu(options)?;
     let mut r = Renderer::new(gpu).expect("the renderer starts on the CPU adapter");
     // The reference look (flat 51 grey background, no tonemapping), the camera's own lens.
     r.settings = Preset::Reference.settings();
